@@ -1,0 +1,112 @@
+# Geometry and mass properties of the pneumarm dual manipulator: the one place Table 1 of the
+# paper is written down. `urdf/pneumarm.urdf` is generated from this file by
+#   cargo run -p pneumarm_description --bin gen_urdf -- params/arm_description.yaml urdf/pneumarm.urdf
+# and a test checks that the committed URDF equals the generator's output.
+#
+# Frames (REP-103): base_link at the foot of the torso, x forward, y left, z up. The left arm is
+# described; the right arm is its mirror image in the XZ plane (y -> -y), so that equal joint
+# angles give mirrored poses. At zero joint angles the arm hangs straight down.
+#
+# The chain of one arm, joint by joint (subsystem j of the paper in brackets):
+#   shoulder_rot   (j=1, theta_11)  twin cylinder; axis -y (positive lifts the arm forward);
+#                                   origin (0, L11, L13) in base_link
+#   shoulder_bend  (j=2, theta_b)   2-DOF actuator 1; axis +x (positive swings the arm outward);
+#                                   origin L12 further out along y
+#   shoulder_roll  (j=2, theta_r)   same point; axis along the upper arm, -z at zero
+#   elbow_bend     (j=3, theta_b)   2-DOF actuator 2; axis -y; L14 + L15 down the upper arm
+#   elbow_roll     (j=3, theta_r)   same point; axis along the forearm
+#   wrist_bend     (j=4, theta_b)   2-DOF actuator 3; axis -y; L16 down the forearm
+#   wrist_roll     (j=4, theta_r)   same point; axis along the hand
+#   ft_sensor      (fixed)          6-axis F/T sensor flange, L17 down the hand
+#   tool           (fixed)          centre of the contact pad's surface, L18 beyond the sensor;
+#                                   its z axis is the pad's outward normal
+# The axes of shoulder_rot, shoulder_bend and shoulder_roll meet in one point, as do those of
+# elbow_roll, wrist_bend and wrist_roll: a spherical shoulder and a spherical wrist.
+#
+# Mapping of Table 1 (left arm, mm) — the paper's Fig. 2 is lost, so this reading is ours:
+#   L11 = 225  lateral offset from the torso centre plane to the shoulder rotation joint
+#   L12 = 176  shoulder rotation joint to the gear centre of actuator 1, along the joint axis
+#   L13 = 810  height of the shoulder above base_link
+#   L14 = 140  actuator 1 gear centre to the upper-arm tube (the actuator's output housing)
+#   L15 = 517  upper-arm tube, to the gear centre of actuator 2 (elbow)
+#   L16 = 430  forearm: actuator 2 gear centre to actuator 3 gear centre (wrist)
+#   L17 = 140  actuator 3 gear centre to the F/T sensor flange (wrist housing)
+#   L18 = 82   F/T sensor flange to the pad surface (hand)
+#
+# Mass properties: the paper gives none. Each body is modelled as a solid box or cylinder of
+# the stated size and mass, its centre of mass offset as written; the generator computes the
+# inertia tensor from the shape, so it is positive definite and meets the triangle inequality
+# by construction (a test checks it anyway).
+/**:
+  ros__parameters:
+    table1_mm:
+      l11: 225.0
+      l12: 176.0
+      l13: 810.0
+      l14: 140.0
+      l15: 517.0
+      l16: 430.0
+      l17: 140.0
+      l18: 82.0
+
+    # Joint limits. Bending and rotation of one 2-DOF actuator share its two sprockets
+    # (theta_s1 = theta_b - theta_r, theta_s2 = theta_b + theta_r, eq. 10), so the box below must
+    # lie inside |theta_b| + |theta_r| <= sprocket range: 1.9 + 1.2 = 3.1 rad < pi.
+    limits:
+      shoulder_rot_rad: [-1.0, 2.2]    # the shoulder lifts the arm forward well past horizontal
+      bend_rad: [-1.9, 1.9]            # each bending joint, +-109 deg
+      roll_rad: [-1.2, 1.2]            # each rotation about a link axis, +-69 deg
+      velocity_rad_per_s: 2.0          # above anything the 10 ms impedance loop asks for
+      # Effort limit written to the URDF, per joint in chain order; the plant sizes the
+      # cylinders (bore, sprocket radius, supply pressure) to deliver at least this.
+      effort_nm: [150.0, 150.0, 60.0, 90.0, 40.0, 30.0, 15.0]
+
+    # Bodies, in chain order. shape: box [x y z] m or cylinder [radius length] m (along the
+    # body's link axis); com_m: centre of mass in the body's frame (at zero angles, axes are
+    # those of base_link); mass_kg: a one-line reason beside each.
+    bodies:
+      shoulder:            # shoulder rotation housing: the shoulder twin cylinder and its bracket
+        mass_kg: 2.5       # two 50 mm bore cylinders, sprocket, aluminium bracket
+        shape: box
+        size_m: [0.12, 0.176, 0.14]
+        com_m: [0.0, 0.088, 0.0]
+      shoulder_gear:       # output wheel of actuator 1's differential gear
+        mass_kg: 0.5       # steel bevel wheel and its carrier
+        shape: cylinder
+        size_m: [0.05, 0.06]
+        com_m: [0.0, 0.0, 0.0]
+      upper_arm:           # L14 housing + L15 tube, carrying the four cylinders of actuator 2
+        mass_kg: 4.0       # tube 1.0 kg, four 40 mm bore cylinders 2.4 kg, fittings 0.6 kg
+        shape: cylinder
+        size_m: [0.05, 0.657]
+        com_m: [0.0, 0.0, -0.30]
+      elbow_gear:          # output wheel of actuator 2
+        mass_kg: 0.4       # smaller bevel wheel than the shoulder's
+        shape: cylinder
+        size_m: [0.045, 0.05]
+        com_m: [0.0, 0.0, 0.0]
+      forearm:             # L16 tube, carrying the four cylinders of actuator 3
+        mass_kg: 2.5       # tube 0.6 kg, four 32 mm bore cylinders 1.5 kg, fittings 0.4 kg
+        shape: cylinder
+        size_m: [0.04, 0.43]
+        com_m: [0.0, 0.0, -0.19]
+      wrist_gear:          # output wheel of actuator 3
+        mass_kg: 0.3       # smallest bevel wheel
+        shape: cylinder
+        size_m: [0.04, 0.04]
+        com_m: [0.0, 0.0, 0.0]
+      hand:                # L17 wrist housing, F/T sensor, L18 hand plate and pad
+        mass_kg: 1.2       # housing 0.5 kg, sensor 0.3 kg, plate and pad 0.4 kg
+        shape: box
+        size_m: [0.09, 0.07, 0.222]
+        com_m: [0.0, 0.0, -0.12]
+
+    # The flat contact pad: a square of rubber on the end face of the hand, facing along the
+    # tool frame's z axis; the tool-centre frame is the centre of its outer surface.
+    pad:
+      side_m: 0.10
+      thickness_m: 0.012
+
+    # The torso (fixed to the world; its mass does not enter the arm dynamics).
+    torso:
+      size_m: [0.25, 0.30, 0.90]

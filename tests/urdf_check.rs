@@ -1,0 +1,2 @@
+mod support;
+#[test] fn placeholder(){ let _ = support::repo_root(); }
