@@ -51,11 +51,14 @@
 
     # Joint limits. Bending and rotation of one 2-DOF actuator share its two sprockets
     # (theta_s1 = theta_b - theta_r, theta_s2 = theta_b + theta_r, eq. 10), so the box below must
-    # lie inside |theta_b| + |theta_r| <= sprocket range: 1.9 + 1.2 = 3.1 rad < pi.
+    # lie inside |theta_b| + |theta_r| <= sprocket_half_range_rad: 2.2 + 1.5 = 3.7 rad. The
+    # range reaches both sides of the ball for ball centres x 0.6-0.8 m, z 0.3-0.75 m (a test).
     limits:
       shoulder_rot_rad: [-1.0, 2.2]    # the shoulder lifts the arm forward well past horizontal
-      bend_rad: [-1.9, 1.9]            # each bending joint, +-109 deg
-      roll_rad: [-1.2, 1.2]            # each rotation about a link axis, +-69 deg
+      bend_rad: [-2.2, 2.2]            # each bending joint, +-126 deg
+      roll_rad: [-1.5, 1.5]            # each rotation about a link axis, +-86 deg
+      # A 300 mm cylinder stroke on a 40 mm radius sprocket turns it +-3.75 rad about mid-stroke.
+      sprocket_half_range_rad: 3.75
       velocity_rad_per_s: 2.0          # above anything the 10 ms impedance loop asks for
       # Effort limit written to the URDF, per joint in chain order; the plant sizes the
       # cylinders (bore, sprocket radius, supply pressure) to deliver at least this.

@@ -136,6 +136,9 @@ pub struct Limits {
     pub bend_rad: [f64; 2],
     /// Lower and upper limit of each rotation θ_r about a link axis, rad.
     pub roll_rad: [f64; 2],
+    /// Half the turning range of a 2-DOF actuator's sprockets about mid-stroke, rad; the bend
+    /// and roll limits must satisfy max|θ_b| + max|θ_r| ≤ this.
+    pub sprocket_half_range_rad: f64,
     /// Velocity limit of every joint, rad/s.
     pub velocity_rad_per_s: f64,
     /// Effort limit per joint in chain order, N·m.
@@ -323,11 +326,11 @@ impl Description {
         }
         let sprocket =
             l.bend_rad[0].abs().max(l.bend_rad[1]) + l.roll_rad[0].abs().max(l.roll_rad[1]);
-        if sprocket >= std::f64::consts::PI {
+        if !(l.sprocket_half_range_rad.is_finite() && sprocket <= l.sprocket_half_range_rad) {
             return Err(invalid(
                 "limits.bend_rad + limits.roll_rad",
                 sprocket,
-                "the sprockets of a 2-DOF actuator turn theta_b +- theta_r: the sum must stay below pi",
+                "the sprockets of a 2-DOF actuator turn theta_b +- theta_r: the sum must stay within sprocket_half_range_rad",
             ));
         }
         if !(l.velocity_rad_per_s.is_finite() && l.velocity_rad_per_s > 0.0) {

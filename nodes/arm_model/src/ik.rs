@@ -3,7 +3,7 @@
 //! Used to find joint angles for a hand pose (start poses, reachability checks); the
 //! impedance controller integrates its own joint targets and does not call this.
 
-use crate::kinematics::Pose;
+use crate::kinematics::{rotation_vector, Pose};
 use crate::{ArmModel, JointVector};
 use nalgebra::{Matrix6, Vector6};
 
@@ -62,7 +62,8 @@ impl ArmModel {
         for it in 0..=opts.max_iterations {
             let (pose, j) = self.tool_pose_and_jacobian(&q);
             let dp = target.translation.vector - pose.translation.vector;
-            let dr = (target.rotation * pose.rotation.inverse()).scaled_axis();
+            let dr =
+                rotation_vector(&(target.rotation.matrix() * pose.rotation.matrix().transpose()));
             let sol = IkSolution {
                 q,
                 iterations: it,

@@ -114,3 +114,37 @@ impl ArmModel {
         (pose(r, p), j)
     }
 }
+
+/// The rotation vector (axis × angle, angle in [0, π]) of a rotation matrix: the logarithm of
+/// SO(3), accurate for small angles as for angles near π (nalgebra's `scaled_axis` goes
+/// through `acos`, which loses half the digits near zero).
+pub fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
+    // 2·sin θ·axis from the skew part, 2·cos θ + 1 from the trace.
+    let s = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    );
+    let sin2 = s.norm();
+    let cos2 = r.trace() - 1.0;
+    let angle = sin2.atan2(cos2);
+    if angle < 1e-6 {
+        // θ/(2 sin θ) → 1/2 (1 + θ²/6)
+        return s * (0.5 + angle * angle / 12.0);
+    }
+    if angle < std::f64::consts::PI - 1e-6 {
+        return s * (angle / sin2);
+    }
+    // Near π: the axis from the symmetric part, R + Rᵀ = 2 cos θ I + 2 (1 − cos θ) a aᵀ;
+    // the sign from the skew part where it still carries one.
+    let b = (r + r.transpose()) * 0.5 - Matrix3::identity() * (0.5 * cos2);
+    let k = (0..3)
+        .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
+        .unwrap_or(0);
+    let mut axis = b.column(k).into_owned() / b[(k, k)].max(f64::MIN_POSITIVE).sqrt();
+    axis.normalize_mut();
+    if axis.dot(&s) < 0.0 {
+        axis = -axis;
+    }
+    axis * angle
+}

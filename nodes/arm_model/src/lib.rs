@@ -38,6 +38,7 @@ mod ik;
 mod kinematics;
 
 pub use ik::{IkOptions, IkSolution};
+pub use kinematics::{rotation_vector, Pose};
 pub use pneumarm_description::Side;
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};

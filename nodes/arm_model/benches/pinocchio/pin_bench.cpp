@@ -13,7 +13,12 @@
 // (also min and max).
 //
 // Usage: pin_bench URDF [--arm left|right] [--iters N] [--batches B] [--states S]
-//                       [--seed K] [--label TEXT] [--json]
+//                       [--seed K] [--label TEXT] [--json] [--verify N]
+//
+// --verify N prints, instead of timing, the results of the first N states as JSON (one
+// object per line) so that run.sh can check this build against Pinocchio's Python
+// bindings: a build whose Eigen/ABI settings do not match the wheel's libraries shows up
+// there rather than as plausible-looking timings.
 
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
@@ -60,13 +65,14 @@ struct Options
   unsigned long seed = 42;
   std::string label;
   bool json = false;
+  int verify = 0; // > 0: print that many states' results as JSON instead of timing
 };
 
 [[noreturn]] void usage(const std::string & msg)
 {
   std::cerr << "pin_bench: " << msg << "\n"
             << "usage: pin_bench URDF [--arm left|right] [--iters N] [--batches B] "
-               "[--states S] [--seed K] [--label TEXT] [--json]\n";
+               "[--states S] [--seed K] [--label TEXT] [--json] [--verify N]\n";
   std::exit(2);
 }
 
@@ -97,6 +103,8 @@ Options parse(int argc, char ** argv)
         o.label = next();
       else if (a == "--json")
         o.json = true;
+      else if (a == "--verify")
+        o.verify = std::stoi(next());
       else if (a == "-h" || a == "--help")
         usage("help");
       else if (!a.empty() && a[0] == '-')
@@ -244,6 +252,62 @@ int main(int argc, char ** argv)
     as.push_back(a);
   }
   Data::Matrix6x J = Data::Matrix6x::Zero(6, model.nv);
+
+  if (opt.verify > 0)
+  {
+    auto vec = [](std::ostream & os, const Eigen::VectorXd & x) {
+      os << "[";
+      for (Eigen::Index i = 0; i < x.size(); ++i)
+        os << (i ? ", " : "") << x[i];
+      os << "]";
+    };
+    auto mat = [&](std::ostream & os, const Eigen::MatrixXd & m) {
+      os << "[";
+      for (Eigen::Index r = 0; r < m.rows(); ++r)
+      {
+        os << (r ? ", " : "");
+        vec(os, m.row(r).transpose());
+      }
+      os << "]";
+    };
+    for (int s = 0; s < std::min(opt.verify, opt.states); ++s)
+    {
+      std::ostringstream os;
+      os.precision(17);
+      os << "{\"q\": ";
+      vec(os, qs[s]);
+      os << ", \"v\": ";
+      vec(os, vs[s]);
+      os << ", \"a\": ";
+      vec(os, as[s]);
+      forwardKinematics(model, data, qs[s]);
+      updateFramePlacement(model, data, tool_id);
+      os << ", \"tool_translation\": ";
+      vec(os, data.oMf[tool_id].translation());
+      os << ", \"tool_rotation\": ";
+      mat(os, data.oMf[tool_id].rotation());
+      J.setZero();
+      computeFrameJacobian(model, data, qs[s], tool_id, LOCAL_WORLD_ALIGNED, J);
+      os << ", \"jacobian\": ";
+      mat(os, J);
+      crba(model, data, qs[s]);
+      Eigen::MatrixXd M = data.M; // crba fills the upper triangle only
+      for (Eigen::Index r = 0; r < M.rows(); ++r)
+        for (Eigen::Index c = 0; c < r; ++c)
+          M(r, c) = M(c, r);
+      os << ", \"mass_matrix\": ";
+      mat(os, M);
+      os << ", \"gravity_torque\": ";
+      vec(os, computeGeneralizedGravity(model, data, qs[s]));
+      os << ", \"rnea\": ";
+      vec(os, rnea(model, data, qs[s], vs[s], as[s]));
+      os << ", \"nle\": ";
+      vec(os, nonLinearEffects(model, data, qs[s], vs[s]));
+      os << "}\n";
+      std::cout << os.str();
+    }
+    return 0;
+  }
 
   // ---- quantities ----------------------------------------------------------------------
   // Each quantity is a lambda taking a state index; time_batch is a template, so the call

@@ -9,6 +9,8 @@
 #   wheel      -O3 -DNDEBUG with PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION: the algorithms
 #              run from the wheel's precompiled libpinocchio_default (what Python calls)
 # BUILDS="O3 O3-native" selects builds. PYTHON selects the interpreter that has `pin`.
+# Before timing, each build's results on 16 states are checked against the Python
+# bindings (tests/python/pin_bench_verify.py); a mismatch stops the run.
 # Binaries go to $PIN_BENCH_BUILD_DIR, default <repo>/target/pin_bench.
 set -euo pipefail
 
@@ -24,7 +26,15 @@ BUILDS="${BUILDS:-O3 O3-native wheel}"
 urdf="$1"; shift
 [[ -f "$urdf" ]] || die "URDF '$urdf' not found"
 json=0
-for a in "$@"; do [[ "$a" == "--json" ]] && json=1; done
+arm=left
+prev=""
+for a in "$@"; do
+  [[ "$a" == "--json" ]] && json=1
+  [[ "$prev" == "--arm" ]] && arm="$a"
+  prev="$a"
+done
+verify_py="$repo/tests/python/pin_bench_verify.py"
+[[ -f "$verify_py" ]] || die "$verify_py missing"
 
 command -v "$PYTHON" >/dev/null || die "'$PYTHON' not found (set PYTHON)"
 command -v "$CXX" >/dev/null || die "'$CXX' not found (set CXX)"
@@ -109,9 +119,17 @@ build() {
 }
 
 # ---- run ------------------------------------------------------------------------------------
+# The timings are only as good as the machine is idle: say so when it is not.
+load="$("$PYTHON" -c 'import os; print("%.2f" % os.getloadavg()[0])')"
+if "$PYTHON" -c "import sys; sys.exit(0 if float('$load') >= 0.5 else 1)"; then
+  echo "run.sh: warning: 1-minute load average is $load; timings may be inflated" >&2
+fi
 outputs=()
 for b in $BUILDS; do
   exe="$(build "$b")"
+  # Check this build's numbers against the Python bindings before timing it.
+  "$exe" "$urdf" --arm "$arm" --verify 16 | "$PYTHON" "$verify_py" --urdf "$urdf" --arm "$arm" \
+    || die "pin_bench ($b) disagrees with Pinocchio's Python bindings; not timing it"
   if [[ $json -eq 1 ]]; then
     outputs+=("$("$exe" "$urdf" --label "$b" "$@")") || die "pin_bench ($b) failed"
   else
@@ -131,6 +149,7 @@ try:
             cpu = line.split(":", 1)[1].strip(); break
 except OSError:
     pass
-print(json.dumps({"machine": platform.machine(), "cpu": cpu, "builds": runs}, indent=1))
-'
+print(json.dumps({"machine": platform.machine(), "cpu": cpu,
+                  "load_average_1min": float(sys.argv[1]), "builds": runs}, indent=1))
+' "$load"
 fi
