@@ -87,7 +87,9 @@ pub fn require_tool(name: &str, install_hint: &str) -> PathBuf {
             return candidate;
         }
     }
-    panic!("outside tool `{name}` not found on PATH; {install_hint} (or run `bash tests/setup.sh`)");
+    panic!(
+        "outside tool `{name}` not found on PATH; {install_hint} (or run `bash tests/setup.sh`)"
+    );
 }
 
 fn is_executable(p: &Path) -> bool {
@@ -99,7 +101,8 @@ fn is_executable(p: &Path) -> bool {
 
 /// A fresh scratch directory under the target directory, unique to `tag` and this process.
 pub fn scratch_dir(tag: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{tag}-{}", std::process::id()));
+    let dir =
+        PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("create scratch dir");
     dir

@@ -1,6 +1,7 @@
 //! Building a 7-DOF chain from a URDF: joints found by name, fixed joints folded into the
 //! placements, the inertias of rigidly attached links merged into their moving body.
 
+use crate::kinematics::FixedRot;
 use crate::{ArmModel, Frame, JointLimit, ModelError, DOF};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use std::collections::HashMap;
@@ -168,7 +169,7 @@ pub(crate) fn build(
     let mut model = ArmModel {
         joint_names: joint_names.map(|s| s.to_string()),
         base: base.to_string(),
-        placement_rot: [Matrix3::identity(); DOF],
+        placement_rot: [FixedRot::General(Matrix3::identity()); DOF],
         placement_pos: [Vector3::zeros(); DOF],
         mass: [0.0; DOF],
         com: [Vector3::zeros(); DOF],
@@ -225,7 +226,7 @@ pub(crate) fn build(
         let placement = Tf::rot(prev_align.transpose())
             .then(&joint_zero)
             .then(&Tf::rot(align[i]));
-        model.placement_rot[i] = placement.r;
+        model.placement_rot[i] = FixedRot::from_matrix(&placement.r);
         model.placement_pos[i] = placement.p;
     }
 
@@ -261,7 +262,7 @@ pub(crate) fn build(
                 }
             }
         }
-        if !(props.m > 0.0) {
+        if props.m.is_nan() || props.m <= 0.0 {
             return Err(ModelError::NoMass(root.to_string()));
         }
         model.mass[i] = props.m;

@@ -3,7 +3,7 @@
 //! Everything runs in the bodies' internal frames (joint axis = z), with Q_i = F_i·Rz(θ_i) the
 //! rotation of body i in body i−1 and p_i the origin of joint i in body i−1.
 
-use crate::kinematics::relative_rotation;
+use crate::kinematics::{relative_rotation, Rel};
 use crate::{ArmModel, JointVector, MassMatrix, DOF};
 use nalgebra::{Matrix3, Vector3};
 
@@ -14,7 +14,7 @@ fn cross_z(w: &Vector3<f64>, k: f64) -> Vector3<f64> {
 }
 
 impl ArmModel {
-    fn relative_rotations(&self, q: &JointVector) -> [Matrix3<f64>; DOF] {
+    fn relative_rotations(&self, q: &JointVector) -> [Rel; DOF] {
         std::array::from_fn(|i| relative_rotation(self, i, q[i]))
     }
 
@@ -33,13 +33,13 @@ impl ArmModel {
         let mut wd = Vector3::zeros();
         let mut a = a0;
         for i in 0..DOF {
-            let e = rel[i].transpose();
+            let e = &rel[i];
             let p = &self.placement_pos[i];
             // Acceleration of this joint's origin, from the parent's motion.
-            a = e * (a + wd.cross(p) + w.cross(&w.cross(p)));
-            let w_in = e * w;
+            a = e.tr_mul(&(a + wd.cross(p) + w.cross(&w.cross(p))));
+            let w_in = e.tr_mul(&w);
             w = w_in + Vector3::new(0.0, 0.0, qd[i]);
-            wd = e * wd + Vector3::new(0.0, 0.0, qdd[i]) + cross_z(&w_in, qd[i]);
+            wd = e.tr_mul(&wd) + Vector3::new(0.0, 0.0, qdd[i]) + cross_z(&w_in, qd[i]);
             let c = &self.com[i];
             let ac = a + wd.cross(c) + w.cross(&w.cross(c));
             let inertia = &self.inertia_com[i];
@@ -51,8 +51,8 @@ impl ArmModel {
         let mut n = Vector3::zeros();
         for i in (0..DOF).rev() {
             if i + 1 < DOF {
-                let f_child = rel[i + 1] * f;
-                n = rel[i + 1] * n + self.placement_pos[i + 1].cross(&f_child);
+                let f_child = rel[i + 1].mul(&f);
+                n = rel[i + 1].mul(&n) + self.placement_pos[i + 1].cross(&f_child);
                 f = f_child;
             }
             f += force[i];
@@ -89,7 +89,7 @@ impl ArmModel {
         let mut g = [Vector3::zeros(); DOF];
         let mut gi = self.gravity;
         for i in 0..DOF {
-            gi = rel[i].transpose() * gi;
+            gi = rel[i].tr_mul(&gi);
             g[i] = gi;
         }
         // First moment of mass of the subtree below each joint, about its origin, in its frame.
@@ -98,7 +98,7 @@ impl ArmModel {
         let mut m = 0.0;
         for i in (0..DOF).rev() {
             if i + 1 < DOF {
-                h = rel[i + 1] * h + self.placement_pos[i + 1] * m;
+                h = rel[i + 1].mul(&h) + self.placement_pos[i + 1] * m;
             }
             h += self.com[i] * self.mass[i];
             m += self.mass[i];
@@ -121,8 +121,8 @@ impl ArmModel {
                 // Move the composite of body i+1 into frame i.
                 let r = &rel[i + 1];
                 let p = &self.placement_pos[i + 1];
-                let rh = r * h;
-                let rot = r * io * r.transpose();
+                let rh = r.mul(&h);
+                let rot = r.congruence(&io);
                 // Parallel axis from origin i+1 to origin i, through the composite's COM.
                 let c_old = rh / m;
                 let c_new = c_old + p;
@@ -145,8 +145,8 @@ impl ArmModel {
             out[(i, i)] = n.z;
             for j in (0..i).rev() {
                 let r = &rel[j + 1];
-                f = r * f;
-                n = r * n + self.placement_pos[j + 1].cross(&f);
+                f = r.mul(&f);
+                n = r.mul(&n) + self.placement_pos[j + 1].cross(&f);
                 out[(j, i)] = n.z;
                 out[(i, j)] = n.z;
             }

@@ -21,11 +21,172 @@ pub(crate) fn mul_rot_z(a: &Matrix3<f64>, c: f64, s: f64) -> Matrix3<f64> {
     Matrix3::from_columns(&[x * c + y * s, y * c - x * s, a.column(2).into_owned()])
 }
 
-/// The rotation of body i's internal frame in body i−1's: F_i · Rz(q_i).
+/// A constant rotation of the chain (a joint placement F_i). Most robot descriptions place
+/// joints with axis-aligned frames, which after aligning the joint axes with z leaves F_i a
+/// signed permutation; that case costs no multiplications, any other is a full matrix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum FixedRot {
+    /// Column j of the matrix is `sign[j]·e_perm[j]`.
+    Perm { perm: [usize; 3], sign: [f64; 3] },
+    /// Any other rotation.
+    General(Matrix3<f64>),
+}
+
+impl FixedRot {
+    /// Classifies `m`; entries within 1e-14 of −1, 0 or 1 count as exact.
+    pub(crate) fn from_matrix(m: &Matrix3<f64>) -> FixedRot {
+        let mut perm = [0usize; 3];
+        let mut sign = [0.0; 3];
+        let mut rows_used = [false; 3];
+        for j in 0..3 {
+            let mut found = None;
+            for i in 0..3 {
+                let v = m[(i, j)];
+                if (v.abs() - 1.0).abs() < 1e-14 {
+                    if found.is_some() {
+                        return FixedRot::General(*m);
+                    }
+                    found = Some((i, v.signum()));
+                } else if v.abs() >= 1e-14 {
+                    return FixedRot::General(*m);
+                }
+            }
+            match found {
+                Some((i, sg)) if !rows_used[i] => {
+                    rows_used[i] = true;
+                    perm[j] = i;
+                    sign[j] = sg;
+                }
+                _ => return FixedRot::General(*m),
+            }
+        }
+        FixedRot::Perm { perm, sign }
+    }
+
+    /// The rotation as a matrix.
+    #[allow(dead_code)]
+    pub(crate) fn matrix(&self) -> Matrix3<f64> {
+        match self {
+            FixedRot::General(m) => *m,
+            FixedRot::Perm { perm, sign } => {
+                let mut m = Matrix3::zeros();
+                for j in 0..3 {
+                    m[(perm[j], j)] = sign[j];
+                }
+                m
+            }
+        }
+    }
+
+    /// F·v
+    #[inline(always)]
+    pub(crate) fn mul_vec(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            FixedRot::General(m) => m * v,
+            FixedRot::Perm { perm, sign } => {
+                let mut out = Vector3::zeros();
+                for j in 0..3 {
+                    out[perm[j]] = sign[j] * v[j];
+                }
+                out
+            }
+        }
+    }
+
+    /// Fᵀ·v
+    #[inline(always)]
+    pub(crate) fn tr_mul_vec(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            FixedRot::General(m) => m.tr_mul(v),
+            FixedRot::Perm { perm, sign } => Vector3::new(
+                sign[0] * v[perm[0]],
+                sign[1] * v[perm[1]],
+                sign[2] * v[perm[2]],
+            ),
+        }
+    }
+
+    /// A·F
+    #[inline(always)]
+    pub(crate) fn right_mul(&self, a: &Matrix3<f64>) -> Matrix3<f64> {
+        match self {
+            FixedRot::General(m) => a * m,
+            FixedRot::Perm { perm, sign } => Matrix3::from_columns(&[
+                a.column(perm[0]) * sign[0],
+                a.column(perm[1]) * sign[1],
+                a.column(perm[2]) * sign[2],
+            ]),
+        }
+    }
+
+    /// F·X·Fᵀ
+    #[inline(always)]
+    pub(crate) fn congruence(&self, x: &Matrix3<f64>) -> Matrix3<f64> {
+        match self {
+            FixedRot::General(m) => m * x * m.transpose(),
+            FixedRot::Perm { perm, sign } => {
+                let mut out = Matrix3::zeros();
+                for i in 0..3 {
+                    for j in 0..3 {
+                        out[(perm[i], perm[j])] = sign[i] * sign[j] * x[(i, j)];
+                    }
+                }
+                out
+            }
+        }
+    }
+}
+
+/// The rotation Q_i = F_i·Rz(θ_i) of body i's internal frame in body i−1's.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Rel {
+    f: FixedRot,
+    c: f64,
+    s: f64,
+}
+
+impl Rel {
+    /// Q·v
+    #[inline(always)]
+    pub(crate) fn mul(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        let (c, s) = (self.c, self.s);
+        self.f
+            .mul_vec(&Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z))
+    }
+
+    /// Qᵀ·v
+    #[inline(always)]
+    pub(crate) fn tr_mul(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        let w = self.f.tr_mul_vec(v);
+        let (c, s) = (self.c, self.s);
+        Vector3::new(c * w.x + s * w.y, c * w.y - s * w.x, w.z)
+    }
+
+    /// Q·X·Qᵀ
+    #[inline(always)]
+    pub(crate) fn congruence(&self, x: &Matrix3<f64>) -> Matrix3<f64> {
+        let (c, s) = (self.c, self.s);
+        // Rz·X: rows 0 and 1 mix.
+        let r0 = x.row(0) * c - x.row(1) * s;
+        let r1 = x.row(0) * s + x.row(1) * c;
+        let rx = Matrix3::from_rows(&[r0, r1, x.row(2).into_owned()]);
+        // (Rz·X)·Rzᵀ: columns 0 and 1 mix.
+        let c0 = rx.column(0) * c - rx.column(1) * s;
+        let c1 = rx.column(0) * s + rx.column(1) * c;
+        let y = Matrix3::from_columns(&[c0, c1, rx.column(2).into_owned()]);
+        self.f.congruence(&y)
+    }
+}
+
+/// Q_i for joint angle `q`.
 #[inline(always)]
-pub(crate) fn relative_rotation(model: &ArmModel, i: usize, q: f64) -> Matrix3<f64> {
+pub(crate) fn relative_rotation(model: &ArmModel, i: usize, q: f64) -> Rel {
     let (s, c) = q.sin_cos();
-    mul_rot_z(&model.placement_rot[i], c, s)
+    Rel {
+        f: model.placement_rot[i],
+        c,
+        s,
+    }
 }
 
 fn pose(r: Matrix3<f64>, p: Vector3<f64>) -> Pose {
@@ -41,7 +202,7 @@ impl ArmModel {
         for i in 0..DOF {
             let (s, c) = q[i].sin_cos();
             p[i] = p_prev + r_prev * self.placement_pos[i];
-            r[i] = mul_rot_z(&(r_prev * self.placement_rot[i]), c, s);
+            r[i] = mul_rot_z(&self.placement_rot[i].right_mul(&r_prev), c, s);
             r_prev = r[i];
             p_prev = p[i];
         }
@@ -68,7 +229,7 @@ impl ArmModel {
         for i in 0..=body {
             let (s, c) = q[i].sin_cos();
             p += r * self.placement_pos[i];
-            r = mul_rot_z(&(r * self.placement_rot[i]), c, s);
+            r = mul_rot_z(&self.placement_rot[i].right_mul(&r), c, s);
         }
         let f = &self.frames[id.0];
         pose(r * f.rot, p + r * f.pos)

@@ -124,7 +124,7 @@ pub struct ArmModel {
     joint_names: [String; DOF],
     base: String,
     /// Rotation F_i of joint i's zero frame in body i−1's internal frame (body −1: the base).
-    placement_rot: [Matrix3<f64>; DOF],
+    placement_rot: [kinematics::FixedRot; DOF],
     /// Origin of joint i in body i−1's internal frame.
     placement_pos: [Vector3<f64>; DOF],
     /// Mass of body i (with its fixed attachments), kg.

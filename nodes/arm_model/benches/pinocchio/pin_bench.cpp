@@ -12,23 +12,43 @@
 // machine hit every quantity alike. Reported: the median over batches of ns per call
 // (also min and max).
 //
-// Usage: pin_bench URDF [--arm left|right] [--iters N] [--batches B] [--states S]
-//                       [--seed K] [--label TEXT] [--json] [--verify N]
+// Usage: pin_bench URDF            [--arm left|right] [--iters N] [--batches B]
+//        pin_bench --model-text FILE [--states S] [--seed K] [--label TEXT] [--json]
+//                                    [--verify N]
+//
+// --model-text FILE loads the full (unreduced) model from a Pinocchio text archive, as
+// written by Python's pinocchio.buildModelFromUrdf(URDF).saveToText(FILE), instead of
+// parsing the URDF. Builds compiled with -DPIN_BENCH_NO_URDF (the -march=native one, see
+// run.sh and README.md) have only this input: they link none of the wheel's Pinocchio
+// libraries, so their Eigen settings need not match the wheel's.
 //
 // --verify N prints, instead of timing, the results of the first N states as JSON (one
 // object per line) so that run.sh can check this build against Pinocchio's Python
 // bindings: a build whose Eigen/ABI settings do not match the wheel's libraries shows up
 // there rather than as plausible-looking timings.
 
+// Pinocchio 4 gathers Model and Data in multibody.hpp (multibody/model.hpp and
+// multibody/data.hpp only remain under include/pinocchio/deprecated).
+#if __has_include(<pinocchio/multibody.hpp>)
+  #include <pinocchio/multibody.hpp>
+#else
+  #include <pinocchio/multibody/data.hpp>
+  #include <pinocchio/multibody/model.hpp>
+#endif
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/model.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
-#include <pinocchio/multibody/data.hpp>
-#include <pinocchio/multibody/model.hpp>
-#include <pinocchio/parsers/urdf.hpp>
+#if __has_include(<pinocchio/serialization.hpp>)
+  #include <pinocchio/serialization.hpp>
+#else
+  #include <pinocchio/serialization/model.hpp>
+#endif
+#ifndef PIN_BENCH_NO_URDF
+  #include <pinocchio/parsers/urdf.hpp>
+#endif
 
 #include <algorithm>
 #include <chrono>
@@ -58,6 +78,7 @@ inline void escape(T & obj)
 struct Options
 {
   std::string urdf;
+  std::string model_text;
   std::string arm = "left";
   long iters = 1000000;
   int batches = 31;
@@ -71,8 +92,8 @@ struct Options
 [[noreturn]] void usage(const std::string & msg)
 {
   std::cerr << "pin_bench: " << msg << "\n"
-            << "usage: pin_bench URDF [--arm left|right] [--iters N] [--batches B] "
-               "[--states S] [--seed K] [--label TEXT] [--json] [--verify N]\n";
+            << "usage: pin_bench (URDF | --model-text FILE) [--arm left|right] [--iters N] "
+               "[--batches B] [--states S] [--seed K] [--label TEXT] [--json] [--verify N]\n";
   std::exit(2);
 }
 
@@ -103,6 +124,8 @@ Options parse(int argc, char ** argv)
         o.label = next();
       else if (a == "--json")
         o.json = true;
+      else if (a == "--model-text")
+        o.model_text = next();
       else if (a == "--verify")
         o.verify = std::stoi(next());
       else if (a == "-h" || a == "--help")
@@ -119,8 +142,12 @@ Options parse(int argc, char ** argv)
       usage("bad number after " + a);
     }
   }
-  if (o.urdf.empty())
-    usage("no URDF given");
+  if (o.urdf.empty() == o.model_text.empty())
+    usage("give either a URDF or --model-text FILE");
+#ifdef PIN_BENCH_NO_URDF
+  if (!o.urdf.empty())
+    usage("this build has no URDF parser (PIN_BENCH_NO_URDF): use --model-text FILE");
+#endif
   if (o.arm != "left" && o.arm != "right")
     usage("--arm must be left or right");
   if (o.iters < 1 || o.batches < 1 || o.states < 1)
@@ -183,13 +210,20 @@ int main(int argc, char ** argv)
 
   // ---- model ---------------------------------------------------------------------------
   Model full;
+  const std::string source = opt.urdf.empty() ? opt.model_text : opt.urdf;
   try
   {
-    pinocchio::urdf::buildModel(opt.urdf, full); // fixed base
+    if (!opt.model_text.empty())
+      full.loadFromText(opt.model_text);
+#ifndef PIN_BENCH_NO_URDF
+    else
+      pinocchio::urdf::buildModel(opt.urdf, full); // fixed base
+#endif
   }
   catch (const std::exception & e)
   {
-    std::cerr << "pin_bench: cannot load URDF '" << opt.urdf << "': " << e.what() << "\n";
+    std::cerr << "pin_bench: cannot load the model from '" << source << "': " << e.what()
+              << "\n";
     return 1;
   }
 
@@ -370,8 +404,8 @@ int main(int argc, char ** argv)
     std::ostringstream os;
     os.precision(6);
     os << std::fixed;
-    os << "{\"label\": \"" << json_escape(opt.label) << "\", \"urdf\": \""
-       << json_escape(opt.urdf) << "\", \"arm\": \"" << opt.arm << "\", \"tool_frame\": \""
+    os << "{\"label\": \"" << json_escape(opt.label) << "\", \"model_source\": \""
+       << json_escape(source) << "\", \"arm\": \"" << opt.arm << "\", \"tool_frame\": \""
        << tool << "\", \"pinocchio_version\": \"" << PINOCCHIO_VERSION
        << "\", \"eigen_version\": \"" << EIGEN_WORLD_VERSION << "." << EIGEN_MAJOR_VERSION << "."
        << EIGEN_MINOR_VERSION << "\", \"simd\": \"" << Eigen::SimdInstructionSetsInUse()

@@ -3,15 +3,18 @@
 #
 #   run.sh URDF [--arm left|right] [--json] [--iters N] [--batches B] [--states S] [--seed K]
 #
-# Builds (each reported separately):
-#   O3         g++ -O3 -DNDEBUG: Pinocchio's templates instantiated in pin_bench itself
-#   O3-native  the same plus -march=native (and -DEIGEN_MAX_ALIGN_BYTES=16, see README)
-#   wheel      -O3 -DNDEBUG with PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION: the algorithms
-#              run from the wheel's precompiled libpinocchio_default (what Python calls)
-# BUILDS="O3 O3-native" selects builds. PYTHON selects the interpreter that has `pin`.
+# Builds (each reported separately; BUILDS="O3 O3-native" selects some):
+#   O3         g++ -O3 -DNDEBUG; Pinocchio's templates instantiated and optimised in
+#              pin_bench itself; the URDF is parsed with the wheel's libpinocchio_parsers.
+#   O3-native  the same plus -march=native. Links none of the wheel's Pinocchio libraries
+#              (their Eigen alignment/allocator would not match, see README.md); the model
+#              comes as a text archive written by the Python bindings from the same URDF.
+#   wheel      -O3 -DNDEBUG -DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION: the algorithms run
+#              from the wheel's precompiled libpinocchio_default (what Python calls).
 # Before timing, each build's results on 16 states are checked against the Python
 # bindings (tests/python/pin_bench_verify.py); a mismatch stops the run.
-# Binaries go to $PIN_BENCH_BUILD_DIR, default <repo>/target/pin_bench.
+# Environment: PYTHON (interpreter with `pin`, default python3), CXX (default g++),
+# PIN_BENCH_BUILD_DIR (default <repo>/target/pin_bench).
 set -euo pipefail
 
 die() { echo "run.sh: error: $*" >&2; exit 1; }
@@ -25,6 +28,7 @@ BUILDS="${BUILDS:-O3 O3-native wheel}"
 [[ $# -ge 1 ]] || die "usage: run.sh URDF [--arm left|right] [--json] [pin_bench options]"
 urdf="$1"; shift
 [[ -f "$urdf" ]] || die "URDF '$urdf' not found"
+urdf="$(cd "$(dirname "$urdf")" && pwd)/$(basename "$urdf")"
 json=0
 arm=left
 prev=""
@@ -66,11 +70,14 @@ EOF
 
 inc="$prefix/include"
 lib="$prefix/lib"
-[[ -f "$inc/pinocchio/parsers/urdf.hpp" ]] || die "pinocchio headers missing under $inc (pin wheel incomplete?)"
+[[ -f "$inc/pinocchio/parsers/urdf.hpp" ]] || die "Pinocchio headers missing under $inc (pin wheel incomplete?)"
 [[ -f "$inc/eigen3/Eigen/Core" ]] || die "Eigen headers missing under $inc/eigen3 (pip install cmeel-eigen)"
 [[ -f "$inc/boost/version.hpp" ]] || die "boost headers missing under $inc (pip install cmeel-boost)"
-[[ -f "$inc/urdf_model/model.h" || -f "$inc/urdfdom_headers/urdf_model/model.h" ]] \
-  || die "urdfdom headers missing under $inc (pip install cmeel-urdfdom)"
+urdf_inc=""
+if [[ -f "$inc/urdfdom_headers/urdf_model/model.h" ]]; then urdf_inc="$inc/urdfdom_headers"
+elif [[ -f "$inc/urdf_model/model.h" ]]; then urdf_inc="$inc"
+else die "urdfdom headers (urdf_model/model.h) missing under $inc (pip install cmeel-urdfdom-headers)"
+fi
 for l in pinocchio_default pinocchio_parsers urdfdom_model boost_filesystem boost_serialization; do
   [[ -e "$lib/lib$l.so" ]] || die "library lib$l.so missing under $lib"
 done
@@ -79,62 +86,83 @@ pin_version="$("$PYTHON" -c 'import pinocchio; print(pinocchio.__version__)')"
 # ---- build ----------------------------------------------------------------------------------
 build_dir="${PIN_BENCH_BUILD_DIR:-$repo/target/pin_bench}"
 mkdir -p "$build_dir"
+# The compile definitions of the wheel's pinocchio CMake targets (lib/cmake/pinocchio).
 common=(-std=c++17 -O3 -DNDEBUG
   -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30
   -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12
-  -DPINOCCHIO_WITH_URDFDOM
-  -isystem "$inc" -isystem "$inc/eigen3" -isystem "$inc/pinocchio/deprecated")
-[[ -d "$inc/urdfdom_headers" ]] && common+=(-isystem "$inc/urdfdom_headers")
-libs=(-L"$lib" -Wl,-rpath,"$lib"
-  -lpinocchio_parsers -lpinocchio_default -lurdfdom_model
+  -isystem "$inc" -isystem "$inc/eigen3")
+with_urdf=(-DPINOCCHIO_WITH_URDFDOM -isystem "$urdf_inc")
+libs_urdf=(-L"$lib" -Wl,-rpath,"$lib" -lpinocchio_parsers -lpinocchio_default -lurdfdom_model
   -lboost_filesystem -lboost_serialization -lpthread)
+libs_plain=(-L"$lib" -Wl,-rpath,"$lib" -lboost_serialization -lpthread)
 
-flags_for() {
+flags_for() {  # the flags that tell the builds apart (shown in the report)
   case "$1" in
     O3) echo "" ;;
-    # -march=native on a wider-SIMD CPU would raise Eigen's alignment to 32/64 bytes and
-    # change the layout of Model/Data relative to the wheel's libraries, which build
-    # the model from the URDF; cap it at 16 bytes (the wheel's) to keep the ABI.
-    O3-native) echo "-march=native -DEIGEN_MAX_ALIGN_BYTES=16" ;;
+    O3-native) echo "-march=native" ;;
     wheel) echo "-DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION" ;;
     *) die "unknown build '$1' (O3, O3-native, wheel)" ;;
   esac
 }
 
 build() {
-  local name="$1" extra out stamp
+  local name="$1" out stamp log extra
+  local -a args
   extra="$(flags_for "$name")"
+  # shellcheck disable=SC2206
+  args=("${common[@]}" $extra)
+  if [[ "$name" == "O3-native" ]]; then
+    args+=(-DPIN_BENCH_NO_URDF "$here/pin_bench.cpp" "${libs_plain[@]}")
+  else
+    args+=("${with_urdf[@]}" "$here/pin_bench.cpp" "${libs_urdf[@]}")
+  fi
   out="$build_dir/pin_bench-$name"
-  stamp="$(printf '%s\n' "$CXX" "${common[*]}" "$extra" "${libs[*]}" "$pin_version" \
-    | cat - "$here/pin_bench.cpp" | cksum | cut -d' ' -f1)"
+  log="$out.log"
+  stamp="$(printf '%s\n' "$CXX" "${args[*]}" "$pin_version" | cat - "$here/pin_bench.cpp" \
+    | cksum | cut -d' ' -f1)"
   if [[ -x "$out" && -f "$out.stamp" && "$(cat "$out.stamp")" == "$stamp" ]]; then
     echo "$out"; return
   fi
-  echo "run.sh: building $name: $CXX -O3 -DNDEBUG $extra" >&2
-  # shellcheck disable=SC2086
-  "$CXX" "${common[@]}" $extra "$here/pin_bench.cpp" -o "$out" "${libs[@]}" \
-    || die "compiling pin_bench ($name) failed"
+  echo "run.sh: building $name: $CXX -O3 -DNDEBUG $extra (takes a minute or two)" >&2
+  if ! "$CXX" "${args[@]}" -o "$out" > "$log" 2>&1; then
+    grep -E "error|fatal" "$log" | head -20 >&2 || true
+    die "compiling pin_bench ($name) failed; full log: $log"
+  fi
+  local nwarn
+  nwarn="$(grep -c "warning:" "$log" || true)"
+  [[ "$nwarn" -gt 0 ]] && echo "run.sh: $name: $nwarn compiler warnings from the headers (log: $log)" >&2
   echo "$stamp" > "$out.stamp"
   echo "$out"
 }
 
+# The model of the builds without the URDF parser: the wheel's own parser, via Python.
+model_text="$build_dir/model-$(cksum < "$urdf" | cut -d' ' -f1).txt"
+need_text=0
+for b in $BUILDS; do [[ "$b" == "O3-native" ]] && need_text=1; done
+if [[ $need_text -eq 1 ]]; then
+  "$PYTHON" -c 'import sys, pinocchio as pin; pin.buildModelFromUrdf(sys.argv[1]).saveToText(sys.argv[2])' \
+    "$urdf" "$model_text" || die "could not write the model text archive from $urdf"
+fi
+
 # ---- run ------------------------------------------------------------------------------------
 # The timings are only as good as the machine is idle: say so when it is not.
 load="$("$PYTHON" -c 'import os; print("%.2f" % os.getloadavg()[0])')"
-if "$PYTHON" -c "import sys; sys.exit(0 if float('$load') >= 0.5 else 1)"; then
+if "$PYTHON" -c "import sys; sys.exit(0 if float(sys.argv[1]) >= 0.5 else 1)" "$load"; then
   echo "run.sh: warning: 1-minute load average is $load; timings may be inflated" >&2
 fi
 outputs=()
 for b in $BUILDS; do
   exe="$(build "$b")"
+  if [[ "$b" == "O3-native" ]]; then input=(--model-text "$model_text"); else input=("$urdf"); fi
   # Check this build's numbers against the Python bindings before timing it.
-  "$exe" "$urdf" --arm "$arm" --verify 16 | "$PYTHON" "$verify_py" --urdf "$urdf" --arm "$arm" \
-    || die "pin_bench ($b) disagrees with Pinocchio's Python bindings; not timing it"
+  "$exe" "${input[@]}" --arm "$arm" --verify 16 \
+    | "$PYTHON" "$verify_py" --urdf "$urdf" --arm "$arm" \
+    || die "pin_bench ($b) disagrees with Pinocchio's Python bindings (or crashed); not timing it"
   if [[ $json -eq 1 ]]; then
-    outputs+=("$("$exe" "$urdf" --label "$b" "$@")") || die "pin_bench ($b) failed"
+    outputs+=("$("$exe" "${input[@]}" --label "$b" "$@")") || die "pin_bench ($b) failed"
   else
     echo "## build $b (g++ -O3 -DNDEBUG $(flags_for "$b"))"
-    "$exe" "$urdf" --label "$b" "$@" || die "pin_bench ($b) failed"
+    "$exe" "${input[@]}" --label "$b" "$@" || die "pin_bench ($b) failed"
   fi
 done
 
@@ -149,7 +177,7 @@ try:
             cpu = line.split(":", 1)[1].strip(); break
 except OSError:
     pass
-print(json.dumps({"machine": platform.machine(), "cpu": cpu,
+print(json.dumps({"urdf": sys.argv[2], "machine": platform.machine(), "cpu": cpu,
                   "load_average_1min": float(sys.argv[1]), "builds": runs}, indent=1))
-' "$load"
+' "$load" "$urdf"
 fi

@@ -1,0 +1,4 @@
+//! The `.msg` → Rust code generator used by `build.rs` (and by the parser tests).
+
+pub mod generate;
+pub mod parse;

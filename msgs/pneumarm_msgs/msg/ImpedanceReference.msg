@@ -1,0 +1,16 @@
+# Reference for the task-space impedance controller, sent by the task layer.
+#
+# All quantities are expressed in the base frame named in header.frame_id.
+
+# Time of the reference and the base frame it is expressed in.
+std_msgs/Header header
+
+# Desired end-effector pose y_d (position in m, orientation as unit quaternion).
+geometry_msgs/Pose pose
+
+# Desired end-effector twist (time derivative of y_d) in the base frame:
+# linear in m/s, angular in rad/s.
+geometry_msgs/Twist twist
+
+# Reference contact wrench F*: force in N, torque in N*m, base frame.
+geometry_msgs/Wrench force_ref
