@@ -42,7 +42,13 @@ fn committed_urdf_is_the_generators_output() {
 /// chain of all ten links.
 #[test]
 fn ros_urdf_parser_accepts_it() {
-    let tool = support::require_tool("check_urdf", "install Debian's liburdfdom-tools");
+    // Debian's build of urdfdom where it is installed (tests/setup.sh does), else PATH.
+    let debian = std::path::PathBuf::from("/usr/bin/check_urdf");
+    let tool = if debian.exists() {
+        debian
+    } else {
+        support::require_tool("check_urdf", "install Debian's liburdfdom-tools")
+    };
     let out = Command::new(&tool)
         .arg(support::repo_path("urdf/pneumarm.urdf"))
         .output()

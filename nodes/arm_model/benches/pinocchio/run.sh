@@ -145,11 +145,29 @@ if [[ $need_text -eq 1 ]]; then
 fi
 
 # ---- run ------------------------------------------------------------------------------------
-# The timings are only as good as the machine is idle: say so when it is not.
-load="$("$PYTHON" -c 'import os; print("%.2f" % os.getloadavg()[0])')"
-if "$PYTHON" -c "import sys; sys.exit(0 if float(sys.argv[1]) >= 0.5 else 1)" "$load"; then
-  echo "run.sh: warning: 1-minute load average is $load; timings may be inflated" >&2
-fi
+# The timings are only as good as the machine is idle: measure how busy its CPUs are
+# (all processes, in cores) over one second before each build's run, and warn.
+busy_cores() {
+  "$PYTHON" - <<'EOF'
+import time
+def ticks():
+    with open("/proc/stat") as f:
+        v = [int(x) for x in f.readline().split()[1:]]
+    return sum(v), v[3] + v[4]          # total, idle + iowait
+with open("/proc/stat") as f:
+    ncpu = sum(1 for l in f if l.startswith("cpu") and l[3].isdigit())
+t0, i0 = ticks(); time.sleep(1.0); t1, i1 = ticks()
+print("%.2f" % (ncpu * (1.0 - (i1 - i0) / max(1, t1 - t0))))
+EOF
+}
+warn_if_busy() {  # $1 = build name; prints the busy figure
+  local busy
+  busy="$(busy_cores)"
+  if "$PYTHON" -c "import sys; sys.exit(0 if float(sys.argv[1]) >= 0.3 else 1)" "$busy"; then
+    echo "run.sh: warning: other processes kept $busy CPU cores busy just before the $1 run; timings may be inflated" >&2
+  fi
+  echo "$busy"
+}
 outputs=()
 for b in $BUILDS; do
   exe="$(build "$b")"
@@ -158,8 +176,11 @@ for b in $BUILDS; do
   "$exe" "${input[@]}" --arm "$arm" --verify 16 \
     | "$PYTHON" "$verify_py" --urdf "$urdf" --arm "$arm" \
     || die "pin_bench ($b) disagrees with Pinocchio's Python bindings (or crashed); not timing it"
+  busy="$(warn_if_busy "$b")"
   if [[ $json -eq 1 ]]; then
-    outputs+=("$("$exe" "${input[@]}" --label "$b" "$@")") || die "pin_bench ($b) failed"
+    outputs+=("$("$exe" "${input[@]}" --label "$b" "$@" | "$PYTHON" -c '
+import json, sys; d = json.load(sys.stdin); d["busy_cores_before"] = float(sys.argv[1]); print(json.dumps(d))
+' "$busy")") || die "pin_bench ($b) failed"
   else
     echo "## build $b (g++ -O3 -DNDEBUG $(flags_for "$b"))"
     "$exe" "${input[@]}" --label "$b" "$@" || die "pin_bench ($b) failed"
@@ -168,7 +189,7 @@ done
 
 if [[ $json -eq 1 ]]; then
   printf '%s\n' "${outputs[@]}" | "$PYTHON" -c '
-import json, platform, sys
+import json, os, platform, sys
 runs = [json.loads(l) for l in sys.stdin if l.strip()]
 cpu = ""
 try:
@@ -177,7 +198,7 @@ try:
             cpu = line.split(":", 1)[1].strip(); break
 except OSError:
     pass
-print(json.dumps({"urdf": sys.argv[2], "machine": platform.machine(), "cpu": cpu,
-                  "load_average_1min": float(sys.argv[1]), "builds": runs}, indent=1))
-' "$load" "$urdf"
+print(json.dumps({"urdf": sys.argv[1], "machine": platform.machine(), "cpu": cpu,
+                  "cpus": os.cpu_count(), "builds": runs}, indent=1))
+' "$urdf"
 fi
