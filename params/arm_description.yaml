@@ -60,9 +60,10 @@
       # A 300 mm cylinder stroke on a 40 mm radius sprocket turns it +-3.75 rad about mid-stroke.
       sprocket_half_range_rad: 3.75
       velocity_rad_per_s: 2.0          # above anything the 10 ms impedance loop asks for
-      # Effort limit written to the URDF, per joint in chain order; the plant sizes the
-      # cylinders (bore, sprocket radius, supply pressure) to deliver at least this.
-      effort_nm: [150.0, 150.0, 60.0, 90.0, 40.0, 30.0, 15.0]
+      # Effort limit written to the URDF, per joint in chain order: the largest torque the
+      # actuators of params/plant.yaml deliver (2·A1·r·dPc_max per twin cylinder; a bend or
+      # roll joint of a 2-DOF actuator gets both of its twin cylinders). A test checks it.
+      effort_nm: [99.0, 196.0, 196.0, 63.0, 63.0, 19.0, 19.0]
 
     # Bodies, in chain order. shape: box [x y z] m or cylinder [radius length] m (along the
     # body's link axis); com_m: centre of mass in the body's frame (at zero angles, axes are

@@ -33,7 +33,7 @@
     <child link="left_shoulder"/>
     <origin xyz="0 0.225 0.81" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-1" upper="2.2" effort="150" velocity="2"/>
+    <limit lower="-1" upper="2.2" effort="99" velocity="2"/>
   </joint>
   <link name="left_shoulder_gear">
     <inertial>
@@ -52,7 +52,7 @@
     <child link="left_shoulder_gear"/>
     <origin xyz="0 0.176 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-2.2" upper="2.2" effort="150" velocity="2"/>
+    <limit lower="-2.2" upper="2.2" effort="196" velocity="2"/>
   </joint>
   <link name="left_upper_arm">
     <inertial>
@@ -71,7 +71,7 @@
     <child link="left_upper_arm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
-    <limit lower="-1.5" upper="1.5" effort="60" velocity="2"/>
+    <limit lower="-1.5" upper="1.5" effort="196" velocity="2"/>
   </joint>
   <link name="left_elbow_gear">
     <inertial>
@@ -90,7 +90,7 @@
     <child link="left_elbow_gear"/>
     <origin xyz="0 0 -0.657" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-2.2" upper="2.2" effort="90" velocity="2"/>
+    <limit lower="-2.2" upper="2.2" effort="63" velocity="2"/>
   </joint>
   <link name="left_forearm">
     <inertial>
@@ -109,7 +109,7 @@
     <child link="left_forearm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
-    <limit lower="-1.5" upper="1.5" effort="40" velocity="2"/>
+    <limit lower="-1.5" upper="1.5" effort="63" velocity="2"/>
   </joint>
   <link name="left_wrist_gear">
     <inertial>
@@ -128,7 +128,7 @@
     <child link="left_wrist_gear"/>
     <origin xyz="0 0 -0.43" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-2.2" upper="2.2" effort="30" velocity="2"/>
+    <limit lower="-2.2" upper="2.2" effort="19" velocity="2"/>
   </joint>
   <link name="left_hand">
     <inertial>
@@ -147,7 +147,7 @@
     <child link="left_hand"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
-    <limit lower="-1.5" upper="1.5" effort="15" velocity="2"/>
+    <limit lower="-1.5" upper="1.5" effort="19" velocity="2"/>
   </joint>
   <link name="left_ft_sensor">
   </link>
@@ -198,7 +198,7 @@
     <child link="right_shoulder"/>
     <origin xyz="0 -0.225 0.81" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-1" upper="2.2" effort="150" velocity="2"/>
+    <limit lower="-1" upper="2.2" effort="99" velocity="2"/>
   </joint>
   <link name="right_shoulder_gear">
     <inertial>
@@ -217,7 +217,7 @@
     <child link="right_shoulder_gear"/>
     <origin xyz="0 -0.176 0" rpy="0 0 0"/>
     <axis xyz="-1 0 0"/>
-    <limit lower="-2.2" upper="2.2" effort="150" velocity="2"/>
+    <limit lower="-2.2" upper="2.2" effort="196" velocity="2"/>
   </joint>
   <link name="right_upper_arm">
     <inertial>
@@ -236,7 +236,7 @@
     <child link="right_upper_arm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.5" upper="1.5" effort="60" velocity="2"/>
+    <limit lower="-1.5" upper="1.5" effort="196" velocity="2"/>
   </joint>
   <link name="right_elbow_gear">
     <inertial>
@@ -255,7 +255,7 @@
     <child link="right_elbow_gear"/>
     <origin xyz="0 0 -0.657" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-2.2" upper="2.2" effort="90" velocity="2"/>
+    <limit lower="-2.2" upper="2.2" effort="63" velocity="2"/>
   </joint>
   <link name="right_forearm">
     <inertial>
@@ -274,7 +274,7 @@
     <child link="right_forearm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.5" upper="1.5" effort="40" velocity="2"/>
+    <limit lower="-1.5" upper="1.5" effort="63" velocity="2"/>
   </joint>
   <link name="right_wrist_gear">
     <inertial>
@@ -293,7 +293,7 @@
     <child link="right_wrist_gear"/>
     <origin xyz="0 0 -0.43" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-2.2" upper="2.2" effort="30" velocity="2"/>
+    <limit lower="-2.2" upper="2.2" effort="19" velocity="2"/>
   </joint>
   <link name="right_hand">
     <inertial>
@@ -312,7 +312,7 @@
     <child link="right_hand"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.5" upper="1.5" effort="15" velocity="2"/>
+    <limit lower="-1.5" upper="1.5" effort="19" velocity="2"/>
   </joint>
   <link name="right_ft_sensor">
   </link>
