@@ -26,7 +26,16 @@ impl ArmModel {
         qdd: &JointVector,
         a0: Vector3<f64>,
     ) -> JointVector {
-        let rel = self.relative_rotations(q);
+        self.rnea_rel(&self.relative_rotations(q), qd, qdd, a0)
+    }
+
+    fn rnea_rel(
+        &self,
+        rel: &[Rel; DOF],
+        qd: &JointVector,
+        qdd: &JointVector,
+        a0: Vector3<f64>,
+    ) -> JointVector {
         let mut force = [Vector3::zeros(); DOF];
         let mut torque = [Vector3::zeros(); DOF];
         let mut w = Vector3::zeros();
@@ -110,7 +119,24 @@ impl ArmModel {
 
     /// The joint-space inertia matrix M(θ) by the composite-rigid-body algorithm, kg·m².
     pub fn mass_matrix(&self, q: &JointVector) -> MassMatrix {
+        self.crba_rel(&self.relative_rotations(q))
+    }
+
+    /// M(θ) and h(θ, θ̇) + g(θ) together, sharing the joint rotations: what a forward-dynamics
+    /// step needs.
+    pub fn mass_matrix_and_nonlinear_effects(
+        &self,
+        q: &JointVector,
+        qd: &JointVector,
+    ) -> (MassMatrix, JointVector) {
         let rel = self.relative_rotations(q);
+        (
+            self.crba_rel(&rel),
+            self.rnea_rel(&rel, qd, &JointVector::zeros(), -self.gravity),
+        )
+    }
+
+    fn crba_rel(&self, rel: &[Rel; DOF]) -> MassMatrix {
         let mut out = MassMatrix::zeros();
         // Composite body below joint i in frame i: mass, first moment, inertia about the origin.
         let mut m = 0.0;

@@ -145,6 +145,50 @@ const SPROCKETS: [[f64; DOF]; ARM_CYLINDERS] = [
     [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0],
 ];
 
+/// Sprocket rates from joint rates, G·θ̇ (the rows of [`SPROCKETS`], written out).
+#[inline]
+fn gear(v: &JointVector) -> nalgebra::SVector<f64, ARM_CYLINDERS> {
+    nalgebra::SVector::<f64, ARM_CYLINDERS>::from([
+        v[0],
+        v[1] - v[2],
+        v[1] + v[2],
+        v[3] - v[4],
+        v[3] + v[4],
+        v[5] - v[6],
+        v[5] + v[6],
+    ])
+}
+
+/// Joint torques from sprocket torques, Gᵀ·τ_s: τ_b = τ_s1 + τ_s2, τ_r = τ_s2 − τ_s1.
+#[inline]
+fn gear_transpose(t: &nalgebra::SVector<f64, ARM_CYLINDERS>) -> JointVector {
+    JointVector::from([
+        t[0],
+        t[1] + t[2],
+        t[2] - t[1],
+        t[3] + t[4],
+        t[4] - t[3],
+        t[5] + t[6],
+        t[6] - t[5],
+    ])
+}
+
+/// Gᵀ·diag(d)·G: a sprocket-space diagonal (friction slopes, inertias) in joint space.
+#[inline]
+fn gear_congruence(d: &[f64; ARM_CYLINDERS]) -> MassMatrix {
+    let mut m = MassMatrix::zeros();
+    m[(0, 0)] = d[0];
+    for k in 0..3 {
+        let (b, r) = (1 + 2 * k, 2 + 2 * k);
+        let (d1, d2) = (d[1 + 2 * k], d[2 + 2 * k]);
+        m[(b, b)] = d1 + d2;
+        m[(r, r)] = d1 + d2;
+        m[(b, r)] = d2 - d1;
+        m[(r, b)] = d2 - d1;
+    }
+    m
+}
+
 /// Subsystem j (0-based) of each cylinder.
 const CYLINDER_SUBSYSTEM: [usize; ARM_CYLINDERS] = [0, 1, 1, 2, 2, 3, 3];
 /// Subsystem j (0-based) of each joint.
@@ -159,7 +203,6 @@ struct Arm {
     qd: JointVector,
     /// Constant part of the inertia: Gᵀ·diag(I_s)·G.
     m_sprockets: MassMatrix,
-    g: SMatrix<f64, ARM_CYLINDERS, DOF>,
     torque_per_pa: [f64; ARM_CYLINDERS],
     sprocket_friction: [FrictionLaw; ARM_CYLINDERS],
     output_friction: [FrictionLaw; DOF],
@@ -308,7 +351,6 @@ impl Plant {
             q: model.clamp_to_limits(&q0),
             qd: JointVector::zeros(),
             m_sprockets,
-            g,
             torque_per_pa: std::array::from_fn(|c| acts[CYLINDER_SUBSYSTEM[c]].torque_per_pa()),
             sprocket_friction,
             output_friction,
@@ -657,21 +699,19 @@ impl Plant {
             let base = k * ARM_CHAMBERS + 2 * c;
             tau_s[c] = arm.torque_per_pa[c] * (pressure[base + 1] - pressure[base]);
         }
-        let tau_act = arm.g.transpose() * tau_s;
+        let tau_act = gear_transpose(&tau_s);
         arm.effort = tau_act;
         // Friction at the sprockets (in sprocket rates G·θ̇) and at the outputs.
-        let ws = arm.g * qd;
+        let ws = gear(&qd);
         let mut f_s = nalgebra::SVector::<f64, ARM_CYLINDERS>::zeros();
-        let mut slope_s = nalgebra::SVector::<f64, ARM_CYLINDERS>::zeros();
+        let mut slope_s = [0.0; ARM_CYLINDERS];
         for c in 0..ARM_CYLINDERS {
             let (f, d) = arm.sprocket_friction[c].eval(ws[c]);
             f_s[c] = f;
             slope_s[c] = d;
         }
-        let mut friction = arm.g.transpose() * f_s;
-        let mut damping = arm.g.transpose()
-            * SMatrix::<f64, ARM_CYLINDERS, ARM_CYLINDERS>::from_diagonal(&slope_s)
-            * arm.g;
+        let mut friction = gear_transpose(&f_s);
+        let mut damping = gear_congruence(&slope_s);
         let mut stiffness = JointVector::zeros();
         let mut tau_stop = JointVector::zeros();
         for j in 0..DOF {
@@ -696,9 +736,9 @@ impl Plant {
                 }
             }
         }
-        let nle = arm.model.nonlinear_effects(&q, &qd);
+        let (m, nle) = arm.model.mass_matrix_and_nonlinear_effects(&q, &qd);
         let rhs = tau_act - nle - friction + tau_ext + tau_stop - stiffness.component_mul(&qd) * h;
-        let mut a = arm.model.mass_matrix(&q) + arm.m_sprockets + damping * h;
+        let mut a = m + arm.m_sprockets + damping * h;
         for j in 0..DOF {
             a[(j, j)] += stiffness[j] * h * h;
         }
@@ -768,5 +808,25 @@ fn pad_geometry(urdf: &str, side: Side) -> Result<(f64, f64), PlantError> {
         _ => Err(PlantError::Setup(format!(
             "pad link `{name}` needs a square collision box"
         ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The written-out gear maps are the products with the matrix G of [`SPROCKETS`].
+    #[test]
+    fn gear_maps_match_the_sprocket_matrix() {
+        let g = SMatrix::<f64, ARM_CYLINDERS, DOF>::from_fn(|c, j| SPROCKETS[c][j]);
+        let v = JointVector::from_fn(|i, _| 0.3 * i as f64 - 1.1);
+        let t = nalgebra::SVector::<f64, ARM_CYLINDERS>::from_fn(|i, _| 1.7 - 0.4 * i as f64);
+        let d = [0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5];
+        assert_eq!(gear(&v), g * v);
+        assert_eq!(gear_transpose(&t), g.transpose() * t);
+        let dm = SMatrix::<f64, ARM_CYLINDERS, ARM_CYLINDERS>::from_diagonal(
+            &nalgebra::SVector::from(d),
+        );
+        assert_eq!(gear_congruence(&d), g.transpose() * dm * g);
     }
 }
