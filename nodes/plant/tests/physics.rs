@@ -512,3 +512,79 @@ fn every_actuator_holds_arm_half_ball_and_grip_with_margin() {
     println!("smallest holding margin over the task poses: {worst_margin:.2}");
     assert!(worst_margin >= 1.5, "margin {worst_margin}");
 }
+
+/// Joint angles that put `side`'s pad centre at `(x, ±y, z)`, facing the ball's centre plane.
+fn pad_pose(plant: &Plant, side: Side, x: f64, y: f64, z: f64) -> JointVector {
+    let sign = if side == Side::Left { 1.0 } else { -1.0 };
+    let n = Vector3::new(0.0, -sign, 0.0);
+    let rot = nalgebra::Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[
+        Vector3::x(),
+        n.cross(&Vector3::x()),
+        n,
+    ]));
+    let target =
+        nalgebra::IsometryMatrix3::from_parts(nalgebra::Translation3::new(x, sign * y, z), rot);
+    let seed = JointVector::from_column_slice(&plant.params().initial_joint_positions_rad);
+    plant
+        .arm_model(side)
+        .inverse_kinematics(&target, &seed, &IkOptions::default())
+        .expect("IK")
+        .q
+}
+
+/// The wrist sensors report the wrench each hand exerts on the ball: with both hands held
+/// 2 mm into the ball's sides, the sensed force, turned into the base frame, is k·δ pushing
+/// towards the ball's centre (−y for the left hand, +y for the right), within 2 %.
+#[test]
+fn wrist_sensors_read_the_squeeze_in_their_own_frames() {
+    let p = params();
+    let (k, r) = (p.contact.stiffness_n_per_m, p.ball.radius_m);
+    let depth = 0.002;
+    let mut plant = Plant::new(p).unwrap();
+    let c = plant.ball().position;
+    let q = Side::BOTH.map(|s| pad_pose(&plant, s, c.x, r - depth, c.z));
+    for _ in 0..300 {
+        for (s, q) in Side::BOTH.iter().zip(&q) {
+            plant.set_arm_state(*s, q, &JointVector::zeros());
+        }
+        plant.step();
+    }
+    let contacts = plant.ball_contacts();
+    assert!(contacts.left_pad && contacts.right_pad, "{contacts:?}");
+    for (s, q) in Side::BOTH.iter().zip(&q) {
+        let model = plant.arm_model(*s);
+        let sensor = model.frame_pose(q, model.frame_id(&s.sensor_frame()).unwrap());
+        let f = sensor.rotation * plant.wrist_wrench(*s).force;
+        let sign = if *s == Side::Left { -1.0 } else { 1.0 };
+        let expect = sign * k * depth;
+        assert!(
+            (f.y - expect).abs() < 0.02 * expect.abs(),
+            "{s:?}: sensed {f:?}, expected y {expect}"
+        );
+    }
+}
+
+/// A ball taken off its stand and out of the hands is reported dropped once it has touched
+/// nothing for `drop.no_contact_time_s`, and not before.
+#[test]
+fn a_falling_ball_is_reported_dropped() {
+    let p = params();
+    let limit = p.drop.no_contact_time_s;
+    let mut plant = Plant::new(p).unwrap();
+    let mut b = *plant.ball();
+    b.position += Vector3::new(0.0, 0.0, 1.0); // 1 m above the stand: a free fall of 0.45 s
+    plant.set_ball(b);
+    let mut dropped_at = None;
+    for _ in 0..1000 {
+        plant.step();
+        if plant.ball_dropped() && dropped_at.is_none() {
+            dropped_at = Some(plant.time_s());
+        }
+    }
+    let t = dropped_at.expect("reported dropped");
+    assert!((t - limit).abs() < 2.0 * plant.dt_s(), "reported at {t} s");
+    assert!(
+        plant.ball_dropped(),
+        "latched, also after it lands on the stand again"
+    );
+}
