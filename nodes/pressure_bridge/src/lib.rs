@@ -1,0 +1,326 @@
+//! The pressure-driver bridge, a pure core: pressure commands ΔPc, one per twin cylinder, to
+//! chamber set points by eq. (13) — P1 = P0 − ΔPc, P2 = P0 + ΔPc — kept within the valves'
+//! range [atmosphere, supply] and rate, and sent through a [`ValveBackend`]: the simulated
+//! plant over DDS now, the real valve boards later.
+//!
+//! **Bad commands** (wrong length, NaN, infinite, |ΔPc| > `max_delta_p_pa`) are refused whole
+//! and counted; the last valid set points stay.
+//!
+//! **Watchdog, the safe behaviour.** While valid commands arrive, the bridge follows them.
+//! When none has arrived for `hold_timeout_s` (a few control periods: a late or lost message),
+//! it holds the last set points, so a short gap moves nothing. When none has arrived for
+//! `vent_timeout_s` (a controller is gone), it ramps every chamber to P0 at
+//! `vent_rate_pa_per_s`: each twin cylinder becomes balanced and exerts no torque, so nothing
+//! drives the arm any more; it settles against friction and its stops. A valid command
+//! resumes normal operation from where the set points are (rate-limited, no jump).
+#![warn(missing_docs)]
+
+use serde::Deserialize;
+
+/// Twin cylinders of both arms (7 per arm).
+pub const CYLINDERS: usize = 14;
+/// Chambers of both arms (two per twin cylinder: P1, P2).
+pub const CHAMBERS: usize = 2 * CYLINDERS;
+
+/// The shipped parameter file, `params/pressure_bridge.yaml`.
+pub const DEFAULT_YAML: &str = include_str!("../../../params/pressure_bridge.yaml");
+
+/// Parameters (absolute pressures in Pa, times in s).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct BridgeParams {
+    pub atmosphere_pa: f64,
+    pub supply_pa: f64,
+    pub p0_pa: f64,
+    pub max_delta_p_pa: f64,
+    pub rate_limit_pa_per_s: f64,
+    pub hold_timeout_s: f64,
+    pub vent_timeout_s: f64,
+    pub vent_rate_pa_per_s: f64,
+}
+
+/// Errors from the parameters.
+#[derive(Debug, thiserror::Error)]
+pub enum ParamError {
+    /// Not the expected keys and types.
+    #[error("pressure bridge parameters: {0}")]
+    Yaml(#[from] serde_yaml::Error),
+    /// Out of range.
+    #[error("pressure bridge parameter `{0}`: {1}")]
+    Invalid(&'static str, &'static str),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    #[serde(rename = "/**")]
+    all: Section,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Section {
+    #[serde(rename = "ros__parameters")]
+    params: BridgeParams,
+}
+
+impl BridgeParams {
+    /// From a ROS 2 parameter file with a `/**` section.
+    pub fn from_yaml(yaml: &str) -> Result<Self, ParamError> {
+        let f: File = serde_yaml::from_str(yaml)?;
+        f.all.params.validated()
+    }
+
+    /// The shipped parameters.
+    pub fn shipped() -> Self {
+        Self::from_yaml(DEFAULT_YAML)
+            .expect("params/pressure_bridge.yaml is valid (a test checks it)")
+    }
+
+    /// Checks ranges.
+    pub fn validated(self) -> Result<Self, ParamError> {
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if !pos(self.atmosphere_pa) || !pos(self.supply_pa - self.atmosphere_pa) {
+            return Err(ParamError::Invalid(
+                "supply_pa",
+                "must exceed atmosphere_pa > 0",
+            ));
+        }
+        if !(self.p0_pa > self.atmosphere_pa && self.p0_pa < self.supply_pa) {
+            return Err(ParamError::Invalid(
+                "p0_pa",
+                "must lie between atmosphere and supply",
+            ));
+        }
+        if !pos(self.max_delta_p_pa) {
+            return Err(ParamError::Invalid("max_delta_p_pa", "must be positive"));
+        }
+        if !pos(self.rate_limit_pa_per_s) {
+            return Err(ParamError::Invalid(
+                "rate_limit_pa_per_s",
+                "must be positive",
+            ));
+        }
+        if !pos(self.hold_timeout_s) || !pos(self.vent_timeout_s - self.hold_timeout_s) {
+            return Err(ParamError::Invalid(
+                "vent_timeout_s",
+                "must exceed hold_timeout_s > 0",
+            ));
+        }
+        if !pos(self.vent_rate_pa_per_s) {
+            return Err(ParamError::Invalid(
+                "vent_rate_pa_per_s",
+                "must be positive",
+            ));
+        }
+        Ok(self)
+    }
+}
+
+/// Why a command was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CommandError {
+    /// Not one value per twin cylinder.
+    #[error("expected {CYLINDERS} pressure commands, got {0}")]
+    WrongLength(usize),
+    /// NaN or infinite.
+    #[error("command {0} is not finite")]
+    NotFinite(usize),
+    /// Beyond ±max_delta_p_pa.
+    #[error("command {index} = {value} Pa is beyond ±{max} Pa")]
+    OutOfRange {
+        /// Cylinder.
+        index: usize,
+        /// Value.
+        value: f64,
+        /// The limit.
+        max: f64,
+    },
+}
+
+/// Where set points go.
+pub trait ValveBackend {
+    /// Sends one set of chamber set points (absolute Pa, chamber order P1, P2 per cylinder)
+    /// for time `time_s`.
+    fn send(&mut self, setpoints: &[f64; CHAMBERS], time_s: f64) -> Result<(), String>;
+}
+
+/// A backend that keeps what it was sent (tests, dry runs).
+#[derive(Debug, Clone, Default)]
+pub struct RecordingBackend {
+    /// (time, set points) in order.
+    pub sent: Vec<(f64, [f64; CHAMBERS])>,
+}
+
+impl ValveBackend for RecordingBackend {
+    fn send(&mut self, setpoints: &[f64; CHAMBERS], time_s: f64) -> Result<(), String> {
+        self.sent.push((time_s, *setpoints));
+        Ok(())
+    }
+}
+
+/// The bridge's mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Following commands.
+    Active,
+    /// No command for `hold_timeout_s`: holding the last set points.
+    Holding,
+    /// No command for `vent_timeout_s`: ramping to P0.
+    Venting,
+}
+
+/// Counts for reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct BridgeCounters {
+    /// Commands accepted.
+    pub accepted: u64,
+    /// Commands refused.
+    pub rejected: u64,
+    /// Times the watchdog started holding.
+    pub holds: u64,
+    /// Times it started venting.
+    pub vents: u64,
+    /// Backend send failures.
+    pub backend_errors: u64,
+}
+
+/// The bridge core.
+#[derive(Debug, Clone)]
+pub struct PressureBridge {
+    params: BridgeParams,
+    target: [f64; CHAMBERS],
+    setpoint: [f64; CHAMBERS],
+    last_command_s: Option<f64>,
+    mode: Mode,
+    counters: BridgeCounters,
+}
+
+impl PressureBridge {
+    /// A bridge whose set points start at `initial` (e.g. the pressures measured at start, so
+    /// that taking over is bumpless), clamped into range.
+    pub fn new(params: BridgeParams, initial: &[f64; CHAMBERS]) -> Self {
+        let (lo, hi) = (params.atmosphere_pa, params.supply_pa);
+        let start = initial.map(|p| {
+            if p.is_finite() {
+                p.clamp(lo, hi)
+            } else {
+                params.p0_pa
+            }
+        });
+        PressureBridge {
+            target: start,
+            setpoint: start,
+            last_command_s: None,
+            mode: Mode::Active,
+            counters: BridgeCounters::default(),
+            params,
+        }
+    }
+
+    /// A new command ΔPc per twin cylinder at time `time_s`: refused whole if bad.
+    pub fn command(&mut self, delta_p: &[f64], time_s: f64) -> Result<(), CommandError> {
+        let refuse = |this: &mut Self, e| {
+            this.counters.rejected += 1;
+            Err(e)
+        };
+        if delta_p.len() != CYLINDERS {
+            return refuse(self, CommandError::WrongLength(delta_p.len()));
+        }
+        if let Some(i) = delta_p.iter().position(|v| !v.is_finite()) {
+            return refuse(self, CommandError::NotFinite(i));
+        }
+        let max = self.params.max_delta_p_pa;
+        if let Some(i) = delta_p.iter().position(|v| v.abs() > max) {
+            return refuse(
+                self,
+                CommandError::OutOfRange {
+                    index: i,
+                    value: delta_p[i],
+                    max,
+                },
+            );
+        }
+        let (lo, hi, p0) = (
+            self.params.atmosphere_pa,
+            self.params.supply_pa,
+            self.params.p0_pa,
+        );
+        for (c, d) in delta_p.iter().enumerate() {
+            self.target[2 * c] = (p0 - d).clamp(lo, hi);
+            self.target[2 * c + 1] = (p0 + d).clamp(lo, hi);
+        }
+        self.last_command_s = Some(time_s);
+        self.mode = Mode::Active;
+        self.counters.accepted += 1;
+        Ok(())
+    }
+
+    /// Advances the set points by `dt` at time `time_s` (watchdog, rate limit) and sends them.
+    pub fn update(
+        &mut self,
+        time_s: f64,
+        dt: f64,
+        backend: &mut dyn ValveBackend,
+    ) -> [f64; CHAMBERS] {
+        // The watchdog runs from the first update: a bridge that never had a command holds its
+        // initial set points, then vents, like one whose controller went silent.
+        let since = time_s - *self.last_command_s.get_or_insert(time_s);
+        let mode = if since > self.params.vent_timeout_s {
+            Mode::Venting
+        } else if since > self.params.hold_timeout_s {
+            Mode::Holding
+        } else {
+            Mode::Active
+        };
+        if mode != self.mode {
+            match mode {
+                Mode::Holding => self.counters.holds += 1,
+                Mode::Venting => self.counters.vents += 1,
+                Mode::Active => {}
+            }
+            self.mode = mode;
+        }
+        let dt = if dt.is_finite() { dt.max(0.0) } else { 0.0 };
+        let (goal, rate) = match self.mode {
+            Mode::Active => (self.target, self.params.rate_limit_pa_per_s),
+            Mode::Holding => (self.setpoint, self.params.rate_limit_pa_per_s),
+            Mode::Venting => (
+                [self.params.p0_pa; CHAMBERS],
+                self.params.vent_rate_pa_per_s,
+            ),
+        };
+        let step = rate * dt;
+        for (s, g) in self.setpoint.iter_mut().zip(goal) {
+            *s += (g - *s).clamp(-step, step);
+        }
+        if self.mode != Mode::Active {
+            self.target = self.setpoint;
+        }
+        if backend.send(&self.setpoint, time_s).is_err() {
+            self.counters.backend_errors += 1;
+        }
+        self.setpoint
+    }
+
+    /// The mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The set points last sent.
+    pub fn setpoints(&self) -> &[f64; CHAMBERS] {
+        &self.setpoint
+    }
+
+    /// Counters.
+    pub fn counters(&self) -> BridgeCounters {
+        self.counters
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &BridgeParams {
+        &self.params
+    }
+}

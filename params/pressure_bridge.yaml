@@ -1,0 +1,18 @@
+# The pressure-driver bridge: pressure commands dPc of each twin cylinder (from the SAC
+# controllers) to chamber set points, P1 = P0 - dPc, P2 = P0 + dPc (eq. 13), within the
+# valves' range. Absolute pressures, Pa; see params/plant.yaml for why these values.
+/**:
+  ros__parameters:
+    atmosphere_pa: 101325.0
+    supply_pa: 885858.0
+    p0_pa: 493325.0
+    # A command beyond +-max_delta_p_pa is refused (not clamped): it means a controller fault.
+    max_delta_p_pa: 400000.0
+    # How fast a chamber's set point may move; the valves' PID loops follow at about this.
+    rate_limit_pa_per_s: 4.0e6
+    # Watchdog. No valid command for hold_timeout_s: hold the last set points. For
+    # vent_timeout_s: ramp every chamber to P0 at vent_rate_pa_per_s - balanced twin
+    # cylinders, no actuator torque, the arm comes to rest against friction and its stops.
+    hold_timeout_s: 0.05         # five control periods
+    vent_timeout_s: 0.5
+    vent_rate_pa_per_s: 2.0e5    # P0 reached within about 2 s from any set point
