@@ -13,7 +13,8 @@
 #              from the wheel's precompiled libpinocchio_default (what Python calls).
 # Before timing, each build's results on 16 states are checked against the Python
 # bindings (tests/python/pin_bench_verify.py); a mismatch stops the run.
-# Environment: PYTHON (interpreter with `pin`, default python3), CXX (default g++),
+# Environment: PYTHON (interpreter with `pin`; default <repo>/.venv/bin/python made by
+# tests/setup.sh if present, else python3), CXX (default g++),
 # PIN_BENCH_BUILD_DIR (default <repo>/target/pin_bench).
 set -euo pipefail
 
@@ -21,7 +22,10 @@ die() { echo "run.sh: error: $*" >&2; exit 1; }
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 repo="$(cd "$here/../../../.." && pwd)"
-PYTHON="${PYTHON:-python3}"
+# The interpreter with `pin`: $PYTHON, else the repo's .venv (tests/setup.sh), else python3.
+if [[ -z "${PYTHON:-}" ]]; then
+  if [[ -x "$repo/.venv/bin/python" ]]; then PYTHON="$repo/.venv/bin/python"; else PYTHON=python3; fi
+fi
 CXX="${CXX:-g++}"
 BUILDS="${BUILDS:-O3 O3-native wheel}"
 
