@@ -63,7 +63,7 @@ impl Sample for bool {
 /// Positive magnitude `base + (n * step) % span`, negated for even `n`.
 fn signed(n: u64, base: i128, step: i128, span: i128) -> i128 {
     let m = base + (n as i128 * step) % span;
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         -m
     } else {
         m

@@ -1,0 +1,189 @@
+//! Two nodes in this process, each with its own DDS participant, localhost only: a
+//! `geometry_msgs/WrenchStamped` goes from one to the other; a sample of the wrong shape is
+//! counted, not fatal. Bounded in time, so a failure fails instead of hanging.
+
+use std::time::{Duration, Instant};
+
+use pneumarm_interfaces::geometry_msgs::{Vector3, Wrench, WrenchStamped};
+use pneumarm_interfaces::std_msgs::Header;
+use pneumarm_node::{qos, time, DdsConfig, Node, RosArgs, WaitSet};
+
+const TIMEOUT: Duration = Duration::from_secs(10);
+
+/// A domain of this test process's own (1..=100, below the ephemeral ports), so that tests
+/// running at the same time on this machine do not see each other.
+fn test_domain(offset: u32) -> u16 {
+    (1 + (std::process::id() + offset) % 100) as u16
+}
+
+fn node(name: &str, ros_args: &str, domain: u16) -> Node {
+    Node::builder(name)
+        .args(RosArgs::parse(ros_args.split_whitespace()).unwrap())
+        .dds(DdsConfig::localhost(domain))
+        .build()
+        .unwrap()
+}
+
+fn wrench(i: u32) -> WrenchStamped {
+    WrenchStamped {
+        header: Header {
+            stamp: time::time_from_secs(i as f64 * 0.01),
+            frame_id: "left_ft_sensor".into(),
+        },
+        wrench: Wrench {
+            force: Vector3 {
+                x: 1.5,
+                y: -2.0,
+                z: i as f64,
+            },
+            torque: Vector3 {
+                x: 0.1,
+                y: 0.2,
+                z: -0.3,
+            },
+        },
+    }
+}
+
+#[test]
+fn wrench_round_trip_between_two_nodes() {
+    let domain = test_domain(0);
+    let talker = node("talker", "--ros-args", domain);
+    // The listener lives in /left_arm and subscribes to the relative name "wrench".
+    let listener = node("listener", "--ros-args -r __ns:=/left_arm", domain);
+    assert_eq!(
+        talker.dds_config().to_string(),
+        format!("domain {domain}, discovery LOCALHOST (127.0.0.1 only)")
+    );
+
+    let publisher = talker
+        .publisher::<WrenchStamped>("/left_arm/wrench", qos::ros_default())
+        .unwrap();
+    let mut subscription = listener
+        .subscription::<WrenchStamped>("wrench", qos::ros_default())
+        .unwrap();
+    assert_eq!(subscription.topic(), "/left_arm/wrench");
+    let mut waitset = WaitSet::new().unwrap();
+    waitset.add(&mut subscription).unwrap();
+
+    // Discovery takes a moment: publish until something arrives.
+    let start = Instant::now();
+    let mut sent = 0;
+    let received = loop {
+        assert!(
+            start.elapsed() < TIMEOUT,
+            "nothing received in {TIMEOUT:?} after {sent} messages"
+        );
+        publisher.publish(wrench(sent)).unwrap();
+        sent += 1;
+        waitset.wait(Duration::from_millis(50)).unwrap();
+        if let Some(m) = subscription.take_latest() {
+            break m;
+        }
+    };
+    let i = received.wrench.force.z as u32;
+    assert!(i < sent);
+    assert_eq!(received, wrench(i));
+    assert_eq!(subscription.decode_errors(), 0);
+    assert_eq!(publisher.failures(), 0);
+    eprintln!(
+        "first sample after {:?} and {sent} messages",
+        start.elapsed()
+    );
+
+    // Once matched, every message arrives, in order (reliable, keep last 10).
+    while subscription.take().is_some() {}
+    for k in 0..5 {
+        publisher.publish(wrench(1000 + k)).unwrap();
+    }
+    let mut got = Vec::new();
+    let start = Instant::now();
+    while got.len() < 5 && start.elapsed() < TIMEOUT {
+        waitset.wait(Duration::from_millis(100)).unwrap();
+        got.extend(subscription.take_all());
+    }
+    let zs: Vec<u32> = got.iter().map(|m| m.wrench.force.z as u32).collect();
+    assert_eq!(zs, [1000, 1001, 1002, 1003, 1004]);
+    // Endpoints go before their nodes: the borrow checker sees to it.
+}
+
+#[test]
+fn undecodable_samples_are_counted() {
+    let domain = test_domain(50);
+    let listener = node("listener", "--ros-args", domain);
+    let subscription = listener
+        .subscription::<WrenchStamped>("/garbage", qos::ros_default())
+        .unwrap();
+
+    // A second participant sends a std_msgs/String body under the WrenchStamped type name:
+    // too short to be a WrenchStamped.
+    let context = DdsConfig::localhost(domain).context().unwrap();
+    let mut raw = context
+        .new_node(
+            pneumarm_node::ros2_client::NodeName::new("/", "liar").unwrap(),
+            pneumarm_node::ros2_client::NodeOptions::new().enable_rosout(false),
+        )
+        .unwrap();
+    let topic = raw
+        .create_topic(
+            &pneumarm_node::ros2_client::Name::parse("/garbage").unwrap(),
+            pneumarm_node::ros2_client::MessageTypeName::new("geometry_msgs", "WrenchStamped"),
+            &qos::ros_default(),
+        )
+        .unwrap();
+    let liar = raw
+        .create_publisher::<String>(&topic, Some(qos::ros_default()))
+        .unwrap();
+
+    let start = Instant::now();
+    while subscription.decode_errors() == 0 {
+        assert!(
+            start.elapsed() < TIMEOUT,
+            "no undecodable sample seen in {TIMEOUT:?}"
+        );
+        liar.publish("not a wrench".to_string()).unwrap();
+        std::thread::sleep(Duration::from_millis(50));
+        assert_eq!(subscription.take(), None);
+    }
+    drop(liar);
+    drop(raw);
+    drop(context);
+}
+
+#[test]
+fn sim_clock_follows_clock_topic() {
+    use pneumarm_interfaces::rosgraph_msgs::Clock as ClockMsg;
+    use pneumarm_node::Clock;
+
+    let domain = test_domain(25);
+    // "/clock" is remapped for both, so that this test has a clock of its own.
+    let remap = "--ros-args -r /clock:=/sim_clock_test -p use_sim_time:=true";
+    let owner = node("owner", remap, domain);
+    let user = node("user", remap, domain);
+    assert!(user.use_sim_time());
+    let clock = Clock::for_node(&user).unwrap();
+    assert!(clock.is_sim());
+    assert_eq!(
+        clock.now_secs(),
+        0.0,
+        "sim time is zero before the first /clock"
+    );
+    assert!(Clock::wall().now_secs() > 1.6e9);
+
+    let publisher = owner.publisher::<ClockMsg>("/clock", qos::clock()).unwrap();
+    assert_eq!(publisher.topic(), "/sim_clock_test");
+    let start = Instant::now();
+    let mut t = 0.0;
+    while clock.now_secs() == 0.0 {
+        assert!(start.elapsed() < TIMEOUT, "no /clock in {TIMEOUT:?}");
+        t += 0.01;
+        publisher
+            .publish(ClockMsg {
+                clock: time::time_from_secs(t),
+            })
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let seen = clock.now_secs();
+    assert!(seen > 0.0 && seen <= t + 1e-9, "{seen} vs {t}");
+}

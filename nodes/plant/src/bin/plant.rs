@@ -1,0 +1,285 @@
+//! `plant`: the simulated pneumarm robot as a ROS 2 node.
+//!
+//! Paced by the wall clock (default): steps of `dt_s`, the state published every
+//! `publish_period_s`. With `--stepped`: one publish period per message received on
+//! `pressure_setpoints`, so that a controller and the plant run in lock-step.
+//!
+//! Publishes `joint_states`, `{left,right}_arm/wrench`, `chamber_pressures`, `ball/pose`,
+//! `/tf`, `/clock` (with `publish_clock`), `robot_description` (transient local); subscribes
+//! `pressure_setpoints`. Relative names follow `-r __ns:=`. See `--help`.
+
+#[path = "plant/config.rs"]
+mod config;
+#[path = "plant/io.rs"]
+mod io;
+#[path = "plant/setpoints.rs"]
+mod setpoints;
+
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use config::{Config, Mode, OwnArgs};
+use io::Io;
+use pneumarm_node::{Node, RosArgs, Shutdown, WaitSet};
+use pneumarm_plant::{Plant, CHAMBERS};
+use setpoints::{check_age, SetpointMap};
+
+/// The node's name unless `-r __node:=` says otherwise.
+const NODE_NAME: &str = "plant";
+
+/// In stepped mode, the state is re-published this often until the first set point comes,
+/// for a controller that subscribes late.
+const STEPPED_HEARTBEAT: Duration = Duration::from_millis(500);
+
+/// When the wall-clock pacing falls this far behind (a slow machine, a debugger), it gives
+/// up catching up and counts an overrun.
+const MAX_LAG: Duration = Duration::from_millis(100);
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err((code, message)) => {
+            eprintln!("{NODE_NAME}: error: {message}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+/// Exit status 2 for a bad configuration, 1 for a failure at run time.
+type Failure = (u8, String);
+
+fn config_error(e: impl std::fmt::Display) -> Failure {
+    (2, e.to_string())
+}
+
+fn run() -> Result<(), Failure> {
+    let args = RosArgs::from_env().map_err(config_error)?;
+    let own = OwnArgs::parse(&args.node_args).map_err(config_error)?;
+    if own.help {
+        print!("{}", config::USAGE);
+        return Ok(());
+    }
+    let shutdown = Shutdown::install().map_err(|e| (1, format!("signal handlers: {e}")))?;
+    pneumarm_node::logging::init(args.node_name(NODE_NAME), &args.log_levels);
+
+    // Everything is checked before the node joins DDS.
+    let pending = Node::builder(NODE_NAME)
+        .args(args)
+        .default_params(
+            "built-in params/plant.yaml",
+            pneumarm_plant::params::DEFAULT_YAML,
+        )
+        .load()
+        .map_err(config_error)?;
+    let cfg = config::load(pending.parameters()).map_err(config_error)?;
+    let plant = Plant::new(cfg.plant.clone()).map_err(|e| (1, format!("plant: {e}")))?;
+    let node = pending.join().map_err(|e| (1, e.to_string()))?;
+    let io = Io::new(&node, cfg.shell.publish_clock).map_err(|e| (1, e.to_string()))?;
+
+    log::info!(
+        "{} on {}; {}, dt {} s, state every {} s{}",
+        node.fully_qualified_name(),
+        node.dds_config(),
+        match own.mode {
+            Mode::WallClock => "paced by the wall clock",
+            Mode::Stepped => "stepped by set points",
+        },
+        cfg.plant.dt_s,
+        cfg.shell.publish_period_s,
+        own.duration_s
+            .map(|d| format!(", for {d} s"))
+            .unwrap_or_default(),
+    );
+    log::info!(
+        "publishes {}; subscribes {}",
+        io.published_topics().join(" "),
+        io.setpoints.topic()
+    );
+
+    let mut shell = Shell::new(plant, io, &cfg);
+    let result = match own.mode {
+        Mode::WallClock => shell.run_paced(&shutdown, own.duration_s),
+        Mode::Stepped => shell.run_stepped(&shutdown, own.duration_s),
+    };
+    shell.report();
+    // The endpoints go first, then the node and its DDS context.
+    drop(shell);
+    drop(node);
+    result.map_err(|e| (1, e))
+}
+
+/// Bad set points the node itself rejected (the core counts its own).
+#[derive(Debug, Default)]
+struct Rejected {
+    names: u64,
+    stale: u64,
+}
+
+/// The plant, its topics and the loop state.
+struct Shell<'n> {
+    plant: Plant,
+    io: Io<'n>,
+    map: SetpointMap,
+    buffer: [f64; CHAMBERS],
+    steps_per_publish: u64,
+    timeout_s: f64,
+    rejected: Rejected,
+    accepted: u64,
+    overruns: u64,
+}
+
+impl<'n> Shell<'n> {
+    fn new(plant: Plant, io: Io<'n>, cfg: &Config) -> Shell<'n> {
+        let map = SetpointMap::new(plant.chamber_names());
+        Shell {
+            plant,
+            io,
+            map,
+            buffer: [0.0; CHAMBERS],
+            steps_per_publish: cfg.steps_per_publish,
+            timeout_s: cfg.shell.setpoint_timeout_s,
+            rejected: Rejected::default(),
+            accepted: 0,
+            overruns: 0,
+        }
+    }
+
+    /// Handles one set-point message: the plant takes it, or it is rejected and counted and
+    /// the last valid set points stay.
+    fn apply(&mut self, msg: &pneumarm_interfaces::pneumarm_msgs::ChamberPressures) {
+        let result = self
+            .map
+            .reorder(msg, &mut self.buffer)
+            .and_then(|()| check_age(&msg.header.stamp, self.plant.time_s(), self.timeout_s));
+        match result {
+            Ok(()) => match self.plant.set_pressure_setpoints(&self.buffer) {
+                Ok(()) => self.accepted += 1,
+                Err(e) => {
+                    if self.plant.counters().rejected_setpoints == 1 {
+                        log::warn!("rejected a set point: {e} (further ones are counted)");
+                    }
+                }
+            },
+            Err(e) => {
+                let first = self.rejected.names + self.rejected.stale == 0;
+                match e {
+                    setpoints::Rejection::Names(_) => self.rejected.names += 1,
+                    setpoints::Rejection::Stale { .. } => self.rejected.stale += 1,
+                }
+                if first {
+                    log::warn!("rejected a set point: {e} (further ones are counted)");
+                }
+            }
+        }
+    }
+
+    /// Takes every waiting set-point message; how many there were.
+    fn take_setpoints(&mut self) -> usize {
+        let mut n = 0;
+        while let Some(msg) = self.io.setpoints.take() {
+            self.apply(&msg);
+            n += 1;
+        }
+        n
+    }
+
+    fn done(&self, shutdown: &Shutdown, duration_s: Option<f64>) -> bool {
+        // Half a step of slack against rounding of the accumulated time.
+        shutdown.requested()
+            || duration_s.is_some_and(|d| self.plant.time_s() >= d - 0.5 * self.plant.dt_s())
+    }
+
+    /// Steps of dt against the wall clock; the state every publish period.
+    fn run_paced(&mut self, shutdown: &Shutdown, duration_s: Option<f64>) -> Result<(), String> {
+        let dt = Duration::from_secs_f64(self.plant.dt_s());
+        self.io.publish_description(pneumarm_description::URDF);
+        self.io.publish_state(&self.plant);
+        let mut start = Instant::now();
+        let mut steps: u32 = 0;
+        while !self.done(shutdown, duration_s) {
+            self.take_setpoints();
+            self.plant.step();
+            steps += 1;
+            if self
+                .plant
+                .step_count()
+                .is_multiple_of(self.steps_per_publish)
+            {
+                self.io.publish_state(&self.plant);
+            }
+            let target = start + dt * steps;
+            let now = Instant::now();
+            if target > now {
+                std::thread::sleep(target - now);
+            } else if now - target > MAX_LAG {
+                self.overruns += 1;
+                if self.overruns == 1 {
+                    log::warn!(
+                        "fell {:?} behind the wall clock; not catching up",
+                        now - target
+                    );
+                }
+                start = now;
+                steps = 0;
+            }
+        }
+        Ok(())
+    }
+
+    /// One publish period per set-point message.
+    fn run_stepped(&mut self, shutdown: &Shutdown, duration_s: Option<f64>) -> Result<(), String> {
+        let mut waitset = WaitSet::new().map_err(|e| format!("wait set: {e}"))?;
+        waitset
+            .add(&mut self.io.setpoints)
+            .map_err(|e| format!("wait set: {e}"))?;
+        self.io.publish_description(pneumarm_description::URDF);
+        self.io.publish_state(&self.plant);
+        let mut last_publish = Instant::now();
+        let mut started = false;
+        while !self.done(shutdown, duration_s) {
+            let mut advanced = false;
+            while let Some(msg) = self.io.setpoints.take() {
+                self.apply(&msg);
+                for _ in 0..self.steps_per_publish {
+                    self.plant.step();
+                }
+                self.io.publish_state(&self.plant);
+                advanced = true;
+                if self.done(shutdown, duration_s) {
+                    break;
+                }
+            }
+            if advanced {
+                started = true;
+                last_publish = Instant::now();
+                continue;
+            }
+            if !started && last_publish.elapsed() >= STEPPED_HEARTBEAT {
+                self.io.publish_state(&self.plant);
+                last_publish = Instant::now();
+            }
+            waitset
+                .wait(Duration::from_millis(100))
+                .map_err(|e| format!("wait: {e}"))?;
+        }
+        Ok(())
+    }
+
+    fn report(&self) {
+        let c = self.plant.counters();
+        log::info!(
+            "stopping at t = {:.3} s: set points accepted {}, rejected {} (names {}, stale {}, values {}), \
+             clamped values {}, undecodable {}, unpublished {}, overruns {}",
+            self.plant.time_s(),
+            self.accepted,
+            self.rejected.names + self.rejected.stale + c.rejected_setpoints,
+            self.rejected.names,
+            self.rejected.stale,
+            c.rejected_setpoints,
+            c.clamped_setpoints,
+            self.io.setpoints.decode_errors(),
+            self.io.publish_failures(),
+            self.overruns,
+        );
+    }
+}

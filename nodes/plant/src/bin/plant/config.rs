@@ -1,0 +1,187 @@
+//! The plant node's configuration: its own command-line arguments and parameters, and the
+//! core's parameters, all checked before the node starts.
+
+use pneumarm_node::{ParamError, Parameters};
+use pneumarm_plant::PlantParams;
+use serde::Deserialize;
+
+/// The usage text for `--help`.
+pub const USAGE: &str = "\
+usage: plant [--stepped] [--duration SECONDS] [--ros-args ...]
+
+The simulated pneumarm robot as a ROS 2 node.
+
+  --stepped            advance one publish period per message on pressure_setpoints
+                       (default: paced by the wall clock)
+  --duration SECONDS   stop after this much simulated time (default: run until stopped)
+  --ros-args ...       -r __node:=, -r __ns:=, -r FROM:=TO, -p NAME:=VALUE,
+                       --params-file FILE (e.g. params/plant.yaml), --log-level LEVEL
+
+Parameters of the node itself (besides the plant's, see params/plant.yaml):
+  publish_period_s     state publishing period, a multiple of dt_s (default 0.01)
+  publish_clock        publish /clock, i.e. own the simulated time (default true)
+  setpoint_timeout_s   set points stamped further than this from the simulated time are
+                       stale and rejected (default 0.1)
+  use_sim_time         standard; the plant's time is its own either way
+";
+
+/// How the node advances time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Steps of dt, paced by the wall clock.
+    WallClock,
+    /// One publish period per set-point message.
+    Stepped,
+}
+
+/// The node's own command-line arguments (before `--ros-args`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OwnArgs {
+    /// `--stepped`.
+    pub mode: Mode,
+    /// `--duration SECONDS`.
+    pub duration_s: Option<f64>,
+    /// `--help`.
+    pub help: bool,
+}
+
+impl OwnArgs {
+    /// Parses the node's own arguments.
+    pub fn parse(args: &[String]) -> Result<OwnArgs, String> {
+        let mut out = OwnArgs {
+            mode: Mode::WallClock,
+            duration_s: None,
+            help: false,
+        };
+        let mut it = args.iter();
+        while let Some(a) = it.next() {
+            match a.as_str() {
+                "--stepped" => out.mode = Mode::Stepped,
+                "--duration" => {
+                    let v = it.next().ok_or("--duration needs a value (seconds)")?;
+                    match v.parse::<f64>() {
+                        Ok(d) if d.is_finite() && d >= 0.0 => out.duration_s = Some(d),
+                        _ => return Err(format!("--duration {v:?}: expected seconds >= 0")),
+                    }
+                }
+                "-h" | "--help" => out.help = true,
+                other => return Err(format!("unknown argument {other:?} (see --help)")),
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// The parameters of the node itself; the rest are the plant's.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShellParams {
+    /// State publishing period, s.
+    #[serde(default = "default_publish_period_s")]
+    pub publish_period_s: f64,
+    /// Whether to publish `/clock`.
+    #[serde(default = "default_true")]
+    pub publish_clock: bool,
+    /// Set points stamped further than this from the simulated time are stale, s.
+    #[serde(default = "default_setpoint_timeout_s")]
+    pub setpoint_timeout_s: f64,
+}
+
+/// The top-level keys of [`ShellParams`].
+pub const SHELL_KEYS: &[&str] = &["publish_period_s", "publish_clock", "setpoint_timeout_s"];
+
+fn default_publish_period_s() -> f64 {
+    0.01
+}
+
+fn default_true() -> bool {
+    true
+}
+
+fn default_setpoint_timeout_s() -> f64 {
+    0.1
+}
+
+/// Everything the node needs, checked.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// The node's own parameters.
+    pub shell: ShellParams,
+    /// The core's parameters, validated.
+    pub plant: PlantParams,
+    /// Plant steps per publish period.
+    pub steps_per_publish: u64,
+}
+
+/// The node's and the plant's parameters from the node's merged parameter set.
+pub fn load(p: &Parameters) -> Result<Config, ParamError> {
+    let shell: ShellParams = p.typed_only(SHELL_KEYS)?;
+    let plant: PlantParams = p.typed_except(SHELL_KEYS).map_err(|mut e| {
+        // The plant's struct lists only its own keys: name the node's too.
+        if e.message.starts_with("unknown key") && e.key.as_ref().is_some_and(|k| !k.contains('.'))
+        {
+            e.message.push_str(&format!(
+                "; the node's own are {} and use_sim_time",
+                SHELL_KEYS.join(", ")
+            ));
+        }
+        e
+    })?;
+    let plant = plant.validated().map_err(|e| match e {
+        pneumarm_plant::ParamError::Invalid { key, value, reason } => {
+            p.error_at(&key, format!("{value}: {reason}"))
+        }
+        other => ParamError {
+            origin: "plant parameters".to_string(),
+            node: Some(p.node().to_string()),
+            key: None,
+            message: other.to_string(),
+        },
+    })?;
+    let period = shell.publish_period_s;
+    let ratio = period / plant.dt_s;
+    let steps = ratio.round();
+    if !(period.is_finite() && period > 0.0 && steps >= 1.0 && (ratio - steps).abs() < 1e-6) {
+        return Err(p.error_at(
+            "publish_period_s",
+            format!(
+                "{period}: must be a positive whole multiple of dt_s ({})",
+                plant.dt_s
+            ),
+        ));
+    }
+    let timeout = shell.setpoint_timeout_s;
+    if !(timeout.is_finite() && timeout > 0.0) {
+        return Err(p.error_at("setpoint_timeout_s", format!("{timeout}: must be positive")));
+    }
+    Ok(Config {
+        shell,
+        plant,
+        steps_per_publish: steps as u64,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn own(s: &str) -> Result<OwnArgs, String> {
+        OwnArgs::parse(&s.split_whitespace().map(String::from).collect::<Vec<_>>())
+    }
+
+    #[test]
+    fn own_arguments() {
+        let a = own("").unwrap();
+        assert_eq!(
+            (a.mode, a.duration_s, a.help),
+            (Mode::WallClock, None, false)
+        );
+        let a = own("--stepped --duration 2.5").unwrap();
+        assert_eq!((a.mode, a.duration_s), (Mode::Stepped, Some(2.5)));
+        assert!(own("--help").unwrap().help);
+        assert!(own("--duration").is_err());
+        assert!(own("--duration -1").is_err());
+        assert!(own("--duration nan").is_err());
+        assert!(own("--fast").is_err());
+    }
+}

@@ -1,0 +1,243 @@
+//! The plant node's topics: what it publishes and the messages it builds from the core.
+
+use nalgebra::{Isometry3, IsometryMatrix3, UnitQuaternion, Vector3 as NVector3};
+use pneumarm_interfaces::builtin_interfaces::Time;
+use pneumarm_interfaces::geometry_msgs::{
+    Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Vector3, Wrench,
+    WrenchStamped,
+};
+use pneumarm_interfaces::pneumarm_msgs::ChamberPressures;
+use pneumarm_interfaces::rosgraph_msgs::Clock;
+use pneumarm_interfaces::sensor_msgs::JointState;
+use pneumarm_interfaces::std_msgs::{Header, String as RosString};
+use pneumarm_interfaces::tf2_msgs::TFMessage;
+use pneumarm_node::{qos, Node, NodeError, Publisher, Subscription};
+use pneumarm_plant::{Plant, Side};
+
+/// The frame of everything the plant reports that is not in a sensor's frame.
+pub const BASE_FRAME: &str = "base_link";
+
+/// Topic names as the node asks for them; relative ones follow the node's namespace.
+pub mod topics {
+    /// sensor_msgs/JointState, all 14 joints.
+    pub const JOINT_STATES: &str = "joint_states";
+    /// geometry_msgs/WrenchStamped per wrist, in the sensor frame.
+    pub const WRENCH: [&str; 2] = ["left_arm/wrench", "right_arm/wrench"];
+    /// pneumarm_msgs/ChamberPressures, measured.
+    pub const CHAMBER_PRESSURES: &str = "chamber_pressures";
+    /// geometry_msgs/PoseStamped of the ball in base_link.
+    pub const BALL_POSE: &str = "ball/pose";
+    /// rosgraph_msgs/Clock.
+    pub const CLOCK: &str = "/clock";
+    /// tf2_msgs/TFMessage.
+    pub const TF: &str = "/tf";
+    /// std_msgs/String with the URDF, transient local.
+    pub const ROBOT_DESCRIPTION: &str = "robot_description";
+    /// pneumarm_msgs/ChamberPressures set points (subscribed).
+    pub const PRESSURE_SETPOINTS: &str = "pressure_setpoints";
+}
+
+/// The node's publishers and its set-point subscription.
+pub struct Io<'n> {
+    joint_states: Publisher<'n, JointState>,
+    wrench: [Publisher<'n, WrenchStamped>; 2],
+    chamber_pressures: Publisher<'n, ChamberPressures>,
+    ball_pose: Publisher<'n, PoseStamped>,
+    clock: Option<Publisher<'n, Clock>>,
+    tf: Publisher<'n, TFMessage>,
+    robot_description: Publisher<'n, RosString>,
+    /// `/pressure_setpoints`.
+    pub setpoints: Subscription<'n, ChamberPressures>,
+}
+
+impl<'n> Io<'n> {
+    /// Creates every endpoint. Every publisher is reliable (it matches reliable and
+    /// best-effort subscribers alike), but `/clock`, which is best effort as rclcpp's
+    /// `ClockQoS`.
+    pub fn new(node: &'n Node, publish_clock: bool) -> Result<Io<'n>, NodeError> {
+        Ok(Io {
+            joint_states: node.publisher(topics::JOINT_STATES, qos::ros_default())?,
+            wrench: [
+                node.publisher(topics::WRENCH[0], qos::ros_default())?,
+                node.publisher(topics::WRENCH[1], qos::ros_default())?,
+            ],
+            chamber_pressures: node.publisher(topics::CHAMBER_PRESSURES, qos::ros_default())?,
+            ball_pose: node.publisher(topics::BALL_POSE, qos::ros_default())?,
+            clock: if publish_clock {
+                Some(node.publisher(topics::CLOCK, qos::clock())?)
+            } else {
+                None
+            },
+            // tf2_ros's broadcaster QoS: reliable, volatile, keep last 100.
+            tf: node.publisher(topics::TF, qos::reliable(100))?,
+            robot_description: node
+                .publisher(topics::ROBOT_DESCRIPTION, qos::transient_local_latched())?,
+            setpoints: node.subscription(topics::PRESSURE_SETPOINTS, qos::reliable(10))?,
+        })
+    }
+
+    /// The resolved names of the published topics, for the start-up log.
+    pub fn published_topics(&self) -> Vec<&str> {
+        let mut t = vec![
+            self.joint_states.topic(),
+            self.wrench[0].topic(),
+            self.wrench[1].topic(),
+            self.chamber_pressures.topic(),
+            self.ball_pose.topic(),
+            self.tf.topic(),
+            self.robot_description.topic(),
+        ];
+        if let Some(c) = &self.clock {
+            t.push(c.topic());
+        }
+        t
+    }
+
+    /// Publishes the URDF (once; late subscribers get it from DDS).
+    pub fn publish_description(&self, urdf: &str) {
+        let _ = self.robot_description.publish(RosString {
+            data: urdf.to_string(),
+        });
+    }
+
+    /// Publishes the plant's state stamped with its simulated time.
+    pub fn publish_state(&self, plant: &Plant) {
+        let stamp = pneumarm_node::time::time_from_secs(plant.time_s());
+        if let Some(c) = &self.clock {
+            let _ = c.publish(Clock {
+                clock: stamp.clone(),
+            });
+        }
+        let _ = self.joint_states.publish(joint_state(plant, &stamp));
+        for side in Side::BOTH {
+            let _ = self.wrench[side as usize].publish(wrench(plant, side, &stamp));
+        }
+        let _ = self
+            .chamber_pressures
+            .publish(chamber_pressures(plant, &stamp));
+        let _ = self.ball_pose.publish(PoseStamped {
+            header: header(&stamp, BASE_FRAME),
+            pose: pose(&plant.ball_pose()),
+        });
+        let _ = self.tf.publish(tf(plant, &stamp));
+    }
+
+    /// Messages not published so far, over every publisher.
+    pub fn publish_failures(&self) -> u64 {
+        let mut n = self.joint_states.failures()
+            + self.wrench[0].failures()
+            + self.wrench[1].failures()
+            + self.chamber_pressures.failures()
+            + self.ball_pose.failures()
+            + self.tf.failures()
+            + self.robot_description.failures();
+        if let Some(c) = &self.clock {
+            n += c.failures();
+        }
+        n
+    }
+}
+
+fn header(stamp: &Time, frame: &str) -> Header {
+    Header {
+        stamp: stamp.clone(),
+        frame_id: frame.to_string(),
+    }
+}
+
+fn vector3(v: &NVector3<f64>) -> Vector3 {
+    Vector3 {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    }
+}
+
+fn quaternion(q: &UnitQuaternion<f64>) -> Quaternion {
+    Quaternion {
+        x: q.i,
+        y: q.j,
+        z: q.k,
+        w: q.w,
+    }
+}
+
+fn pose(p: &Isometry3<f64>) -> Pose {
+    let t = &p.translation.vector;
+    Pose {
+        position: Point {
+            x: t.x,
+            y: t.y,
+            z: t.z,
+        },
+        orientation: quaternion(&p.rotation),
+    }
+}
+
+/// All 14 joints: position, velocity, effort.
+pub fn joint_state(plant: &Plant, stamp: &Time) -> JointState {
+    JointState {
+        header: header(stamp, ""),
+        name: plant.joint_names().iter().map(|s| s.to_string()).collect(),
+        position: plant.joint_positions().to_vec(),
+        velocity: plant.joint_velocities().to_vec(),
+        effort: plant.joint_efforts().to_vec(),
+    }
+}
+
+/// One wrist's sensed wrench, in the sensor frame.
+pub fn wrench(plant: &Plant, side: Side, stamp: &Time) -> WrenchStamped {
+    let w = plant.wrist_wrench(side);
+    WrenchStamped {
+        header: header(stamp, &plant.sensor_frame(side)),
+        wrench: Wrench {
+            force: vector3(&w.force),
+            torque: vector3(&w.torque),
+        },
+    }
+}
+
+/// The measured chamber pressures, in the plant's chamber order.
+pub fn chamber_pressures(plant: &Plant, stamp: &Time) -> ChamberPressures {
+    ChamberPressures {
+        header: header(stamp, BASE_FRAME),
+        name: plant.chamber_names().to_vec(),
+        pressure_pa: plant.chamber_pressures_pa().to_vec(),
+    }
+}
+
+fn transform(
+    parent: &str,
+    child: &str,
+    p: &IsometryMatrix3<f64>,
+    stamp: &Time,
+) -> TransformStamped {
+    let q = UnitQuaternion::from_rotation_matrix(&p.rotation);
+    TransformStamped {
+        header: header(stamp, parent),
+        child_frame_id: child.to_string(),
+        transform: Transform {
+            translation: vector3(&p.translation.vector),
+            rotation: quaternion(&q),
+        },
+    }
+}
+
+/// Every link frame of both arms and the ball, each from base_link.
+pub fn tf(plant: &Plant, stamp: &Time) -> TFMessage {
+    let mut transforms: Vec<TransformStamped> = plant
+        .link_poses()
+        .filter(|(name, _)| *name != BASE_FRAME)
+        .map(|(name, p)| transform(BASE_FRAME, name, &p, stamp))
+        .collect();
+    let ball = plant.ball_pose();
+    transforms.push(TransformStamped {
+        header: header(stamp, BASE_FRAME),
+        child_frame_id: "ball".to_string(),
+        transform: Transform {
+            translation: vector3(&ball.translation.vector),
+            rotation: quaternion(&ball.rotation),
+        },
+    });
+    TFMessage { transforms }
+}
