@@ -174,6 +174,8 @@ pub(crate) fn build(
         mass: [0.0; DOF],
         com: [Vector3::zeros(); DOF],
         inertia_com: [Matrix3::zeros(); DOF],
+        inertia_origin: [Matrix3::zeros(); DOF],
+        first_moment: [Vector3::zeros(); DOF],
         link_align: [Matrix3::identity(); DOF],
         limits: [JointLimit {
             lower: 0.0,
@@ -268,6 +270,10 @@ pub(crate) fn build(
         model.mass[i] = props.m;
         model.com[i] = props.c;
         model.inertia_com[i] = props.i_com;
+        model.inertia_origin[i] = props.i_com
+            + (Matrix3::identity() * props.c.norm_squared() - props.c * props.c.transpose())
+                * props.m;
+        model.first_moment[i] = props.c * props.m;
     }
     model.tool = model
         .frames

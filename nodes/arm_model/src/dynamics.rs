@@ -148,23 +148,17 @@ impl ArmModel {
                 let r = &rel[i + 1];
                 let p = &self.placement_pos[i + 1];
                 let rh = r.mul(&h);
-                let rot = r.congruence(&io);
-                // Parallel axis from origin i+1 to origin i, through the composite's COM.
-                let c_old = rh / m;
-                let c_new = c_old + p;
-                io = rot
-                    + (Matrix3::identity() * (c_new.norm_squared() - c_old.norm_squared())
-                        - c_new * c_new.transpose()
-                        + c_old * c_old.transpose())
-                        * m;
-                h = rh + p * m;
+                // Parallel axis from origin i+1 to origin i (offset p), with m·c = rh:
+                // I_i = R·I·Rᵀ + (2 rh·p + m|p|²)·I − (rh pᵀ + p rhᵀ + m p pᵀ).
+                let s = 2.0 * rh.dot(p) + m * p.norm_squared();
+                let mp = p * m;
+                let outer = rh * p.transpose() + p * rh.transpose() + mp * p.transpose();
+                io = r.congruence(&io) + Matrix3::from_diagonal_element(s) - outer;
+                h = rh + mp;
             }
-            let c = &self.com[i];
-            let mi = self.mass[i];
-            io += self.inertia_com[i]
-                + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * mi;
-            h += c * mi;
-            m += mi;
+            io += self.inertia_origin[i];
+            h += self.first_moment[i];
+            m += self.mass[i];
             // Spatial force of the composite for unit θ̈_i: n = Io·z, f = z × h.
             let mut n = io.column(2).into_owned();
             let mut f = Vector3::new(-h.y, h.x, 0.0);

@@ -133,6 +133,10 @@ pub struct ArmModel {
     com: [Vector3<f64>; DOF],
     /// Inertia of body i about its centre of mass, internal axes.
     inertia_com: [Matrix3<f64>; DOF],
+    /// Inertia of body i about its frame's origin, internal axes (for CRBA).
+    inertia_origin: [Matrix3<f64>; DOF],
+    /// First moment of mass m_i·c_i of body i, internal axes.
+    first_moment: [Vector3<f64>; DOF],
     /// A_i: the internal frame of body i is its URDF link frame times A_i.
     link_align: [Matrix3<f64>; DOF],
     limits: [JointLimit; DOF],
