@@ -236,11 +236,7 @@ impl ImpedanceController {
     pub fn tool_wrench(&self, theta: &JointVector, w: &SensorWrench) -> TaskVector {
         let sensor = self.model.frame_pose(theta, self.sensor);
         let tool = self.model.tool_pose(theta);
-        let f = sensor.rotation * w.force;
-        // Moving the reference point from the sensor to the tool centre.
-        let m = sensor.rotation * w.torque
-            + (sensor.translation.vector - tool.translation.vector).cross(&f);
-        TaskVector::new(f.x, f.y, f.z, m.x, m.y, m.z)
+        wrench_at_tool(&sensor, &tool, w)
     }
 
     /// One control period of length `dt`, s. Starts from `theta` if not started yet. Inputs
@@ -281,8 +277,15 @@ impl ImpedanceController {
                 .all(|v| v.is_finite())
             && dt.is_finite()
             && dt > 0.0;
-        let force = if finite {
-            self.tool_wrench(theta, wrench)
+        // The measured hand and sensor poses, computed once for the wrench and for y.
+        let measured = theta.iter().all(|v| v.is_finite()).then(|| {
+            (
+                self.model.tool_pose(theta),
+                self.model.frame_pose(theta, self.sensor),
+            )
+        });
+        let force = if let (true, Some((tool, sensor))) = (finite, &measured) {
+            wrench_at_tool(sensor, tool, wrench)
         } else {
             TaskVector::zeros()
         };
@@ -341,11 +344,7 @@ impl ImpedanceController {
         } else {
             theta_dot = JointVector::zeros();
         }
-        let y = if theta.iter().all(|v| v.is_finite()) {
-            pose_vector(&self.model.tool_pose(theta))
-        } else {
-            TaskVector::zeros()
-        };
+        let y = measured.map_or(TaskVector::zeros(), |(tool, _)| pose_vector(&tool));
         ImpedanceOutput {
             theta_m: self.theta_m,
             theta_m_dot: theta_dot,
@@ -359,6 +358,15 @@ impl ImpedanceController {
             limit_held,
         }
     }
+}
+
+/// The sensor's reading as a wrench at the tool centre in base axes, given both poses.
+fn wrench_at_tool(sensor: &Pose, tool: &Pose, w: &SensorWrench) -> TaskVector {
+    let f = sensor.rotation * w.force;
+    // Moving the reference point from the sensor to the tool centre.
+    let m = sensor.rotation * w.torque
+        + (sensor.translation.vector - tool.translation.vector).cross(&f);
+    TaskVector::new(f.x, f.y, f.z, m.x, m.y, m.z)
 }
 
 /// a ⊖ b: position difference and the rotation vector of R_a·R_bᵀ.

@@ -32,7 +32,7 @@ use contact::{contact_force, touch_floor, touch_pad, touch_sphere, Ball, Contact
 use nalgebra::{IsometryMatrix3, SMatrix, Translation3, UnitQuaternion, Vector3};
 pub use params::{ParamError, PlantParams};
 pub use pneumarm_description::Side;
-use pneumarm_model::{ArmModel, FrameId, JointVector, MassMatrix, DOF};
+use pneumarm_model::{ArmModel, JointVector, MassMatrix, DOF};
 
 /// Joints of both arms.
 pub const JOINTS: usize = 2 * DOF;
@@ -198,7 +198,9 @@ const JOINT_SUBSYSTEM: [usize; DOF] = [0, 1, 1, 2, 2, 3, 3];
 #[derive(Debug, Clone)]
 struct Arm {
     model: ArmModel,
-    sensor: FrameId,
+    /// The wrist sensor frame in the tool frame: both are fixed to the hand, so the sensor's
+    /// pose follows from the tool pose the sub-step already has, without a second FK pass.
+    sensor_in_tool: IsometryMatrix3<f64>,
     q: JointVector,
     qd: JointVector,
     /// Constant part of the inertia: Gᵀ·diag(I_s)·G.
@@ -318,6 +320,16 @@ impl Plant {
         let mut model = ArmModel::from_urdf_for_side(urdf, side)?;
         model.set_gravity_vector(Vector3::new(0.0, 0.0, -params.gravity_m_per_s2));
         let sensor = model.frame_id(&side.sensor_frame())?;
+        let body_of = |name: &str| model.frames().find(|(n, _)| *n == name).map(|(_, b)| b);
+        let tool_name = model.frame_name(model.tool_frame()).to_string();
+        if body_of(&side.sensor_frame()) != body_of(&tool_name) {
+            return Err(PlantError::Setup(format!(
+                "{} and {tool_name} must be fixed to the same body",
+                side.sensor_frame()
+            )));
+        }
+        let q_any = JointVector::zeros();
+        let sensor_in_tool = model.tool_pose(&q_any).inverse() * model.frame_pose(&q_any, sensor);
         let acts = params.actuators.all();
         let g = SMatrix::<f64, ARM_CYLINDERS, DOF>::from_fn(|c, j| SPROCKETS[c][j]);
         let i_s = SMatrix::<f64, ARM_CYLINDERS, ARM_CYLINDERS>::from_diagonal(
@@ -347,7 +359,7 @@ impl Plant {
         let limits = *model.limits();
         let q0 = JointVector::from_column_slice(&params.initial_joint_positions_rad);
         Ok(Arm {
-            sensor,
+            sensor_in_tool,
             q: model.clamp_to_limits(&q0),
             qd: JointVector::zeros(),
             m_sprockets,
@@ -631,7 +643,7 @@ impl Plant {
                 ball_torque += (t.point - self.ball.position).cross(&f);
                 // On the hand: −f at the contact point; as a wrench about the tool point.
                 hand_wrench[k] = (-f, (t.point - origin).cross(&-f));
-                let sp = arm.model.frame_pose(&arm.q, arm.sensor);
+                let sp = pose * arm.sensor_in_tool;
                 let r_s = sp.rotation.matrix();
                 let torque_about_sensor = (t.point - sp.translation.vector).cross(&f);
                 sensed[k] = Wrench {
