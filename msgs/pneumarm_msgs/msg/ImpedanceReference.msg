@@ -14,3 +14,7 @@ geometry_msgs/Twist twist
 
 # Reference contact wrench F*: force in N, torque in N*m, base frame.
 geometry_msgs/Wrench force_ref
+
+# Desired end-effector acceleration (second time derivative of y_d) in the base frame:
+# linear in m/s^2, then angular in rad/s^2.
+float64[6] accel
