@@ -34,6 +34,16 @@
     # cylinders' pistons on one pressure line. I_s = I_t + m_r r^2 (eq. 8).
     # Friction at each sprocket (cylinder seals and wheel): Coulomb, static (Stribeck peak)
     # and viscous; at the output of a 2-DOF actuator (eq. 9) Coulomb and viscous again.
+    # Viscosity. The paper gives none. Seal and tube losses alone would be about a tenth of
+    # the values below (0.8, 0.6 + 0.2, 0.3 + 0.1, 0.1 + 0.05 N*m*s/rad), and with them and
+    # the measured 50-70 ms pressure lag the paper's SAC gains cannot be stable: the lag
+    # takes more phase at the loops' crossover than H(s)'s 10 ms lead gives back, so only the
+    # joint's own damping can hold the loop (roughly c > tau * A r * |K| per joint; see
+    # nodes/sac_controller/DERIVATION.md, section 9.3). The paper's robot ran those gains
+    # with that lag, so its effective damping (seals, chain, wheels and the throttled flow
+    # of the valves) must have been of this order. We take ten times the seal-only values:
+    # the smallest round factor with which the full plant holds and tracks under the
+    # paper's gains with margin (x1 diverges, x2-x20 hold; nodes/control_stack/tests).
     actuators:
       s1:                                  # shoulder twin cylinder (theta_11)
         bore_m: 0.045                      # two 45 mm cylinders: 100 N*m at full dPc
@@ -42,7 +52,7 @@
         rod_chain_mass_kg: 0.8             # m_r: two rods, pistons and the chain
         coulomb_nm: 1.5                    # seals of two cylinders, ~19 N each at r = 40 mm
         static_nm: 2.2                     # breakaway ~1.5x Coulomb, typical of pneumatic seals
-        viscous_nm_s_per_rad: 0.8          # seal and tube losses
+        viscous_nm_s_per_rad: 8.0          # effective damping, see the note above
         output_coulomb_nm: 0.0             # no differential gear at the shoulder
         output_viscous_nm_s_per_rad: 0.0
       s2:                                  # 2-DOF actuator 1 (shoulder bend and roll)
@@ -52,9 +62,9 @@
         rod_chain_mass_kg: 0.9
         coulomb_nm: 1.2
         static_nm: 1.8
-        viscous_nm_s_per_rad: 0.6
+        viscous_nm_s_per_rad: 6.0
         output_coulomb_nm: 0.5             # bevel gear mesh of the differential
-        output_viscous_nm_s_per_rad: 0.2
+        output_viscous_nm_s_per_rad: 2.0
       s3:                                  # 2-DOF actuator 2 (elbow)
         bore_m: 0.032                      # 32 mm cylinders: 31 N*m per twin
         sprocket_radius_m: 0.025
@@ -62,9 +72,9 @@
         rod_chain_mass_kg: 0.5
         coulomb_nm: 0.6
         static_nm: 0.9
-        viscous_nm_s_per_rad: 0.3
+        viscous_nm_s_per_rad: 3.0
         output_coulomb_nm: 0.3
-        output_viscous_nm_s_per_rad: 0.1
+        output_viscous_nm_s_per_rad: 1.0
       s4:                                  # 2-DOF actuator 3 (wrist)
         bore_m: 0.020                      # 20 mm cylinders: 9.8 N*m per twin
         sprocket_radius_m: 0.020
@@ -72,9 +82,9 @@
         rod_chain_mass_kg: 0.3
         coulomb_nm: 0.25
         static_nm: 0.38
-        viscous_nm_s_per_rad: 0.1
+        viscous_nm_s_per_rad: 1.0
         output_coulomb_nm: 0.1
-        output_viscous_nm_s_per_rad: 0.05
+        output_viscous_nm_s_per_rad: 0.5
     friction:
       stribeck_velocity_rad_per_s: 0.02    # static peak decays to Coulomb over this speed
       smoothing_velocity_rad_per_s: 0.001  # tanh regularisation, handled implicitly (stable)

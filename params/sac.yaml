@@ -65,13 +65,13 @@
     #   viscous    V = c1 + c2 + c_out (c_out = 0 at the shoulder)
     #   torque     A r = 2 A1 r: sprocket torque per Pa of dPc
     nominal_plant:
-      s1: {inertia_kg_m2: [2.6403], viscous_nm_s_per_rad: [0.8],
+      s1: {inertia_kg_m2: [2.6403], viscous_nm_s_per_rad: [8.0],
            twin_cylinder_torque_per_pa_nm_per_pa: 2.5447e-4}
-      s2: {inertia_kg_m2: [2.8413, 0.5220], viscous_nm_s_per_rad: [1.4, 1.4],
+      s2: {inertia_kg_m2: [2.8413, 0.5220], viscous_nm_s_per_rad: [14.0, 14.0],
            twin_cylinder_torque_per_pa_nm_per_pa: 2.5133e-4}
-      s3: {inertia_kg_m2: [0.5149, 0.01540], viscous_nm_s_per_rad: [0.7, 0.7],
+      s3: {inertia_kg_m2: [0.5149, 0.01540], viscous_nm_s_per_rad: [7.0, 7.0],
            twin_cylinder_torque_per_pa_nm_per_pa: 8.0425e-5}
-      s4: {inertia_kg_m2: [0.02338, 0.001740], viscous_nm_s_per_rad: [0.25, 0.25],
+      s4: {inertia_kg_m2: [0.02338, 0.001740], viscous_nm_s_per_rad: [2.5, 2.5],
            twin_cylinder_torque_per_pa_nm_per_pa: 2.5133e-5}
 
     # The paper's Section 5 b, per arm and subsystem. Gamma_P = 0.1 I everywhere.

@@ -26,7 +26,7 @@ pub mod pinv;
 
 use nalgebra::{Matrix2, Matrix3, SMatrix, Vector2, Vector3, Vector6};
 pub use params::ImpedanceParams;
-use pneumarm_model::{rotation_vector, ArmModel, FrameId, JointVector, Pose, DOF};
+use pneumarm_model::{rotation_vector, ArmModel, FrameId, JointVector, Pose};
 
 /// A 6-vector of the hand's task space: (x, y, z, rx, ry, rz).
 pub type TaskVector = Vector6<f64>;
@@ -134,6 +134,7 @@ pub struct ImpedanceController {
     error: [Vector2<f64>; 6],
     theta_m: JointVector,
     started: bool,
+    pinv: pinv::PinvSolver,
     lower: JointVector,
     upper: JointVector,
 }
@@ -159,6 +160,7 @@ impl ImpedanceController {
             error: [Vector2::zeros(); 6],
             theta_m: JointVector::zeros(),
             started: false,
+            pinv: pinv::PinvSolver::default(),
             lower,
             upper,
             sensor,
@@ -322,16 +324,18 @@ impl ImpedanceController {
         let correction = pose_error(&y_m_pose, &pose_m);
         let cmd = y_m_dot + correction * p.clik_gain_per_s;
         let q_inv = JointVector::from_fn(|i, _| 1.0 / p.joint_weights[i]);
-        let pinv =
-            pinv::weighted_damped(&jac, &q_inv, p.pinv_singular_threshold, p.pinv_max_damping);
-        let mut theta_dot = pinv.matrix * cmd;
-        // Null space: away from the joint limits (gradient of −Σ((θ − mid)/range)²).
+        let pinv = self
+            .pinv
+            .factor(&jac, &q_inv, p.pinv_singular_threshold, p.pinv_max_damping);
+        let mut theta_dot = pinv.apply(&cmd);
+        // Null space: away from the joint limits (gradient of −Σ((θ − mid)/range)²),
+        // projected by (I − J⁺J).
         let grad = JointVector::from_fn(|i, _| {
             let (lo, hi) = (self.lower[i], self.upper[i]);
             -2.0 * (self.theta_m[i] - 0.5 * (lo + hi)) / ((hi - lo) * (hi - lo))
         });
-        let null = SMatrix::<f64, DOF, DOF>::identity() - pinv.matrix * jac;
-        theta_dot += null * grad * p.null_space_gain_per_s;
+        let null = grad - pinv.apply(&(jac * grad));
+        theta_dot += null * p.null_space_gain_per_s;
         let step_dt = if finite { dt } else { 0.0 };
         let next = self.theta_m + theta_dot * step_dt;
         let clamped = clamp(&next, &self.lower, &self.upper);

@@ -297,3 +297,41 @@ fn shipped_parameters_are_the_papers_critically_damped() {
     let err = ImpedanceParams::from_yaml(&bad, "/left_arm/impedance_controller").unwrap_err();
     assert!(err.to_string().contains("clik_gain_per_s"), "{err}");
 }
+
+/// The loop's factored J⁺ (warm-started inverse iteration for σ_min, Cholesky solves) gives
+/// the same σ_min, damping and J⁺·v as the eigen-decomposition reference, along a path that
+/// passes close to the elbow-straight singularity.
+#[test]
+fn factored_pinv_matches_the_reference() {
+    use pneumarm_impedance::pinv::{weighted_damped, PinvSolver};
+    let model =
+        pneumarm_model::ArmModel::from_description(pneumarm_description::Side::Left).unwrap();
+    let w = pneumarm_model::JointVector::from_column_slice(&[0.5, 1.0, 1.0, 2.0, 2.0, 2.0, 2.0]);
+    let mut solver = PinvSolver::default();
+    let (mut worst_sigma, mut worst_apply, mut damped) = (0.0f64, 0.0f64, 0);
+    for k in 0..400 {
+        let s = k as f64 / 400.0;
+        let q = pneumarm_model::JointVector::from_column_slice(&[
+            0.3 + 0.5 * s,
+            0.4 - 0.3 * s,
+            0.2,
+            0.8 * (1.0 - 2.0 * s).abs(),
+            0.1,
+            0.3 - 0.6 * s,
+            0.2,
+        ]);
+        let j = model.jacobian(&q);
+        let exact = weighted_damped(&j, &w, 0.05, 0.01);
+        let fast = solver.factor(&j, &w, 0.05, 0.01);
+        worst_sigma = worst_sigma.max((fast.sigma_min - exact.sigma_min).abs());
+        assert!((fast.damping - exact.damping).abs() < 1e-9, "{k}");
+        damped += usize::from(exact.damping > 0.0);
+        let v = nalgebra::Vector6::new(0.1, -0.2, 0.05, 0.3, 0.0, -0.1);
+        let d = (fast.apply(&v) - exact.matrix * v).amax();
+        worst_apply = worst_apply.max(d / (exact.matrix * v).amax());
+    }
+    println!("σ_min |Δ| {worst_sigma:.1e}, J⁺v relative {worst_apply:.1e}, damped {damped}/400");
+    assert!(worst_sigma < 1e-8, "{worst_sigma}");
+    assert!(worst_apply < 1e-9, "{worst_apply}");
+    assert!(damped > 0, "the path must reach the damped zone");
+}

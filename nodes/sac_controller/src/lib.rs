@@ -255,6 +255,32 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
         self.last = SacOutput::zero();
     }
 
+    /// Presets the integral so that the next start's first output is `delta_p_pa` (ΔPc per
+    /// twin cylinder, Pa, our input order), e.g. the pressure differences measured when the
+    /// controller takes over an arm that is holding itself: a bumpless transfer. At a start
+    /// e = 0 and K(0) has no x_r, u_r entries, so the output is the integral's alone. Limited
+    /// to ±`delta_p_max_pa` like the integral itself; false (nothing changes) if the value is
+    /// not finite or H's K_H is singular.
+    pub fn preset_output(&mut self, delta_p_pa: &SVector<f64, M>) -> bool {
+        if !delta_p_pa.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        let Some(inv) = self.integral_to_pa.try_inverse() else {
+            return false;
+        };
+        let max = self.p.delta_p_max_pa;
+        let mut w = inv * delta_p_pa.map(|v| v.clamp(-max, max));
+        let level = (self.integral_to_pa * w).amax();
+        if level > max {
+            w *= max / level;
+        }
+        if !w.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        self.w = w;
+        true
+    }
+
     /// The parameters in force.
     pub fn params(&self) -> &SubsystemParams<M, Z> {
         &self.p
@@ -535,6 +561,21 @@ impl ArmSac {
             s1,
             actuators,
         }
+    }
+
+    /// Presets every subsystem's integral for a bumpless take-over (see
+    /// [`SacSubsystem::preset_output`]): ΔPc per twin cylinder, Pa, plant order.
+    pub fn preset_output(&mut self, delta_p_pa: &[f64; 7]) -> bool {
+        let mut ok = self
+            .s1
+            .preset_output(&SVector::<f64, 1>::new(delta_p_pa[0]));
+        for (k, a) in self.actuators.iter_mut().enumerate() {
+            ok &= a.preset_output(&SVector::<f64, 2>::new(
+                delta_p_pa[1 + 2 * k],
+                delta_p_pa[2 + 2 * k],
+            ));
+        }
+        ok
     }
 
     /// The four subsystems' counters, j = 1..4.

@@ -24,11 +24,17 @@ pub struct Plant<const M: usize> {
     pub pressure_lag_s: Option<f64>,
 }
 
+/// The scenarios' linear plants keep only the seals' share of the shipped effective
+/// viscosity (params/plant.yaml: the shipped values are ten times the seal-only ones): the
+/// lightly damped case, where the SAC law itself, not the joint's damping, must do the work.
+pub const SEAL_ONLY_VISCOSITY: f64 = 0.1;
+
 impl<const M: usize> Plant<M> {
+    /// The nominal inertia and torque gain of the parameters, seal-only viscosity.
     pub fn nominal<const Z: usize>(p: &SubsystemParams<M, Z>) -> Self {
         Plant {
             inertia: p.nominal.inertia_kg_m2,
-            viscous: p.nominal.viscous_nm_s_per_rad,
+            viscous: p.nominal.viscous_nm_s_per_rad * SEAL_ONLY_VISCOSITY,
             r: r_tilde::<M>(p.nominal.twin_cylinder_torque_per_pa_nm_per_pa),
             theta: SVector::zeros(),
             omega: SVector::zeros(),
