@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what the tests need besides the Rust toolchain: the outside references they check
 # against. Idempotent: a second run only verifies. Fails loudly when something cannot be had.
-#   Debian: liburdfdom-tools (check_urdf, the ROS URDF parser)
+#   Debian: liburdfdom-tools (check_urdf, the ROS URDF parser), fonts-dejavu-core (plots)
 #   PyPI, in .venv/: pin (Pinocchio), numpy, rosbags, and the C++ headers of the Pinocchio bench
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -31,6 +31,12 @@ if [ ! -x /usr/bin/check_urdf ]; then
   apt_install liburdfdom-tools
 fi
 [ -x /usr/bin/check_urdf ] || die "check_urdf still missing after installing liburdfdom-tools"
+
+# The report's plots need a TrueType font for their text (nodes/report/src/font.rs).
+if [ ! -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ]; then
+  say "installing Debian fonts-dejavu-core (the plots' font)"
+  apt_install fonts-dejavu-core
+fi
 
 py=${PYTHON:-python3}
 command -v "$py" >/dev/null 2>&1 || die "$py not found: install Python 3.10 or newer"

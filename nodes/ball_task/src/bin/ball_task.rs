@@ -1,0 +1,304 @@
+//! `ball_task`: the ball-handling task of the paper as a ROS 2 node.
+//!
+//! Publishes `left_arm/impedance_reference`, `right_arm/impedance_reference`
+//! (pneumarm_msgs/ImpedanceReference, base_link) and `task_phase` (pneumarm_msgs/TaskPhase);
+//! subscribes `joint_states`. The task starts at the first joint-state message, from the
+//! hands' poses there (forward kinematics of the measured joints).
+//!
+//! Real time (default): every `control_period_s` of the node's clock (the system clock, or
+//! `/clock` under `use_sim_time`), stamped with that clock. `--lock-step`: on each
+//! joint-state message stamped t_k, the references and the phase for t_k, stamped t_k.
+//! Exits 0 once DONE has been published for `done_hold_s`, or on SIGINT/SIGTERM.
+
+#[path = "ball_task/config.rs"]
+mod config;
+#[path = "ball_task/io.rs"]
+mod io;
+
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use config::{Config, Mode, OwnArgs};
+use io::{Io, JointPicker};
+use pneumarm_interfaces::builtin_interfaces::Time;
+use pneumarm_interfaces::sensor_msgs::JointState;
+use pneumarm_model::ArmModel;
+use pneumarm_node::time::{secs_from_time, time_from_secs};
+use pneumarm_node::{Clock, Node, RosArgs, Shutdown, WaitSet};
+use pneumarm_task::{BallTask, Phase, Side, TaskSample};
+
+/// The node's name unless `-r __node:=` says otherwise.
+const NODE_NAME: &str = "ball_task";
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err((code, message)) => {
+            eprintln!("{NODE_NAME}: error: {message}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+/// Exit status 2 for a bad configuration, 1 for a failure at run time.
+type Failure = (u8, String);
+
+fn config_error(e: impl std::fmt::Display) -> Failure {
+    (2, e.to_string())
+}
+
+fn run() -> Result<(), Failure> {
+    let args = RosArgs::from_env().map_err(config_error)?;
+    let own = OwnArgs::parse(&args.node_args).map_err(config_error)?;
+    if own.help {
+        print!("{}", config::USAGE);
+        return Ok(());
+    }
+    let shutdown = Shutdown::install().map_err(|e| (1, format!("signal handlers: {e}")))?;
+    pneumarm_node::logging::init(args.node_name(NODE_NAME), &args.log_levels);
+
+    let pending = Node::builder(NODE_NAME)
+        .args(args)
+        .default_params(
+            "built-in params/ball_task.yaml",
+            pneumarm_task::params::DEFAULT_YAML,
+        )
+        .load()
+        .map_err(config_error)?;
+    let cfg = config::load(pending.parameters()).map_err(config_error)?;
+    let arms = [Side::Left, Side::Right]
+        .map(|s| ArmModel::from_description(s).map_err(|e| (1, format!("arm model: {e}"))));
+    let [left, right] = arms;
+    let arms = [left?, right?];
+    let node = pending.join().map_err(|e| (1, e.to_string()))?;
+    let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
+    let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
+
+    log::info!(
+        "{} on {}; {}; ball at [{:.3}, {:.3}, {:.3}] m, radius {} m",
+        node.fully_qualified_name(),
+        node.dds_config(),
+        match own.mode {
+            Mode::RealTime => format!(
+                "real time every {} s of the {} clock",
+                cfg.shell.control_period_s,
+                if clock.is_sim() { "/clock" } else { "system" }
+            ),
+            Mode::LockStep => "lock-step on joint_states".to_string(),
+        },
+        cfg.ball.centre.x,
+        cfg.ball.centre.y,
+        cfg.ball.centre.z,
+        cfg.ball.radius_m,
+    );
+    log::info!(
+        "publishes {}; subscribes {}",
+        io.published_topics().join(" "),
+        io.joint_states.topic()
+    );
+
+    let mut shell = Shell {
+        cfg,
+        arms,
+        picker: JointPicker::new(),
+        io,
+        task: None,
+        rejected: 0,
+        published: 0,
+        done_since: None,
+    };
+    let result = match own.mode {
+        Mode::LockStep => shell.run_lock_step(&shutdown),
+        Mode::RealTime => shell.run_real_time(&shutdown, &clock),
+    };
+    log::info!(
+        "stopping: references published {}, joint states rejected {}, undecodable {}, \
+         unpublished {}",
+        shell.published,
+        shell.rejected,
+        shell.io.joint_states.decode_errors(),
+        shell.io.publish_failures(),
+    );
+    drop(shell);
+    drop(clock);
+    drop(node);
+    result.map_err(|e| (1, e))
+}
+
+/// The task, once started, with its start time on the node's clock.
+struct Started {
+    task: BallTask,
+    t0_s: f64,
+}
+
+struct Shell<'n> {
+    cfg: Config,
+    arms: [ArmModel; 2],
+    picker: JointPicker,
+    io: Io<'n>,
+    task: Option<Started>,
+    rejected: u64,
+    published: u64,
+    /// When DONE was first published: (its stamp, the wall time).
+    done_since: Option<(f64, Instant)>,
+}
+
+impl Shell<'_> {
+    /// Starts the task from a joint-state message at `t0_s` (if not started and the message
+    /// is good); whether the task runs.
+    fn start(&mut self, js: &JointState, t0_s: f64) -> bool {
+        if self.task.is_some() {
+            return true;
+        }
+        let q = match self.picker.pick(js) {
+            Ok(q) => q,
+            Err(e) => {
+                self.reject(&e);
+                return false;
+            }
+        };
+        let left = self.arms[0].tool_pose(&q[0]);
+        let right = self.arms[1].tool_pose(&q[1]);
+        match BallTask::new(self.cfg.task.clone(), self.cfg.ball, &left, &right) {
+            Ok(task) => {
+                log::info!(
+                    "started at t = {t0_s:.3} s from hands at [{:.3}, {:.3}, {:.3}] and \
+                     [{:.3}, {:.3}, {:.3}] m; done at t = {:.3} s",
+                    left.translation.x,
+                    left.translation.y,
+                    left.translation.z,
+                    right.translation.x,
+                    right.translation.y,
+                    right.translation.z,
+                    t0_s + task.duration_s()
+                );
+                self.task = Some(Started { task, t0_s });
+                true
+            }
+            Err(e) => {
+                self.reject(&e.to_string());
+                false
+            }
+        }
+    }
+
+    fn reject(&mut self, why: &str) {
+        self.rejected += 1;
+        if self.rejected == 1 {
+            log::warn!("rejected a joint state: {why} (further ones are counted)");
+        }
+    }
+
+    /// Publishes the references for `t_s` stamped `stamp`; whether the hold after DONE is
+    /// over.
+    fn publish(&mut self, t_s: f64, stamp: &Time) -> bool {
+        let Some(started) = &self.task else {
+            return false;
+        };
+        let sample: TaskSample = started.task.sample(t_s - started.t0_s);
+        self.io.publish(&sample, stamp, started.t0_s);
+        self.published += 1;
+        if sample.phase == Phase::Done {
+            let since = *self.done_since.get_or_insert_with(|| {
+                log::info!("done at t = {t_s:.3} s");
+                (t_s, Instant::now())
+            });
+            return t_s - since.0 >= self.cfg.shell.done_hold_s;
+        }
+        false
+    }
+
+    /// Whether DONE has been held long enough in wall time (when no more time comes).
+    fn held_in_wall_time(&self) -> bool {
+        self.done_since
+            .is_some_and(|(_, w)| w.elapsed().as_secs_f64() >= self.cfg.shell.done_hold_s)
+    }
+
+    fn run_lock_step(&mut self, shutdown: &Shutdown) -> Result<(), String> {
+        let mut waitset = WaitSet::new().map_err(|e| format!("wait set: {e}"))?;
+        waitset
+            .add(&mut self.io.joint_states)
+            .map_err(|e| format!("wait set: {e}"))?;
+        while !shutdown.requested() {
+            while let Some(js) = self.io.joint_states.take() {
+                let t = secs_from_time(&js.header.stamp);
+                if !self.start(&js, t) {
+                    continue;
+                }
+                if self.publish(t, &js.header.stamp) {
+                    return Ok(());
+                }
+            }
+            // The plant stopped sending after DONE: the hold runs out in wall time.
+            if self.held_in_wall_time() {
+                return Ok(());
+            }
+            waitset
+                .wait(Duration::from_millis(50))
+                .map_err(|e| format!("wait: {e}"))?;
+        }
+        Ok(())
+    }
+
+    fn run_real_time(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
+        let period = self.cfg.shell.control_period_s;
+        // Until the first good joint state.
+        let mut waitset = WaitSet::new().map_err(|e| format!("wait set: {e}"))?;
+        waitset
+            .add(&mut self.io.joint_states)
+            .map_err(|e| format!("wait set: {e}"))?;
+        while self.task.is_none() {
+            if shutdown.requested() {
+                return Ok(());
+            }
+            while let Some(js) = self.io.joint_states.take() {
+                let now = clock.now_secs();
+                // Under sim time before the first /clock, the message's own stamp.
+                let t0 = if clock.is_sim() && now == 0.0 {
+                    secs_from_time(&js.header.stamp)
+                } else {
+                    now
+                };
+                if self.start(&js, t0) {
+                    break;
+                }
+            }
+            if self.task.is_none() {
+                waitset
+                    .wait(Duration::from_millis(50))
+                    .map_err(|e| format!("wait: {e}"))?;
+            }
+        }
+        drop(waitset);
+        let t0 = self.task.as_ref().map_or(0.0, |s| s.t0_s);
+        let mut next_due = t0;
+        while !shutdown.requested() {
+            // Joint states are not needed any more; keep the queue empty.
+            while self.io.joint_states.take().is_some() {}
+            let now = clock.now_secs();
+            if now >= next_due {
+                if self.publish(now, &time_from_secs(now)) {
+                    return Ok(());
+                }
+                next_due += period;
+                if next_due <= now {
+                    // Behind (or the clock jumped): the next tick one period from now.
+                    next_due = now + period;
+                }
+            } else if clock.is_sim() && now < next_due - 10.0 * period {
+                // The simulated clock went back (a restart): follow it.
+                next_due = now;
+            }
+            if self.held_in_wall_time() {
+                return Ok(());
+            }
+            let wait = if clock.is_sim() {
+                0.001
+            } else {
+                (next_due - clock.now_secs()).clamp(0.0, period)
+            };
+            std::thread::sleep(Duration::from_secs_f64(wait));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,168 @@
+//! The ball_task node's topics and the messages it builds from the core.
+
+use nalgebra::UnitQuaternion;
+use pneumarm_interfaces::builtin_interfaces::Time;
+use pneumarm_interfaces::geometry_msgs::{Point, Pose, Quaternion, Twist, Vector3, Wrench};
+use pneumarm_interfaces::pneumarm_msgs::{ImpedanceReference, TaskPhase};
+use pneumarm_interfaces::sensor_msgs::JointState;
+use pneumarm_interfaces::std_msgs::Header;
+use pneumarm_model::JointVector;
+use pneumarm_node::{qos, Node, NodeError, Publisher, Subscription};
+use pneumarm_task::{HandReference, Side, TaskSample};
+
+/// The frame of the references.
+pub const BASE_FRAME: &str = "base_link";
+
+/// Topic names as the node asks for them; relative ones follow the node's namespace.
+pub mod topics {
+    /// pneumarm_msgs/ImpedanceReference of each hand, left then right.
+    pub const REFERENCE: [&str; 2] = [
+        "left_arm/impedance_reference",
+        "right_arm/impedance_reference",
+    ];
+    /// pneumarm_msgs/TaskPhase.
+    pub const TASK_PHASE: &str = "task_phase";
+    /// sensor_msgs/JointState (subscribed).
+    pub const JOINT_STATES: &str = "joint_states";
+}
+
+/// The node's publishers and its joint-state subscription; all reliable, keep last 10
+/// (docs/TOPICS.md "default").
+pub struct Io<'n> {
+    reference: [Publisher<'n, ImpedanceReference>; 2],
+    phase: Publisher<'n, TaskPhase>,
+    /// `joint_states`.
+    pub joint_states: Subscription<'n, JointState>,
+}
+
+impl<'n> Io<'n> {
+    /// Creates every endpoint.
+    pub fn new(node: &'n Node) -> Result<Io<'n>, NodeError> {
+        Ok(Io {
+            reference: [
+                node.publisher(topics::REFERENCE[0], qos::ros_default())?,
+                node.publisher(topics::REFERENCE[1], qos::ros_default())?,
+            ],
+            phase: node.publisher(topics::TASK_PHASE, qos::ros_default())?,
+            joint_states: node.subscription(topics::JOINT_STATES, qos::ros_default())?,
+        })
+    }
+
+    /// The resolved names of the published topics, for the start-up log.
+    pub fn published_topics(&self) -> Vec<&str> {
+        vec![
+            self.reference[0].topic(),
+            self.reference[1].topic(),
+            self.phase.topic(),
+        ]
+    }
+
+    /// Publishes both references and the phase, stamped `stamp`; `t0_s` is the task's start
+    /// on the same clock (for the phase's start time).
+    pub fn publish(&self, sample: &TaskSample, stamp: &Time, t0_s: f64) {
+        for side in Side::BOTH {
+            let msg = reference(sample.hand(side), stamp);
+            let _ = self.reference[side as usize].publish(msg);
+        }
+        let _ = self.phase.publish(TaskPhase {
+            header: header(stamp),
+            phase: sample.phase.code(),
+            label: sample.phase.label().to_string(),
+            phase_start: pneumarm_node::time::time_from_secs(t0_s + sample.phase_start_s),
+            progress: sample.progress,
+        });
+    }
+
+    /// Messages not published so far.
+    pub fn publish_failures(&self) -> u64 {
+        self.reference[0].failures() + self.reference[1].failures() + self.phase.failures()
+    }
+}
+
+fn header(stamp: &Time) -> Header {
+    Header {
+        stamp: stamp.clone(),
+        frame_id: BASE_FRAME.to_string(),
+    }
+}
+
+fn vector3(x: f64, y: f64, z: f64) -> Vector3 {
+    Vector3 { x, y, z }
+}
+
+/// One hand's reference as the message.
+pub fn reference(h: &HandReference, stamp: &Time) -> ImpedanceReference {
+    let p = h.pose.translation.vector;
+    let q = UnitQuaternion::from_rotation_matrix(&h.pose.rotation);
+    let (v, f) = (&h.twist, &h.force_ref);
+    ImpedanceReference {
+        header: header(stamp),
+        pose: Pose {
+            position: Point {
+                x: p.x,
+                y: p.y,
+                z: p.z,
+            },
+            orientation: Quaternion {
+                x: q.i,
+                y: q.j,
+                z: q.k,
+                w: q.w,
+            },
+        },
+        twist: Twist {
+            linear: vector3(v[0], v[1], v[2]),
+            angular: vector3(v[3], v[4], v[5]),
+        },
+        force_ref: Wrench {
+            force: vector3(f[0], f[1], f[2]),
+            torque: vector3(f[3], f[4], f[5]),
+        },
+        accel: h.accel.into(),
+    }
+}
+
+/// Picks one arm's seven joint angles out of a joint-state message by name.
+#[derive(Debug, Clone)]
+pub struct JointPicker {
+    names: [[String; 7]; 2],
+}
+
+impl JointPicker {
+    /// For both arms' joints.
+    pub fn new() -> JointPicker {
+        JointPicker {
+            names: Side::BOTH.map(|s| s.joint_names()),
+        }
+    }
+
+    /// Both arms' angles (left, right), or why not: every joint must be there once, with a
+    /// finite position.
+    pub fn pick(&self, msg: &JointState) -> Result<[JointVector; 2], String> {
+        if msg.position.len() != msg.name.len() {
+            return Err(format!(
+                "{} names but {} positions",
+                msg.name.len(),
+                msg.position.len()
+            ));
+        }
+        let mut out = [JointVector::zeros(); 2];
+        for (k, names) in self.names.iter().enumerate() {
+            for (i, n) in names.iter().enumerate() {
+                let mut found = msg.name.iter().enumerate().filter(|(_, m)| *m == n);
+                let Some((j, _)) = found.next() else {
+                    return Err(format!("no joint {n}"));
+                };
+                if found.next().is_some() {
+                    return Err(format!("joint {n} twice"));
+                }
+                let v = msg.position[j];
+                if !v.is_finite() {
+                    return Err(format!("joint {n} at {v}"));
+                }
+                out[k][i] = v;
+            }
+        }
+        Ok(out)
+    }
+}

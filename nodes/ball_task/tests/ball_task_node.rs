@@ -1,0 +1,512 @@
+//! The `ball_task` binary as a ROS 2 node: started as a child process, localhost only, on a
+//! domain and in a namespace of this test's own, fed joint states (and /clock) by a fake
+//! plant in this test process; its references and phases are checked against the core. Every
+//! wait is bounded; the child is stopped by its PID if the test fails.
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+use pneumarm_interfaces::builtin_interfaces::Time;
+use pneumarm_interfaces::pneumarm_msgs::{ImpedanceReference, TaskPhase};
+use pneumarm_interfaces::rosgraph_msgs::Clock;
+use pneumarm_interfaces::sensor_msgs::JointState;
+use pneumarm_interfaces::std_msgs::Header;
+use pneumarm_model::{ArmModel, JointVector};
+use pneumarm_node::time::{secs_from_time, time_from_secs};
+use pneumarm_node::{qos, DdsConfig, Node, RosArgs, Subscription};
+use pneumarm_plant::PlantParams;
+use pneumarm_task::{Ball, BallTask, Phase, Side, TaskParams};
+
+const WAIT: Duration = Duration::from_secs(20);
+
+/// The child, killed (SIGKILL, by its PID) if the test ends before it exited.
+struct TaskNode {
+    child: Child,
+    log: PathBuf,
+}
+
+impl TaskNode {
+    fn start(domain: u16, namespace: &str, own_args: &[&str], ros_args: &[&str]) -> TaskNode {
+        let params = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../params/ball_task.yaml");
+        let log = std::env::temp_dir().join(format!(
+            "pneumarm_ball_task_test_{}.log",
+            namespace.trim_start_matches('/')
+        ));
+        let child = Command::new(env!("CARGO_BIN_EXE_ball_task"))
+            .args(own_args)
+            .args(["--ros-args", "-r"])
+            .arg(format!("__ns:={namespace}"))
+            .arg("--params-file")
+            .arg(&params)
+            .args(ros_args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env_remove("ROS_LOCALHOST_ONLY")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(File::create(&log).unwrap())
+            .spawn()
+            .unwrap();
+        TaskNode { child, log }
+    }
+
+    fn exited(&mut self) -> Option<ExitStatus> {
+        self.child.try_wait().unwrap()
+    }
+
+    /// Waits (bounded) for the child to exit by itself; its status and log.
+    fn wait_exit(&mut self, within: Duration) -> (ExitStatus, String) {
+        let start = Instant::now();
+        let status = loop {
+            if let Some(s) = self.exited() {
+                break s;
+            }
+            assert!(
+                start.elapsed() < within,
+                "ball_task did not exit:\n{}",
+                self.log_text()
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        (status, self.log_text())
+    }
+
+    fn log_text(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+}
+
+impl Drop for TaskNode {
+    fn drop(&mut self) {
+        if self.child.try_wait().ok().flatten().is_none() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+        let _ = std::fs::remove_file(&self.log);
+    }
+}
+
+/// A domain of this test process's own (1..=100), apart from other tests' domains.
+fn test_domain(offset: u32) -> u16 {
+    (1 + (std::process::id() + 61 + offset) % 100) as u16
+}
+
+fn fake_plant(domain: u16, namespace: &str) -> Node {
+    Node::builder("fake_plant")
+        .args(RosArgs::parse(["--ros-args", "-r", &format!("__ns:={namespace}")]).unwrap())
+        .dds(DdsConfig::localhost(domain))
+        .build()
+        .unwrap()
+}
+
+fn start_joints() -> JointVector {
+    JointVector::from(PlantParams::shipped().initial_joint_positions_rad)
+}
+
+/// Both arms at the plant's initial joints, the right arm's listed first (the node picks by
+/// name).
+fn joint_state(stamp: Time) -> JointState {
+    let q = start_joints();
+    let mut name = Vec::new();
+    let mut position = Vec::new();
+    for side in [Side::Right, Side::Left] {
+        for (i, n) in side.joint_names().into_iter().enumerate() {
+            name.push(n);
+            position.push(q[i]);
+        }
+    }
+    JointState {
+        header: Header {
+            stamp,
+            frame_id: String::new(),
+        },
+        velocity: vec![0.0; name.len()],
+        effort: vec![0.0; name.len()],
+        name,
+        position,
+    }
+}
+
+/// The core as the node should run it, started from the same joints.
+fn expected_task(params: TaskParams) -> BallTask {
+    let q = start_joints();
+    let l = ArmModel::from_description(Side::Left)
+        .unwrap()
+        .tool_pose(&q);
+    let r = ArmModel::from_description(Side::Right)
+        .unwrap()
+        .tool_pose(&q);
+    BallTask::new(params, Ball::from_plant(&PlantParams::shipped()), &l, &r).unwrap()
+}
+
+fn check_reference(msg: &ImpedanceReference, task: &BallTask, t: f64, side: Side) {
+    assert_eq!(msg.header.frame_id, "base_link");
+    let s = task.sample(t);
+    let h = s.hand(side);
+    let p = h.pose.translation.vector;
+    let got = [
+        msg.pose.position.x,
+        msg.pose.position.y,
+        msg.pose.position.z,
+    ];
+    for i in 0..3 {
+        assert!(
+            (got[i] - p[i]).abs() < 1e-9,
+            "{side:?} at {t}: {got:?} vs {p:?}"
+        );
+    }
+    let f = [
+        msg.force_ref.force.x,
+        msg.force_ref.force.y,
+        msg.force_ref.force.z,
+    ];
+    for i in 0..3 {
+        assert!(
+            (f[i] - h.force_ref[i]).abs() < 1e-9,
+            "{side:?} at {t}: {f:?}"
+        );
+    }
+    let v = [msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z];
+    for i in 0..3 {
+        assert!((v[i] - h.twist[i]).abs() < 1e-9, "{side:?} at {t}: {v:?}");
+        assert!((msg.accel[i] - h.accel[i]).abs() < 1e-9, "{side:?} at {t}");
+    }
+    let q = &msg.pose.orientation;
+    assert!(((q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w).sqrt() - 1.0).abs() < 1e-9);
+}
+
+/// Takes from `sub` until a message stamped `t` (older ones skipped), within `WAIT`.
+fn stamped<T: pneumarm_interfaces::RosMessage>(
+    sub: &Subscription<'_, T>,
+    t: &Time,
+    stamp: impl Fn(&T) -> &Time,
+    deadline: Instant,
+) -> Option<T> {
+    loop {
+        while let Some(m) = sub.take() {
+            if stamp(&m) == t {
+                return Some(m);
+            }
+        }
+        if Instant::now() > deadline {
+            return None;
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    }
+}
+
+fn no_own_errors(log: &str) {
+    let own: Vec<&str> = log
+        .lines()
+        .filter(|l| l.starts_with("[ERROR]") && !l.contains("] [rustdds"))
+        .collect();
+    assert!(own.is_empty(), "{own:?}");
+}
+
+#[test]
+fn lock_step_answers_every_joint_state_with_references_stamped_alike() {
+    let domain = test_domain(0);
+    let namespace = format!("/ball_task_lock_test_{}", std::process::id());
+    let mut child = TaskNode::start(
+        domain,
+        &namespace,
+        &["--lock-step"],
+        &["-p", "done_hold_s:=0.3"],
+    );
+    let node = fake_plant(domain, &namespace);
+    let joints = node
+        .publisher::<JointState>("joint_states", qos::ros_default())
+        .unwrap();
+    let refs = [
+        node.subscription::<ImpedanceReference>("left_arm/impedance_reference", qos::ros_default())
+            .unwrap(),
+        node.subscription::<ImpedanceReference>(
+            "right_arm/impedance_reference",
+            qos::ros_default(),
+        )
+        .unwrap(),
+    ];
+    let phase = node
+        .subscription::<TaskPhase>("task_phase", qos::ros_default())
+        .unwrap();
+    assert_eq!(
+        refs[0].topic(),
+        format!("{namespace}/left_arm/impedance_reference")
+    );
+    let task = expected_task(TaskParams::shipped());
+
+    // The first joint state (t = 0) starts the task; sent again until every answer came
+    // (the first ones may go out before discovery has matched the endpoints).
+    let t0 = time_from_secs(0.0);
+    let start = Instant::now();
+    loop {
+        assert!(
+            start.elapsed() < WAIT,
+            "no answer to the first joint state:\n{}",
+            child.log_text()
+        );
+        assert!(
+            child.exited().is_none(),
+            "ball_task exited:\n{}",
+            child.log_text()
+        );
+        joints.publish(joint_state(t0.clone())).unwrap();
+        let deadline = Instant::now() + Duration::from_millis(300);
+        let l = stamped(&refs[0], &t0, |m| &m.header.stamp, deadline);
+        let r = stamped(&refs[1], &t0, |m| &m.header.stamp, deadline);
+        let p = stamped(&phase, &t0, |m| &m.header.stamp, deadline);
+        if let (Some(l), Some(r), Some(p)) = (l, r, p) {
+            check_reference(&l, &task, 0.0, Side::Left);
+            check_reference(&r, &task, 0.0, Side::Right);
+            assert_eq!(p.phase, TaskPhase::APPROACH);
+            break;
+        }
+    }
+    // Let the repeats of t = 0 drain.
+    std::thread::sleep(Duration::from_millis(200));
+    for s in &refs {
+        s.take_all();
+    }
+    phase.take_all();
+
+    // Then one joint state every 0.1 s of simulated time, each answered before the next.
+    let dt = 0.1;
+    let mut phases = vec![TaskPhase::APPROACH];
+    let mut answered = 0;
+    let mut k = 1u32;
+    let status = loop {
+        let stamp = time_from_secs(k as f64 * dt);
+        // The node's time is the stamp's.
+        let t = secs_from_time(&stamp);
+        joints.publish(joint_state(stamp.clone())).unwrap();
+        let deadline = Instant::now() + Duration::from_secs(5);
+        let l = stamped(&refs[0], &stamp, |m| &m.header.stamp, deadline);
+        let r = stamped(&refs[1], &stamp, |m| &m.header.stamp, deadline);
+        let p = stamped(&phase, &stamp, |m| &m.header.stamp, deadline);
+        match (l, r, p) {
+            (Some(l), Some(r), Some(p)) => {
+                check_reference(&l, &task, t, Side::Left);
+                check_reference(&r, &task, t, Side::Right);
+                let s = task.sample(t);
+                assert_eq!(p.phase, s.phase.code(), "at {t}");
+                assert_eq!(p.label, s.phase.label());
+                assert!((secs_from_time(&p.phase_start) - s.phase_start_s).abs() < 1e-9);
+                assert!((p.progress - s.progress).abs() < 1e-12);
+                if *phases.last().unwrap() != p.phase {
+                    phases.push(p.phase);
+                }
+                answered += 1;
+            }
+            _ => {
+                // Unanswered: only because the node has finished.
+                let (status, log) = child.wait_exit(Duration::from_secs(10));
+                assert!(
+                    t > task.duration_s() + 0.3,
+                    "no answer at {t} s (exited {status}):\n{log}"
+                );
+                break status;
+            }
+        }
+        assert!(
+            t < task.duration_s() + 5.0,
+            "still running at {t} s:\n{}",
+            child.log_text()
+        );
+        k += 1;
+    };
+    let log = child.log_text();
+    eprintln!("ball_task's log:\n{log}");
+    assert!(status.success(), "ball_task exited with {status}:\n{log}");
+    assert_eq!(phases, (1..=7).collect::<Vec<u8>>(), "{log}");
+    assert!(
+        answered as f64 >= task.duration_s() / dt,
+        "{answered} answers"
+    );
+    no_own_errors(&log);
+}
+
+fn short_params_file(dir: &Path) -> PathBuf {
+    let yaml = pneumarm_task::params::DEFAULT_YAML
+        .replace("hold_s: 2.0", "hold_s: 0.0")
+        .replace("move_s: 8.0", "move_s: 0.3")
+        .replace("close_s: 6.0", "close_s: 0.3")
+        .replace("force_ramp_s: 5.0", "force_ramp_s: 0.3")
+        .replace("hold_s: 3.0", "hold_s: 0.0")
+        .replace("heights_m: [0.12, 0.04, 0.12]", "heights_m: [0.1]")
+        .replace("move_s: [10.0, 8.0, 8.0]", "move_s: [0.3]")
+        .replace("hold_s: [4.0, 3.0, 5.0]", "hold_s: [0.0]")
+        .replace("move_s: 12.0", "move_s: 0.3")
+        .replace("hold_s: 6.0", "hold_s: 0.0")
+        .replace("open_s: 3.0", "open_s: 0.3")
+        .replace("move_s: 4.0", "move_s: 0.3");
+    let path = dir.join(format!(
+        "pneumarm_ball_task_short_{}.yaml",
+        std::process::id()
+    ));
+    std::fs::write(&path, yaml).unwrap();
+    path
+}
+
+#[test]
+fn real_time_follows_the_simulated_clock_from_the_first_joint_state_and_exits_after_done() {
+    let domain = test_domain(50);
+    let namespace = format!("/ball_task_rt_test_{}", std::process::id());
+    let short = short_params_file(&std::env::temp_dir());
+    let params = TaskParams::from_yaml(&std::fs::read_to_string(&short).unwrap()).unwrap();
+    let task = expected_task(params);
+    assert!(
+        (task.duration_s() - 2.4).abs() < 1e-9,
+        "{}",
+        task.duration_s()
+    );
+    let mut child = TaskNode::start(
+        domain,
+        &namespace,
+        &[],
+        &[
+            "--params-file",
+            short.to_str().unwrap(),
+            "-p",
+            "use_sim_time:=true",
+            "-p",
+            "done_hold_s:=0.2",
+        ],
+    );
+    let node = fake_plant(domain, &namespace);
+    let clock = node.publisher::<Clock>("/clock", qos::clock()).unwrap();
+    let joints = node
+        .publisher::<JointState>("joint_states", qos::ros_default())
+        .unwrap();
+    let left = node
+        .subscription::<ImpedanceReference>("left_arm/impedance_reference", qos::ros_default())
+        .unwrap();
+    let phase = node
+        .subscription::<TaskPhase>("task_phase", qos::ros_default())
+        .unwrap();
+
+    // Simulated time starts at 100 s and runs at the wall clock's pace; joint states every
+    // 10 ms from 102 s on, so the task starts there (or a little later, when the node has
+    // discovered this publisher).
+    let sim0 = 100.0;
+    let wall0 = Instant::now();
+    let mut last_js = 0.0;
+    let mut got_left: Vec<ImpedanceReference> = Vec::new();
+    let mut got_phase: Vec<TaskPhase> = Vec::new();
+    let status = loop {
+        let now = sim0 + wall0.elapsed().as_secs_f64();
+        clock
+            .publish(Clock {
+                clock: time_from_secs(now),
+            })
+            .unwrap();
+        if now >= sim0 + 2.0 && now - last_js >= 0.01 {
+            joints.publish(joint_state(time_from_secs(now))).unwrap();
+            last_js = now;
+        }
+        got_left.extend(left.take_all());
+        got_phase.extend(phase.take_all());
+        if let Some(s) = child.exited() {
+            break s;
+        }
+        assert!(
+            wall0.elapsed() < WAIT,
+            "ball_task still running:\n{}",
+            child.log_text()
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    };
+    let log = child.log_text();
+    let _ = std::fs::remove_file(&short);
+    eprintln!("ball_task's log:\n{log}");
+    assert!(status.success(), "ball_task exited with {status}:\n{log}");
+    assert!(
+        !got_left.is_empty() && !got_phase.is_empty(),
+        "nothing received:\n{log}"
+    );
+
+    // Every reference is stamped with simulated time after the first joint state, about
+    // 10 ms apart, and is the core's reference for its stamp minus the start.
+    let t_start = secs_from_time(&got_phase[0].phase_start);
+    assert!(
+        t_start >= sim0 + 2.0 - 1e-9 && t_start < sim0 + 10.0,
+        "start {t_start}"
+    );
+    let stamps: Vec<f64> = got_left
+        .iter()
+        .map(|m| secs_from_time(&m.header.stamp))
+        .collect();
+    for w in stamps.windows(2) {
+        let d = w[1] - w[0];
+        assert!(d > 0.0 && d < 0.2, "stamps {} then {}", w[0], w[1]);
+    }
+    let mean = (stamps.last().unwrap() - stamps[0]) / (stamps.len() - 1) as f64;
+    assert!((0.009..0.02).contains(&mean), "mean period {mean}");
+    for m in &got_left {
+        let t = secs_from_time(&m.header.stamp) - t_start;
+        check_reference(m, &task, t, Side::Left);
+    }
+    // The phases in order, each seen, DONE last.
+    let mut seq: Vec<u8> = Vec::new();
+    for p in &got_phase {
+        if seq.last() != Some(&p.phase) {
+            seq.push(p.phase);
+        }
+    }
+    assert_eq!(seq, (1..=7).collect::<Vec<u8>>(), "{log}");
+    let done = got_phase
+        .iter()
+        .find(|p| p.phase == TaskPhase::DONE)
+        .unwrap();
+    assert!(
+        (secs_from_time(&done.phase_start) - (t_start + task.duration_s())).abs() < 1e-6,
+        "{done:?}"
+    );
+    assert_eq!(
+        task.sample(task.duration_s()).phase,
+        Phase::Done,
+        "the core agrees"
+    );
+    no_own_errors(&log);
+}
+
+#[test]
+fn sigterm_stops_it_cleanly_while_it_runs() {
+    let domain = test_domain(25);
+    let namespace = format!("/ball_task_term_test_{}", std::process::id());
+    let mut child = TaskNode::start(domain, &namespace, &[], &[]);
+    let node = fake_plant(domain, &namespace);
+    let joints = node
+        .publisher::<JointState>("joint_states", qos::ros_default())
+        .unwrap();
+    let left = node
+        .subscription::<ImpedanceReference>("left_arm/impedance_reference", qos::ros_default())
+        .unwrap();
+    // Running on the system clock once joint states come.
+    let start = Instant::now();
+    let mut received = 0;
+    while received < 20 {
+        assert!(
+            start.elapsed() < WAIT,
+            "no references:\n{}",
+            child.log_text()
+        );
+        joints
+            .publish(joint_state(pneumarm_node::time::wall_now()))
+            .unwrap();
+        received += left.take_all().len();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(child.exited().is_none());
+    let ok = Command::new("kill")
+        .args(["-TERM", &child.child.id().to_string()])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "kill -TERM failed");
+    let (status, log) = child.wait_exit(Duration::from_secs(10));
+    assert!(status.success(), "exited with {status}:\n{log}");
+    assert!(log.contains("stopping: references published"), "{log}");
+    no_own_errors(&log);
+}
