@@ -57,6 +57,6 @@ if [ "$(cat .venv/requirements.sha256 2>/dev/null)" != "$want" ]; then
   .venv/bin/python -m pip install -q -r tests/python/requirements.txt || die "pip install failed"
   echo "$want" > .venv/requirements.sha256
 fi
-.venv/bin/python -c 'import pinocchio, numpy, rosbags; print("setup: pinocchio", pinocchio.__version__, "rosbags ok")' \
+.venv/bin/python -c 'import pinocchio, numpy, rosbags, mcap, mcap_ros2; print("setup: pinocchio", pinocchio.__version__, "rosbags, mcap ok")' \
   || die "the Python references do not import"
 say "ready"

@@ -1,0 +1,215 @@
+//! `recorder`: records the pneumarm topics into a rosbag2 bag (MCAP storage).
+//!
+//! Subscribes every topic of docs/TOPICS.md (or those of `--topics`) with a QoS that
+//! matches its publishers (reliable where they are, best effort for `/clock`, transient
+//! local for `/robot_description`), re-encodes each message with `to_cdr` (ros2-client 0.12
+//! hands out only deserialized samples) and writes it with [`BagWriter`]. On SIGINT or SIGTERM
+//! it takes what is left, finishes the file, logs the counts per topic and writes
+//! `recorder_report.json` into the bag directory. See `--help`.
+
+#[path = "recorder/config.rs"]
+mod config;
+#[path = "recorder/topics.rs"]
+mod topics;
+
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use config::OwnArgs;
+use pneumarm_node::{Node, RosArgs, Shutdown, WaitSet};
+use pneumarm_recorder::{BagWriter, WriterOptions};
+use serde_json::json;
+use topics::{Recorded, TimeSource, TOPICS};
+
+/// The node's name unless `-r __node:=` says otherwise.
+const NODE_NAME: &str = "recorder";
+
+/// The report written beside the bag's files.
+const REPORT_FILE: &str = "recorder_report.json";
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err((code, message)) => {
+            eprintln!("{NODE_NAME}: error: {message}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+/// Exit status 2 for a bad configuration, 1 for a failure at run time.
+type Failure = (u8, String);
+
+fn config_error(e: impl std::fmt::Display) -> Failure {
+    (2, e.to_string())
+}
+
+fn run() -> Result<(), Failure> {
+    let args = RosArgs::from_env().map_err(config_error)?;
+    let own = OwnArgs::parse(&args.node_args).map_err(config_error)?;
+    if own.help {
+        print!("{}", config::USAGE);
+        return Ok(());
+    }
+    let output = own.output.clone().expect("checked by OwnArgs::parse");
+    let selected: Vec<_> = match &own.topics {
+        None => TOPICS.to_vec(),
+        Some(list) => {
+            let mut out = Vec::new();
+            for name in list {
+                match TOPICS.iter().find(|(n, _, _)| n == name) {
+                    Some(t) => out.push(*t),
+                    None => {
+                        let known: Vec<&str> = TOPICS.iter().map(|(n, _, _)| *n).collect();
+                        return Err(config_error(format!(
+                            "--topics: unknown topic {name:?}; the recorded topics are {}",
+                            known.join(" ")
+                        )));
+                    }
+                }
+            }
+            out
+        }
+    };
+    let shutdown = Shutdown::install().map_err(|e| (1, format!("signal handlers: {e}")))?;
+    pneumarm_node::logging::init(args.node_name(NODE_NAME), &args.log_levels);
+
+    let pending = Node::builder(NODE_NAME)
+        .args(args)
+        .load()
+        .map_err(config_error)?;
+    let params = config::load(pending.parameters()).map_err(config_error)?;
+    let options = WriterOptions {
+        chunk_size: params.chunk_size_kib * 1024,
+        flush_interval: Duration::from_secs_f64(params.flush_period_s),
+        compress: true,
+    };
+    let mut bag = BagWriter::create(&output, options).map_err(config_error)?;
+    let node = pending.join().map_err(|e| (1, e.to_string()))?;
+    let mut time = TimeSource {
+        sim: node.use_sim_time(),
+        latest_clock_ns: 0,
+    };
+
+    let mut recs: Vec<Box<dyn Recorded + '_>> = Vec::new();
+    // Under use_sim_time /clock is followed even when it is not recorded, and it is drained
+    // first, so that unstamped messages get the newest simulated time.
+    let records_clock = selected.iter().any(|(n, _, _)| *n == "/clock");
+    if time.sim && !records_clock {
+        let (n, k, c) = TOPICS[0];
+        recs.push(
+            topics::subscribe(&node, &mut bag, n, k, c, params.queue_depth, false)
+                .map_err(|e| (1, e))?,
+        );
+    }
+    for (name, kind, class) in &selected {
+        recs.push(
+            topics::subscribe(
+                &node,
+                &mut bag,
+                name,
+                *kind,
+                *class,
+                params.queue_depth,
+                true,
+            )
+            .map_err(|e| (1, e))?,
+        );
+    }
+    recs.sort_by_key(|r| r.topic() != "/clock");
+    bag.flush().map_err(|e| (1, e.to_string()))?;
+    let mut waitset = WaitSet::new().map_err(|e| (1, format!("wait set: {e}")))?;
+    for r in recs.iter_mut() {
+        r.watch(&mut waitset)
+            .map_err(|e| (1, format!("wait set: {e}")))?;
+    }
+    log::info!(
+        "{} on {}; recording {} topics into {} ({} time, chunks of {} KiB, flushed every {} s)",
+        node.fully_qualified_name(),
+        node.dds_config(),
+        selected.len(),
+        bag.mcap_path().display(),
+        if time.sim { "simulated" } else { "wall" },
+        params.chunk_size_kib,
+        params.flush_period_s,
+    );
+
+    let mut result = Ok(());
+    while !shutdown.requested() {
+        for r in recs.iter_mut() {
+            r.drain(&mut bag, &mut time);
+        }
+        if let Err(e) = bag.flush_if_due() {
+            result = Err((1, format!("flush: {e}")));
+            break;
+        }
+        if let Err(e) = waitset.wait(Duration::from_millis(100)) {
+            result = Err((1, format!("wait: {e}")));
+            break;
+        }
+    }
+    // What arrived before the signal.
+    for r in recs.iter_mut() {
+        r.drain(&mut bag, &mut time);
+    }
+
+    let report = report(&recs, &output, time.sim);
+    let summary = bag.finish();
+    match &summary {
+        Ok(s) => log::info!(
+            "stopped: {} messages in {} ({} bytes)",
+            s.message_count,
+            s.mcap_path.display(),
+            s.file_size
+        ),
+        Err(e) => log::error!("cannot finish the bag: {e}"),
+    }
+    let path = output.join(REPORT_FILE);
+    if let Err(e) = std::fs::write(&path, serde_json::to_string_pretty(&report).unwrap()) {
+        log::error!("cannot write {}: {e}", path.display());
+    }
+    drop(recs);
+    drop(node);
+    summary.map_err(|e| (1, e.to_string()))?;
+    result
+}
+
+/// Logs the counts per topic and returns the JSON report.
+fn report(recs: &[Box<dyn Recorded + '_>], output: &Path, sim: bool) -> serde_json::Value {
+    let mut total = 0;
+    let mut lost = 0;
+    for r in recs {
+        let c = r.counts();
+        total += c.recorded;
+        lost += c.gaps + c.write_errors;
+        let problems = c.gaps + c.out_of_order + c.write_errors;
+        let line = format!(
+            "{}: {} recorded, {} lost in sequence gaps, {} out of order, {} published before \
+             the first received, {} not written",
+            r.topic(),
+            c.recorded,
+            c.gaps,
+            c.out_of_order,
+            c.before_first,
+            c.write_errors
+        );
+        if problems > 0 {
+            log::warn!("{line}");
+        } else {
+            log::info!("{line}");
+        }
+    }
+    if lost > 0 {
+        log::warn!("{total} messages recorded, {lost} known lost");
+    } else {
+        log::info!("{total} messages recorded, none known lost");
+    }
+    json!({
+        "bag": output.file_name().map(|n| n.to_string_lossy().into_owned()),
+        "use_sim_time": sim,
+        "messages": total,
+        "known_lost": lost,
+        "topics": recs.iter().map(|r| r.report()).collect::<Vec<_>>(),
+    })
+}

@@ -1,0 +1,150 @@
+//! The recorder's command line and parameters.
+
+use std::path::PathBuf;
+
+use pneumarm_node::{ParamError, Parameters};
+use serde::Deserialize;
+
+/// The usage text for `--help`.
+pub const USAGE: &str = "\
+usage: recorder --output DIR [--topics TOPIC,TOPIC,...] [--ros-args ...]
+
+Records the pneumarm topics (docs/TOPICS.md) into a rosbag2 bag: DIR/metadata.yaml and
+DIR/<name>_0.mcap (zstd chunks), and DIR/recorder_report.json with what was received and lost.
+Stops on SIGINT or SIGTERM and finishes the file.
+
+  --output DIR         the bag directory to create (must not exist, or be empty)
+  --topics LIST        record only these topics (names as in docs/TOPICS.md; default: all)
+  --ros-args ...       -r __node:=, -r FROM:=TO, -p NAME:=VALUE, --params-file FILE,
+                       --log-level LEVEL
+
+With use_sim_time the log time of a message is simulated time: its own stamp (header stamp,
+/clock value, first /tf stamp), or for unstamped messages the latest /clock; two lock-step
+runs then give the same recording per topic. Otherwise it is the wall-clock receive time.
+The publish time is the message's stamp where it has one, else its log time.
+
+Parameters:
+  chunk_size_kib       uncompressed MCAP chunk size, KiB (default 64)
+  flush_period_s       an open chunk is written out when this old, s (default 0.5)
+  queue_depth          keep-last depth of every subscription (default 1000)
+  use_sim_time         standard (default false)
+";
+
+/// The node's own command-line arguments (before `--ros-args`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct OwnArgs {
+    /// `--output DIR`.
+    pub output: Option<PathBuf>,
+    /// `--topics a,b`.
+    pub topics: Option<Vec<String>>,
+    /// `--help`.
+    pub help: bool,
+}
+
+impl OwnArgs {
+    /// Parses the node's own arguments.
+    pub fn parse(args: &[String]) -> Result<OwnArgs, String> {
+        let mut out = OwnArgs::default();
+        let mut it = args.iter();
+        while let Some(a) = it.next() {
+            match a.as_str() {
+                "--output" | "-o" => {
+                    let v = it.next().ok_or("--output needs a directory")?;
+                    out.output = Some(PathBuf::from(v));
+                }
+                "--topics" => {
+                    let v = it.next().ok_or("--topics needs a comma-separated list")?;
+                    let list: Vec<String> = v
+                        .split(',')
+                        .map(str::trim)
+                        .filter(|s| !s.is_empty())
+                        .map(String::from)
+                        .collect();
+                    if list.is_empty() {
+                        return Err("--topics: empty list".to_string());
+                    }
+                    out.topics = Some(list);
+                }
+                "-h" | "--help" => out.help = true,
+                other => return Err(format!("unknown argument {other:?} (see --help)")),
+            }
+        }
+        if out.output.is_none() && !out.help {
+            return Err("--output DIR is required (see --help)".to_string());
+        }
+        Ok(out)
+    }
+}
+
+/// The node's parameters.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Params {
+    /// Uncompressed chunk size, KiB.
+    #[serde(default = "default_chunk_size_kib")]
+    pub chunk_size_kib: u64,
+    /// Flush period, s.
+    #[serde(default = "default_flush_period_s")]
+    pub flush_period_s: f64,
+    /// Keep-last depth of the subscriptions.
+    #[serde(default = "default_queue_depth")]
+    pub queue_depth: usize,
+}
+
+fn default_chunk_size_kib() -> u64 {
+    64
+}
+
+fn default_flush_period_s() -> f64 {
+    0.5
+}
+
+fn default_queue_depth() -> usize {
+    1000
+}
+
+/// The parameters, checked.
+pub fn load(p: &Parameters) -> Result<Params, ParamError> {
+    let params: Params = p.typed()?;
+    if !(1..=64 * 1024).contains(&params.chunk_size_kib) {
+        return Err(p.error_at(
+            "chunk_size_kib",
+            format!("{}: must be 1 to 65536", params.chunk_size_kib),
+        ));
+    }
+    let f = params.flush_period_s;
+    if !(f.is_finite() && f > 0.0 && f <= 60.0) {
+        return Err(p.error_at("flush_period_s", format!("{f}: must be in (0, 60]")));
+    }
+    if !(1..=1_000_000).contains(&params.queue_depth) {
+        return Err(p.error_at(
+            "queue_depth",
+            format!("{}: must be 1 to 1000000", params.queue_depth),
+        ));
+    }
+    Ok(params)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn own(s: &str) -> Result<OwnArgs, String> {
+        OwnArgs::parse(&s.split_whitespace().map(String::from).collect::<Vec<_>>())
+    }
+
+    #[test]
+    fn own_arguments() {
+        let a = own("--output bag --topics /clock,/tf").unwrap();
+        assert_eq!(a.output, Some(PathBuf::from("bag")));
+        assert_eq!(
+            a.topics,
+            Some(vec!["/clock".to_string(), "/tf".to_string()])
+        );
+        assert!(own("--help").unwrap().help);
+        assert!(own("").is_err());
+        assert!(own("--output").is_err());
+        assert!(own("--output x --topics ,").is_err());
+        assert!(own("--output x --fast").is_err());
+    }
+}

@@ -1,0 +1,330 @@
+//! The recorded topics (docs/TOPICS.md) and one subscription per topic that writes what it
+//! receives into the bag, counting what it can tell was lost.
+
+use std::collections::HashMap;
+
+use pneumarm_interfaces::geometry_msgs::{PoseStamped, WrenchStamped};
+use pneumarm_interfaces::pneumarm_msgs::{
+    ChamberPressures, ImpedanceReference, ImpedanceState, PressureCommand, SacState, TaskPhase,
+};
+use pneumarm_interfaces::rosgraph_msgs::Clock;
+use pneumarm_interfaces::sensor_msgs::JointState;
+use pneumarm_interfaces::std_msgs::String as RosString;
+use pneumarm_interfaces::tf2_msgs::TFMessage;
+use pneumarm_interfaces::{to_cdr, RosMessage};
+use pneumarm_node::ros2_client::qos::{History, QosProfile};
+use pneumarm_node::ros2_client::Gid;
+use pneumarm_node::{qos, Node, NodeError, Subscription, WaitSet};
+use pneumarm_recorder::{BagWriter, OfferedQos, Reliability, Stamped, TopicId, TopicSpec};
+use serde_json::{json, Value};
+
+/// The QoS class of a topic in the contract.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum QosClass {
+    /// Reliable, volatile, keep last 10.
+    Default,
+    /// Reliable, transient local, keep last 1.
+    Latched,
+    /// Best effort, volatile, keep last 1.
+    Clock,
+}
+
+impl QosClass {
+    /// What the publishers offer (stored in the bag).
+    pub fn offered(self) -> OfferedQos {
+        match self {
+            QosClass::Default => OfferedQos::ros_default(),
+            QosClass::Latched => OfferedQos::latched(),
+            QosClass::Clock => OfferedQos::clock(),
+        }
+    }
+
+    /// What the recorder asks for: compatible with the publishers (reliable where they are,
+    /// transient local for latched topics), with a deep queue so nothing is overwritten.
+    pub fn subscription(self, depth: usize) -> QosProfile {
+        let history = History::KeepLast { depth };
+        match self {
+            QosClass::Default => qos::reliable(depth),
+            QosClass::Latched => qos::transient_local_latched().history(history),
+            QosClass::Clock => qos::clock().history(history),
+        }
+    }
+}
+
+/// The ROS type of a topic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    Clock,
+    JointState,
+    Wrench,
+    ChamberPressures,
+    Pose,
+    Tf,
+    Description,
+    ImpedanceReference,
+    TaskPhase,
+    ImpedanceState,
+    PressureCommand,
+    SacState,
+}
+
+/// Every topic of docs/TOPICS.md: name, type, QoS class.
+pub const TOPICS: &[(&str, Kind, QosClass)] = &[
+    ("/clock", Kind::Clock, QosClass::Clock),
+    ("/joint_states", Kind::JointState, QosClass::Default),
+    ("/left_arm/wrench", Kind::Wrench, QosClass::Default),
+    ("/right_arm/wrench", Kind::Wrench, QosClass::Default),
+    (
+        "/chamber_pressures",
+        Kind::ChamberPressures,
+        QosClass::Default,
+    ),
+    ("/ball/pose", Kind::Pose, QosClass::Default),
+    ("/tf", Kind::Tf, QosClass::Default),
+    ("/robot_description", Kind::Description, QosClass::Latched),
+    (
+        "/left_arm/impedance_reference",
+        Kind::ImpedanceReference,
+        QosClass::Default,
+    ),
+    (
+        "/right_arm/impedance_reference",
+        Kind::ImpedanceReference,
+        QosClass::Default,
+    ),
+    ("/task_phase", Kind::TaskPhase, QosClass::Default),
+    (
+        "/left_arm/impedance_state",
+        Kind::ImpedanceState,
+        QosClass::Default,
+    ),
+    (
+        "/right_arm/impedance_state",
+        Kind::ImpedanceState,
+        QosClass::Default,
+    ),
+    (
+        "/left_arm/pressure_command",
+        Kind::PressureCommand,
+        QosClass::Default,
+    ),
+    (
+        "/right_arm/pressure_command",
+        Kind::PressureCommand,
+        QosClass::Default,
+    ),
+    ("/left_arm/sac_state", Kind::SacState, QosClass::Default),
+    ("/right_arm/sac_state", Kind::SacState, QosClass::Default),
+    (
+        "/pressure_setpoints",
+        Kind::ChamberPressures,
+        QosClass::Default,
+    ),
+];
+
+/// The bag's clock: wall time, or simulated time under `use_sim_time`.
+#[derive(Debug, Clone, Copy)]
+pub struct TimeSource {
+    /// Whether log times are simulated time.
+    pub sim: bool,
+    /// The latest `/clock`, ns (0 before the first).
+    pub latest_clock_ns: u64,
+}
+
+impl TimeSource {
+    /// Log and publish time of a message with stamp `stamp` received at wall time
+    /// `received_ns`.
+    fn times(&self, stamp: Option<u64>, received_ns: Option<u64>) -> (u64, u64) {
+        let log = if self.sim {
+            // In lock-step every message of step k is stamped t_k and sim time is t_k while
+            // it is computed: the stamp is its receive time on the sim clock, and unlike the
+            // latest /clock it does not depend on which reader DDS serves first.
+            stamp.unwrap_or(self.latest_clock_ns)
+        } else {
+            received_ns.unwrap_or_else(wall_now_ns)
+        };
+        (log, stamp.unwrap_or(log))
+    }
+}
+
+fn wall_now_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64)
+        .unwrap_or(0)
+}
+
+/// What one topic's subscription saw.
+#[derive(Debug, Clone, Default)]
+pub struct Counts {
+    /// Messages written into the bag.
+    pub recorded: u64,
+    /// Sequence numbers skipped between two samples of one publisher: lost on the way or
+    /// overwritten in a queue before the recorder took them.
+    pub gaps: u64,
+    /// Samples that came with a sequence number at or below one already seen.
+    pub out_of_order: u64,
+    /// Sum over publishers of (first sequence number seen − 1): published before the recorder
+    /// matched them (for a latched topic, all but the ones it keeps).
+    pub before_first: u64,
+    /// Messages that failed to go into the bag.
+    pub write_errors: u64,
+}
+
+/// One recorded (or only followed, for `/clock`) topic.
+pub trait Recorded {
+    /// The resolved topic name.
+    fn topic(&self) -> &str;
+    /// Adds the subscription to the wait set.
+    fn watch(&mut self, ws: &mut WaitSet) -> std::io::Result<()>;
+    /// Takes everything received and writes it into the bag; how many.
+    fn drain(&mut self, bag: &mut BagWriter, time: &mut TimeSource) -> u64;
+    /// The counts so far.
+    fn counts(&self) -> &Counts;
+    /// The report entry.
+    fn report(&self) -> Value;
+}
+
+struct TopicRecorder<'n, T: RosMessage> {
+    sub: Subscription<'n, T>,
+    /// `None`: followed for the clock only.
+    id: Option<TopicId>,
+    class: QosClass,
+    is_clock: bool,
+    last_seq: HashMap<Gid, i64>,
+    counts: Counts,
+    first_write_error: Option<String>,
+}
+
+impl<T: RosMessage + Stamped> Recorded for TopicRecorder<'_, T> {
+    fn topic(&self) -> &str {
+        self.sub.topic()
+    }
+
+    fn watch(&mut self, ws: &mut WaitSet) -> std::io::Result<()> {
+        ws.add(&mut self.sub)
+    }
+
+    fn drain(&mut self, bag: &mut BagWriter, time: &mut TimeSource) -> u64 {
+        let mut n = 0;
+        while let Some((msg, info)) = self.sub.take_with_info() {
+            n += 1;
+            let seq = info.sequence_number();
+            match self.last_seq.insert(info.publisher_gid(), seq) {
+                None => self.counts.before_first += (seq - 1).max(0) as u64,
+                Some(last) if seq > last => self.counts.gaps += (seq - last - 1) as u64,
+                Some(last) => {
+                    self.counts.out_of_order += 1;
+                    self.last_seq.insert(info.publisher_gid(), last);
+                }
+            }
+            let stamp = msg.stamp_ns();
+            if self.is_clock {
+                if let Some(ns) = stamp {
+                    time.latest_clock_ns = ns;
+                }
+            }
+            let Some(id) = self.id else { continue };
+            let received = info
+                .received_timestamp()
+                .map(|t| t.to_nanos())
+                .filter(|&t| t > 0)
+                .map(|t| t as u64);
+            let (log, publish) = time.times(stamp, received);
+            let result = to_cdr(&msg).map_err(|e| e.to_string()).and_then(|cdr| {
+                bag.write_cdr(id, log, publish, &cdr)
+                    .map_err(|e| e.to_string())
+            });
+            match result {
+                Ok(()) => self.counts.recorded += 1,
+                Err(e) => {
+                    self.counts.write_errors += 1;
+                    if self.first_write_error.is_none() {
+                        log::error!("{}: cannot write into the bag: {e}", self.sub.topic());
+                        self.first_write_error = Some(e);
+                    }
+                }
+            }
+        }
+        n
+    }
+
+    fn counts(&self) -> &Counts {
+        &self.counts
+    }
+
+    fn report(&self) -> Value {
+        let c = &self.counts;
+        json!({
+            "topic": self.sub.topic(),
+            "type": T::type_name(),
+            "recorded": self.id.is_some(),
+            "reliable": self.class.offered().reliability == Reliability::Reliable,
+            "messages": c.recorded,
+            "publishers_seen": self.last_seq.len(),
+            "lost_in_gaps": c.gaps,
+            "out_of_order": c.out_of_order,
+            "before_first": c.before_first,
+            "undecodable": self.sub.decode_errors(),
+            "read_errors": self.sub.read_errors(),
+            "write_errors": c.write_errors,
+            "first_write_error": self.first_write_error,
+        })
+    }
+}
+
+fn make<'n, T: RosMessage + Stamped>(
+    node: &'n Node,
+    bag: &mut BagWriter,
+    name: &str,
+    class: QosClass,
+    depth: usize,
+    record: bool,
+) -> Result<Box<dyn Recorded + 'n>, String> {
+    let sub = node
+        .subscription::<T>(name, class.subscription(depth))
+        .map_err(|e: NodeError| e.to_string())?;
+    let id = if record {
+        let spec = TopicSpec::of::<T>(sub.topic(), &[class.offered()]);
+        Some(bag.add_topic(spec).map_err(|e| e.to_string())?)
+    } else {
+        None
+    };
+    Ok(Box::new(TopicRecorder {
+        sub,
+        id,
+        class,
+        is_clock: name == "/clock",
+        last_seq: HashMap::new(),
+        counts: Counts::default(),
+        first_write_error: None,
+    }))
+}
+
+/// The subscription for a topic of [`TOPICS`]; `record: false` follows `/clock` only.
+pub fn subscribe<'n>(
+    node: &'n Node,
+    bag: &mut BagWriter,
+    name: &str,
+    kind: Kind,
+    class: QosClass,
+    depth: usize,
+    record: bool,
+) -> Result<Box<dyn Recorded + 'n>, String> {
+    match kind {
+        Kind::Clock => make::<Clock>(node, bag, name, class, depth, record),
+        Kind::JointState => make::<JointState>(node, bag, name, class, depth, record),
+        Kind::Wrench => make::<WrenchStamped>(node, bag, name, class, depth, record),
+        Kind::ChamberPressures => make::<ChamberPressures>(node, bag, name, class, depth, record),
+        Kind::Pose => make::<PoseStamped>(node, bag, name, class, depth, record),
+        Kind::Tf => make::<TFMessage>(node, bag, name, class, depth, record),
+        Kind::Description => make::<RosString>(node, bag, name, class, depth, record),
+        Kind::ImpedanceReference => {
+            make::<ImpedanceReference>(node, bag, name, class, depth, record)
+        }
+        Kind::TaskPhase => make::<TaskPhase>(node, bag, name, class, depth, record),
+        Kind::ImpedanceState => make::<ImpedanceState>(node, bag, name, class, depth, record),
+        Kind::PressureCommand => make::<PressureCommand>(node, bag, name, class, depth, record),
+        Kind::SacState => make::<SacState>(node, bag, name, class, depth, record),
+    }
+}
