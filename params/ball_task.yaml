@@ -43,6 +43,7 @@
     lower:
       move_s: 12.0              # back down onto the stand
       hold_s: 6.0               # the ball settles on its pins, still gripped
+      set_down_m: 0.003         # hands 3 mm below the grasp height: the pins take the weight
     release:
       force_ramp_s: 5.0         # F*_y 90 -> 0 N, ending at 85 s
       open_s: 3.0               # ball surface -> pre-grasp

@@ -114,6 +114,13 @@
       friction_coefficient: 0.7    # rubber on a rubber ball
       tangential_stiffness_n_per_m: 30000.0   # elastic stick before slip (no creep)
       tangential_damping_n_s_per_m: 150.0
+      # Spin of the ball about a pad's normal: the rubber pad touches the rubber ball over a
+      # patch of about 2 cm across at the grip force, so spin meets torsional friction up to
+      # mu * N * a (a = 1 cm here: 0.6 N*m at 90 N). Without it the two pad contacts are a
+      # frictionless axle, and the ball swings about the grip axis under its own weight as
+      # soon as the grip line passes a few mm off its centre.
+      pad_spin_friction_radius_m: 0.01
+      spin_slip_velocity_rad_per_s: 0.05
     drop:
       no_contact_time_s: 0.2       # out of both hands and off the stand this long: dropped
 

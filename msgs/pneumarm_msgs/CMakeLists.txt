@@ -8,6 +8,7 @@ find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/BridgeState.msg"
   "msg/ChamberPressures.msg"
   "msg/ImpedanceReference.msg"
   "msg/ImpedanceState.msg"

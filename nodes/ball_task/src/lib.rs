@@ -345,7 +345,13 @@ impl BallTask {
             b.moving(Phase::Lift, *m, at_offset(-p.grasp_squeeze_m, *h));
             b.hold(Phase::Lift, *hold);
         }
-        b.moving(Phase::Lower, p.lower.move_s, grasp);
+        // Down to the grasp height less the set-down depth: the pins take the ball's weight
+        // from the hands before the grip is released.
+        b.moving(
+            Phase::Lower,
+            p.lower.move_s,
+            at_offset(-p.grasp_squeeze_m, -p.lower.set_down_m),
+        );
         b.hold(Phase::Lower, p.lower.hold_s);
         b.ramp(Phase::Release, p.release.force_ramp_s, 0.0);
         b.moving(Phase::Release, p.release.open_s, pre_grasp);

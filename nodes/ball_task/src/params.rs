@@ -72,6 +72,9 @@ pub struct Lower {
     pub move_s: f64,
     /// Hold with the ball back on its stand, still gripped, s.
     pub hold_s: f64,
+    /// How far below the grasp height the hands go down, m: the stand stops the ball, so the
+    /// hands' z impedance unloads the weight they carried onto the pins before the release.
+    pub set_down_m: f64,
 }
 
 /// RELEASE: the grip force ramped to zero, then the hands opened to the pre-grasp poses.
@@ -294,6 +297,12 @@ impl TaskParams {
             "lower.hold_s",
             p.lower.hold_s,
             "must be in [0, 600] s",
+        )?;
+        check(
+            (0.0..=0.02).contains(&p.lower.set_down_m),
+            "lower.set_down_m",
+            p.lower.set_down_m,
+            "must be in [0, 0.02] m",
         )?;
         check(
             moving(p.release.force_ramp_s),

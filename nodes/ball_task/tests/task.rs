@@ -292,7 +292,9 @@ fn pads_meet_the_ball_surface_at_grasp_and_never_come_closer_than_its_diameter()
         if (lift.t0..=lower.t1).contains(&t) {
             let mid = 0.5 * (position(&s, Side::Left) + position(&s, Side::Right));
             assert!((mid.x - ball.centre.x).abs() < 1e-12 && mid.y.abs() < 1e-12);
-            assert!(mid.z >= ball.centre.z - 1e-12 && mid.z <= ball.centre.z + 0.15);
+            // At the end of LOWER the hands go the set-down depth below the grasp height.
+            let below = p.lower.set_down_m;
+            assert!(mid.z >= ball.centre.z - below - 1e-12 && mid.z <= ball.centre.z + 0.15);
             assert!((d.norm() - 2.0 * ball.radius_m).abs() < 1e-12, "{t}: {d:?}");
         }
     }

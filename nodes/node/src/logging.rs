@@ -17,7 +17,10 @@ const QUIET_TARGETS: &[&str] = &["rustdds", "ros2_client"];
 /// Targets that log at `error` unless named: ros2-client warns at every start that
 /// `ROS_DISTRO` is not set, which is always so without a ROS installation (a mismatch is
 /// still an error).
-const SILENT_TARGETS: &[&str] = &["ros2_client::distributions"];
+/// RustDDS's writer also warns "No locators for RtpsReaderProxy" for every built-in reader
+/// of a peer that advertises only loopback locators (the LOCALHOST mode), several times a
+/// second.
+const SILENT_TARGETS: &[&str] = &["ros2_client::distributions", "rustdds::rtps::writer"];
 
 struct Logger {
     node: String,

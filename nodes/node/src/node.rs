@@ -230,6 +230,19 @@ impl Node {
         self.resolver.resolve(name)
     }
 
+    /// How many writers on `topic` (resolved like this node's own topics) DDS discovery
+    /// has seen on the domain, this process's included.
+    pub fn discovered_publishers(&self, topic: &str) -> Result<usize, NameError> {
+        let resolved = self.resolver.resolve(topic)?;
+        Ok(self.lock().publisher_count(&resolved))
+    }
+
+    /// How many readers on `topic` DDS discovery has seen on the domain.
+    pub fn discovered_subscriptions(&self, topic: &str) -> Result<usize, NameError> {
+        let resolved = self.resolver.resolve(topic)?;
+        Ok(self.lock().subscription_count(&resolved))
+    }
+
     fn topic<T: RosMessage>(
         &self,
         name: &str,

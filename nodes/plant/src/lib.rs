@@ -639,13 +639,24 @@ impl Plant {
             let f = contact_force(&cp, &mut arm.pad_contact, &self.ball, touch, &v_obs, h);
             if let Some(t) = touch {
                 pad_touch[k] = true;
+                // The pad's rubber touches over a patch, not a point: spin about the normal
+                // meets torsional friction up to μ·N·a (a the patch's effective radius),
+                // regularised over the slip speed.
+                let normal_force = t.normal.dot(&f).max(0.0);
+                let spin = t.normal.dot(&(self.ball.angular_velocity - w_tool));
+                let spin_torque = t.normal
+                    * (-cp.friction_coefficient
+                        * normal_force
+                        * cp.pad_spin_friction_radius_m
+                        * (spin / cp.spin_slip_velocity_rad_per_s).tanh());
                 ball_force += f;
-                ball_torque += (t.point - self.ball.position).cross(&f);
-                // On the hand: −f at the contact point; as a wrench about the tool point.
-                hand_wrench[k] = (-f, (t.point - origin).cross(&-f));
+                ball_torque += (t.point - self.ball.position).cross(&f) + spin_torque;
+                // On the hand: −f at the contact point and −spin_torque; a wrench about the
+                // tool point.
+                hand_wrench[k] = (-f, (t.point - origin).cross(&-f) - spin_torque);
                 let sp = pose * arm.sensor_in_tool;
                 let r_s = sp.rotation.matrix();
-                let torque_about_sensor = (t.point - sp.translation.vector).cross(&f);
+                let torque_about_sensor = (t.point - sp.translation.vector).cross(&f) + spin_torque;
                 sensed[k] = Wrench {
                     force: r_s.tr_mul(&f),
                     torque: r_s.tr_mul(&torque_about_sensor),

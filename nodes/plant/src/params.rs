@@ -146,6 +146,8 @@ pub struct Contact {
     pub friction_coefficient: f64,
     pub tangential_stiffness_n_per_m: f64,
     pub tangential_damping_n_s_per_m: f64,
+    pub pad_spin_friction_radius_m: f64,
+    pub spin_slip_velocity_rad_per_s: f64,
 }
 
 /// When the ball counts as dropped.
@@ -448,6 +450,18 @@ impl PlantParams {
             "contact.tangential_damping_n_s_per_m",
             c.tangential_damping_n_s_per_m,
             "must be >= 0",
+        )?;
+        check(
+            non_negative(c.pad_spin_friction_radius_m) && c.pad_spin_friction_radius_m <= 0.05,
+            "contact.pad_spin_friction_radius_m",
+            c.pad_spin_friction_radius_m,
+            "must be in [0, 0.05] m (0: point contact)",
+        )?;
+        check(
+            positive(c.spin_slip_velocity_rad_per_s),
+            "contact.spin_slip_velocity_rad_per_s",
+            c.spin_slip_velocity_rad_per_s,
+            "must be positive",
         )?;
         check(
             positive(p.drop.no_contact_time_s),

@@ -35,6 +35,9 @@ const STEPPED_HEARTBEAT: Duration = Duration::from_millis(500);
 /// up catching up and counts an overrun.
 const MAX_LAG: Duration = Duration::from_millis(100);
 
+/// How long `--await-subscribers` waits for the graph.
+const AWAIT_TIMEOUT: Duration = Duration::from_secs(60);
+
 fn main() -> ExitCode {
     match run() {
         Ok(()) => ExitCode::SUCCESS,
@@ -99,7 +102,7 @@ fn run() -> Result<(), Failure> {
     let mut shell = Shell::new(plant, io, &cfg);
     let result = match own.mode {
         Mode::WallClock => shell.run_paced(&shutdown, own.duration_s),
-        Mode::Stepped => shell.run_stepped(&shutdown, own.duration_s),
+        Mode::Stepped => shell.run_stepped(&node, &shutdown, own.duration_s, own.await_subscribers),
     };
     shell.report();
     // The endpoints go first, then the node and its DDS context.
@@ -126,6 +129,7 @@ struct Shell<'n> {
     rejected: Rejected,
     accepted: u64,
     overruns: u64,
+    out_of_step: u64,
 }
 
 impl<'n> Shell<'n> {
@@ -141,6 +145,7 @@ impl<'n> Shell<'n> {
             rejected: Rejected::default(),
             accepted: 0,
             overruns: 0,
+            out_of_step: 0,
         }
     }
 
@@ -227,18 +232,68 @@ impl<'n> Shell<'n> {
     }
 
     /// One publish period per set-point message.
-    fn run_stepped(&mut self, shutdown: &Shutdown, duration_s: Option<f64>) -> Result<(), String> {
+    /// Waits until `n` readers of the joint states and a writer of set points have been
+    /// discovered, so that no node misses the first state of a lock-step run.
+    fn await_subscribers(&self, node: &Node, n: usize, shutdown: &Shutdown) -> Result<(), String> {
+        let start = Instant::now();
+        let js = self.io.joint_states_topic();
+        let sp = self.io.setpoints.topic().to_string();
+        loop {
+            let readers = node
+                .discovered_subscriptions(&js)
+                .map_err(|e| e.to_string())?;
+            let writers = node.discovered_publishers(&sp).map_err(|e| e.to_string())?;
+            if readers >= n && writers >= 1 {
+                log::info!(
+                    "{readers} readers of {js} and {writers} writer(s) of {sp} after {:.2} s",
+                    start.elapsed().as_secs_f64()
+                );
+                // Discovery seen here runs a little ahead of matching in the peers.
+                std::thread::sleep(Duration::from_millis(300));
+                return Ok(());
+            }
+            if shutdown.requested() {
+                return Ok(());
+            }
+            if start.elapsed() > AWAIT_TIMEOUT {
+                return Err(format!(
+                    "after {} s only {readers} of {n} readers of {js} and {writers} writers of {sp}",
+                    AWAIT_TIMEOUT.as_secs()
+                ));
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    fn run_stepped(
+        &mut self,
+        node: &Node,
+        shutdown: &Shutdown,
+        duration_s: Option<f64>,
+        await_subscribers: Option<usize>,
+    ) -> Result<(), String> {
         let mut waitset = WaitSet::new().map_err(|e| format!("wait set: {e}"))?;
         waitset
             .add(&mut self.io.setpoints)
             .map_err(|e| format!("wait set: {e}"))?;
         self.io.publish_description(pneumarm_description::URDF);
+        if let Some(n) = await_subscribers {
+            self.await_subscribers(node, n, shutdown)?;
+        }
         self.io.publish_state(&self.plant);
         let mut last_publish = Instant::now();
         let mut started = false;
         while !self.done(shutdown, duration_s) {
             let mut advanced = false;
             while let Some(msg) = self.io.setpoints.take() {
+                // Lock-step: only the set points for the state just published move the plant;
+                // a repeat for an earlier state (after a heartbeat) is counted and ignored.
+                let age =
+                    self.plant.time_s() - pneumarm_node::time::secs_from_time(&msg.header.stamp);
+                if age.abs() > 0.5 * self.plant.dt_s() {
+                    self.out_of_step += 1;
+                    continue;
+                }
                 self.apply(&msg);
                 for _ in 0..self.steps_per_publish {
                     self.plant.step();
@@ -269,7 +324,7 @@ impl<'n> Shell<'n> {
         let c = self.plant.counters();
         log::info!(
             "stopping at t = {:.3} s: set points accepted {}, rejected {} (names {}, stale {}, values {}), \
-             clamped values {}, undecodable {}, unpublished {}, overruns {}",
+             clamped values {}, undecodable {}, unpublished {}, overruns {}, out of step {}",
             self.plant.time_s(),
             self.accepted,
             self.rejected.names + self.rejected.stale + c.rejected_setpoints,
@@ -280,6 +335,7 @@ impl<'n> Shell<'n> {
             self.io.setpoints.decode_errors(),
             self.io.publish_failures(),
             self.overruns,
+            self.out_of_step,
         );
     }
 }

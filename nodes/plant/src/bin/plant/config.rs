@@ -12,7 +12,11 @@ usage: plant [--stepped] [--duration SECONDS] [--ros-args ...]
 The simulated pneumarm robot as a ROS 2 node.
 
   --stepped            advance one publish period per message on pressure_setpoints
-                       (default: paced by the wall clock)
+                       stamped with the state just published (default: paced by the
+                       wall clock)
+  --await-subscribers N
+                       with --stepped: publish the first state only once N readers of
+                       joint_states and a writer of pressure_setpoints are discovered
   --duration SECONDS   stop after this much simulated time (default: run until stopped)
   --ros-args ...       -r __node:=, -r __ns:=, -r FROM:=TO, -p NAME:=VALUE,
                        --params-file FILE (e.g. params/plant.yaml), --log-level LEVEL
@@ -41,6 +45,8 @@ pub struct OwnArgs {
     pub mode: Mode,
     /// `--duration SECONDS`.
     pub duration_s: Option<f64>,
+    /// `--await-subscribers N` (stepped mode): wait for N joint-state readers first.
+    pub await_subscribers: Option<usize>,
     /// `--help`.
     pub help: bool,
 }
@@ -51,6 +57,7 @@ impl OwnArgs {
         let mut out = OwnArgs {
             mode: Mode::WallClock,
             duration_s: None,
+            await_subscribers: None,
             help: false,
         };
         let mut it = args.iter();
@@ -62,6 +69,13 @@ impl OwnArgs {
                     match v.parse::<f64>() {
                         Ok(d) if d.is_finite() && d >= 0.0 => out.duration_s = Some(d),
                         _ => return Err(format!("--duration {v:?}: expected seconds >= 0")),
+                    }
+                }
+                "--await-subscribers" => {
+                    let v = it.next().ok_or("--await-subscribers needs a count")?;
+                    match v.parse::<usize>() {
+                        Ok(n) => out.await_subscribers = Some(n),
+                        _ => return Err(format!("--await-subscribers {v:?}: expected a count")),
                     }
                 }
                 "-h" | "--help" => out.help = true,

@@ -76,6 +76,11 @@ impl<'n> Io<'n> {
         })
     }
 
+    /// The resolved joint-state topic.
+    pub fn joint_states_topic(&self) -> String {
+        self.joint_states.topic().to_string()
+    }
+
     /// The resolved names of the published topics, for the start-up log.
     pub fn published_topics(&self) -> Vec<&str> {
         let mut t = vec![

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The paper's ball-handling experiment on the simulated plant, every node a separate process,
+# DDS confined to this host. Builds what it needs (release), then runs pneumarm_launch:
+#
+#   bash launch_scripts/ball_handling.sh                 lock-step, the whole 92 s task
+#   bash launch_scripts/ball_handling.sh --real-time     each node on its 10 ms timer
+#   bash launch_scripts/ball_handling.sh --help          all options
+#
+# Outputs (logs, the bag, plots, summary.json) go to one run folder, runs/<UTC time> unless
+# --run-dir says otherwise.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+target="${CARGO_TARGET_DIR:-target}"
+echo "building the nodes (release) ..." >&2
+cargo build --release --locked --quiet \
+  -p pneumarm_plant -p pneumarm_task -p pneumarm_impedance -p pneumarm_sac \
+  -p pneumarm_bridge -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch --bins
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+exec "$target/release/pneumarm_launch" "$@"

@@ -1,0 +1,26 @@
+# State of the pressure bridge (dPc to chamber set points), published every control period.
+
+uint8 ACTIVE=0
+uint8 HOLDING=1
+uint8 VENTING=2
+
+# Time of the update.
+std_msgs/Header header
+
+# The watchdog's mode, one of the constants above: ACTIVE follows commands, HOLDING keeps
+# the last set points (no command for hold_timeout_s), VENTING ramps to P0 (vent_timeout_s).
+uint8 mode
+
+# Commands accepted and refused (NaN, wrong length, out of range) since start.
+uint64 accepted
+uint64 rejected
+
+# Times the watchdog started holding and venting.
+uint64 holds
+uint64 vents
+
+# Set points the valve backend failed to send.
+uint64 backend_errors
+
+# The chamber set points last sent, absolute Pa, in the order of /pressure_setpoints.
+float64[] setpoints_pa

@@ -1,0 +1,554 @@
+//! `impedance_controller`: position-based impedance control of one hand as a ROS 2 node, one
+//! instance per arm, chosen by the namespace (`-r __ns:=/left_arm` loads the
+//! `/left_arm/impedance_controller` section of params/impedance.yaml; its `arm` key says
+//! which arm the parameters are for).
+//!
+//! Subscribes `/joint_states` (this arm's seven joints picked by name), `wrench` (the wrist
+//! sensor's reading in `{side}_ft_sensor`) and `impedance_reference`; publishes
+//! `impedance_state` (base_link). All reliable, volatile, keep last 10 (docs/TOPICS.md).
+//!
+//! `--lock-step`: the inputs are buffered by `header.stamp`; once joint states, wrench and
+//! reference stamped t_k (exactly) are all there, one step of `control_period_s` and
+//! `impedance_state` stamped t_k; buffered inputs up to t_k are then dropped. An input
+//! stamped before the last t_k processed is ignored and counted. A complete set stamped
+//! with the last t_k again (the plant's start-up heartbeat, re-answered by ball_task) gets the
+//! same state again, without a second step. If an input for t_k was rejected (NaN, joints
+//! missing, wrong frame), the node does not step for t_k but, so that the lock-step chain
+//! does not stall on one bad message, publishes the last state again stamped t_k with
+//! θ̇_m = 0 (a "hold"; nothing before the first step).
+//!
+//! Real time (default): every `control_period_s` of the node's clock (the system clock, or
+//! `/clock` under `use_sim_time`), one step with the newest good inputs, stamped with the
+//! clock's now. If an input is missing or stale (stamped more than `input_timeout_s` from
+//! now), the controller does not step and **publishes nothing** for that period (a hold,
+//! counted): `impedance_state` has no validity flag, and the consumers (sac_controller) see
+//! its stamps go stale and hold themselves, as they must when this node dies. When the inputs
+//! come back the controller steps on from where it stopped.
+//!
+//! Exits 0 on SIGINT/SIGTERM with a one-line report of counts; 2 on a bad configuration
+//! (naming the file, node and key); 1 on a failure at run time.
+
+#[path = "impedance_controller/config.rs"]
+mod config;
+#[path = "impedance_controller/io.rs"]
+mod io;
+
+use std::collections::BTreeMap;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use config::{Config, Mode, OwnArgs};
+use io::{Io, JointPicker};
+use pneumarm_impedance::{ImpedanceController, Reference, SensorWrench};
+use pneumarm_interfaces::builtin_interfaces::Time;
+use pneumarm_interfaces::pneumarm_msgs::ImpedanceState;
+use pneumarm_model::{ArmModel, JointVector};
+use pneumarm_node::time::secs_from_time;
+use pneumarm_node::{Clock, Node, RosArgs, Shutdown, WaitSet};
+
+/// The node's name unless `-r __node:=` says otherwise.
+const NODE_NAME: &str = "impedance_controller";
+
+/// In lock-step, waiting this long (wall time) for the inputs of one stamp is worth a
+/// warning.
+const STALL_WARNING: Duration = Duration::from_secs(3);
+
+/// In lock-step, at most this many stamps are buffered; the oldest go first.
+const MAX_BUFFERED_STAMPS: usize = 200;
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err((code, message)) => {
+            eprintln!("{NODE_NAME}: error: {message}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+/// Exit status 2 for a bad configuration, 1 for a failure at run time.
+type Failure = (u8, String);
+
+fn config_error(e: impl std::fmt::Display) -> Failure {
+    (2, e.to_string())
+}
+
+fn run() -> Result<(), Failure> {
+    let args = RosArgs::from_env().map_err(config_error)?;
+    let own = OwnArgs::parse(&args.node_args).map_err(config_error)?;
+    if own.help {
+        print!("{}", config::USAGE);
+        return Ok(());
+    }
+    let shutdown = Shutdown::install().map_err(|e| (1, format!("signal handlers: {e}")))?;
+    pneumarm_node::logging::init(args.node_name(NODE_NAME), &args.log_levels);
+
+    // Everything is checked before the node joins DDS.
+    let pending = Node::builder(NODE_NAME)
+        .args(args)
+        .default_params(
+            "built-in params/impedance.yaml",
+            pneumarm_impedance::params::DEFAULT_YAML,
+        )
+        .load()
+        .map_err(config_error)?;
+    let cfg = config::load(pending.parameters()).map_err(config_error)?;
+    let side = cfg.side();
+    let model = ArmModel::from_description(side).map_err(|e| (1, format!("arm model: {e}")))?;
+    let sensor_frame = side.sensor_frame();
+    let controller = ImpedanceController::new(cfg.core.clone(), model, &sensor_frame)
+        .map_err(|e| (1, format!("controller: {e}")))?;
+    let node = pending.join().map_err(|e| (1, e.to_string()))?;
+    let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
+    let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
+
+    log::info!(
+        "{} on {}; {:?} arm; {}",
+        node.fully_qualified_name(),
+        node.dds_config(),
+        cfg.core.arm,
+        match own.mode {
+            Mode::RealTime => format!(
+                "real time every {} s of the {} clock, inputs stale after {} s",
+                cfg.core.control_period_s,
+                if clock.is_sim() { "/clock" } else { "system" },
+                cfg.shell.input_timeout_s,
+            ),
+            Mode::LockStep => format!(
+                "lock-step on stamps, steps of {} s",
+                cfg.core.control_period_s
+            ),
+        },
+    );
+    log::info!(
+        "publishes {}; subscribes {}",
+        io.state_topic(),
+        io.subscribed_topics().join(" ")
+    );
+
+    let mut shell = Shell {
+        picker: JointPicker::new(side),
+        sensor_frame,
+        impedance_axis: cfg.core.impedance_axis,
+        cfg,
+        controller,
+        io,
+        last: None,
+        counts: Counts::default(),
+    };
+    let result = match own.mode {
+        Mode::LockStep => shell.run_lock_step(&shutdown),
+        Mode::RealTime => shell.run_real_time(&shutdown, &clock),
+    };
+    shell.report();
+    // The endpoints go first, then the clock's subscription, then the node.
+    drop(shell);
+    drop(clock);
+    drop(node);
+    result.map_err(|e| (1, e))
+}
+
+/// What the node counts, for the report at exit.
+#[derive(Debug, Default)]
+struct Counts {
+    steps: u64,
+    published: u64,
+    /// Lock-step: the last state again for a repeated stamp.
+    repeats: u64,
+    /// Periods (real time) or stamps (lock-step) without a step.
+    holds: u64,
+    rejected_joints: u64,
+    rejected_wrench: u64,
+    rejected_reference: u64,
+    /// Lock-step: stamped before the last step; real time: older than the newest had.
+    out_of_order: u64,
+    /// Lock-step: stamps dropped from a full buffer.
+    dropped: u64,
+    damped_steps: u64,
+    max_damping: f64,
+    limit_held_steps: u64,
+}
+
+/// The three inputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Input {
+    Joints,
+    Wrench,
+    Reference,
+}
+
+impl Input {
+    fn name(self) -> &'static str {
+        match self {
+            Input::Joints => "joint_states",
+            Input::Wrench => "wrench",
+            Input::Reference => "impedance_reference",
+        }
+    }
+}
+
+/// An input's content, or the reason it was rejected.
+type Checked<T> = Result<T, String>;
+
+/// The inputs stamped alike (lock-step).
+#[derive(Debug)]
+struct Slot {
+    joints: Option<Checked<JointVector>>,
+    wrench: Option<Checked<SensorWrench>>,
+    reference: Option<Checked<Reference>>,
+    first_seen: Instant,
+}
+
+impl Slot {
+    fn new() -> Slot {
+        Slot {
+            joints: None,
+            wrench: None,
+            reference: None,
+            first_seen: Instant::now(),
+        }
+    }
+
+    fn complete(&self) -> bool {
+        self.joints.is_some() && self.wrench.is_some() && self.reference.is_some()
+    }
+
+    fn missing(&self) -> Vec<&'static str> {
+        let mut out = Vec::new();
+        if self.joints.is_none() {
+            out.push(Input::Joints.name());
+        }
+        if self.wrench.is_none() {
+            out.push(Input::Wrench.name());
+        }
+        if self.reference.is_none() {
+            out.push(Input::Reference.name());
+        }
+        out
+    }
+}
+
+/// A stamp as a key: exact (sec, nanosec).
+type Stamp = (i32, u32);
+
+fn key(t: &Time) -> Stamp {
+    (t.sec, t.nanosec)
+}
+
+/// The newest good input of one kind and its stamp, s (real time).
+struct Latest<T> {
+    value: T,
+    stamp_s: f64,
+}
+
+struct Shell<'n> {
+    cfg: Config,
+    picker: JointPicker,
+    sensor_frame: String,
+    impedance_axis: [bool; 6],
+    controller: ImpedanceController,
+    io: Io<'n>,
+    /// The last state published after a step.
+    last: Option<ImpedanceState>,
+    counts: Counts,
+}
+
+impl Shell<'_> {
+    fn reject(&mut self, input: Input, why: &str) {
+        let n = match input {
+            Input::Joints => &mut self.counts.rejected_joints,
+            Input::Wrench => &mut self.counts.rejected_wrench,
+            Input::Reference => &mut self.counts.rejected_reference,
+        };
+        *n += 1;
+        if *n == 1 {
+            log::warn!(
+                "rejected a message on {}: {why} (further ones are counted)",
+                input.name()
+            );
+        }
+    }
+
+    /// One step of the core, published stamped `stamp`.
+    fn step(
+        &mut self,
+        reference: &Reference,
+        wrench: &SensorWrench,
+        theta: &JointVector,
+        stamp: &Time,
+    ) {
+        let dt = self.cfg.core.control_period_s;
+        let out = self.controller.step(reference, wrench, theta, dt);
+        self.counts.steps += 1;
+        if out.pinv_damping > 0.0 {
+            self.counts.damped_steps += 1;
+            self.counts.max_damping = self.counts.max_damping.max(out.pinv_damping);
+        }
+        if out.limit_held {
+            self.counts.limit_held_steps += 1;
+        }
+        let msg = io::state(&out, self.impedance_axis, self.picker.names(), stamp);
+        self.io.publish(msg.clone());
+        self.counts.published += 1;
+        self.last = Some(msg);
+    }
+
+    /// The last state again, stamped `stamp`, at rest (θ̇_m = 0) if `at_rest`.
+    fn publish_last(&mut self, stamp: &Time, at_rest: bool) -> bool {
+        let Some(last) = &self.last else {
+            return false;
+        };
+        let mut msg = last.clone();
+        msg.header.stamp = stamp.clone();
+        if at_rest {
+            msg.theta_m_dot.iter_mut().for_each(|v| *v = 0.0);
+        }
+        self.io.publish(msg);
+        self.counts.published += 1;
+        true
+    }
+
+    fn report(&self) {
+        let c = &self.counts;
+        log::info!(
+            "stopping: steps {}, published {}, repeated {}, holds {}, rejected joint_states {} \
+             wrench {} reference {}, out of order {}, dropped {}, pinv damped steps {} (max \
+             lambda^2 {:.3e}), limit holds {}, undecodable {}, unpublished {}",
+            c.steps,
+            c.published,
+            c.repeats,
+            c.holds,
+            c.rejected_joints,
+            c.rejected_wrench,
+            c.rejected_reference,
+            c.out_of_order,
+            c.dropped,
+            c.damped_steps,
+            c.max_damping,
+            c.limit_held_steps,
+            self.io.decode_errors(),
+            self.io.publish_failures(),
+        );
+    }
+
+    fn run_lock_step(&mut self, shutdown: &Shutdown) -> Result<(), String> {
+        let mut waitset = WaitSet::new().map_err(|e| format!("wait set: {e}"))?;
+        for r in [
+            waitset.add(&mut self.io.joint_states),
+            waitset.add(&mut self.io.wrench),
+            waitset.add(&mut self.io.reference),
+        ] {
+            r.map_err(|e| format!("wait set: {e}"))?;
+        }
+        let mut slots: BTreeMap<Stamp, Slot> = BTreeMap::new();
+        let mut last_done: Option<Stamp> = None;
+        let mut warned_stall = false;
+        while !shutdown.requested() {
+            self.buffer(&mut slots, last_done);
+            // The complete stamps, oldest first (normally one).
+            while let Some(t) = slots.iter().find(|(_, s)| s.complete()).map(|(t, _)| *t) {
+                let slot = slots.remove(&t).expect("found above");
+                slots.retain(|k, _| *k > t);
+                let stamp = Time {
+                    sec: t.0,
+                    nanosec: t.1,
+                };
+                if last_done == Some(t) {
+                    self.counts.repeats += u64::from(self.publish_last(&stamp, false));
+                    continue;
+                }
+                last_done = Some(t);
+                match (slot.joints, slot.wrench, slot.reference) {
+                    (Some(Ok(q)), Some(Ok(w)), Some(Ok(r))) => self.step(&r, &w, &q, &stamp),
+                    _ => {
+                        self.counts.holds += 1;
+                        self.publish_last(&stamp, true);
+                    }
+                }
+            }
+            // The oldest stamp still waiting.
+            if !warned_stall {
+                if let Some((t, s)) = slots.iter().find(|(t, _)| Some(**t) != last_done) {
+                    if s.first_seen.elapsed() > STALL_WARNING {
+                        log::warn!(
+                            "waiting {:.1} s for {} stamped {}.{:09} (further waits are not \
+                             reported)",
+                            s.first_seen.elapsed().as_secs_f64(),
+                            s.missing().join(" and "),
+                            t.0,
+                            t.1
+                        );
+                        warned_stall = true;
+                    }
+                }
+            }
+            waitset
+                .wait(Duration::from_millis(50))
+                .map_err(|e| format!("wait: {e}"))?;
+        }
+        Ok(())
+    }
+
+    /// Takes every received input into the slot of its stamp (lock-step).
+    fn buffer(&mut self, slots: &mut BTreeMap<Stamp, Slot>, last_done: Option<Stamp>) {
+        let fresh = |t: Stamp, c: &mut Counts| {
+            let ok = last_done.is_none_or(|l| t >= l);
+            if !ok {
+                c.out_of_order += 1;
+            }
+            ok
+        };
+        while let Some(m) = self.io.joint_states.take() {
+            let t = key(&m.header.stamp);
+            if !fresh(t, &mut self.counts) {
+                continue;
+            }
+            let v = self.picker.pick(&m);
+            if let Err(e) = &v {
+                self.reject(Input::Joints, e);
+            }
+            slots.entry(t).or_insert_with(Slot::new).joints = Some(v);
+        }
+        while let Some(m) = self.io.wrench.take() {
+            let t = key(&m.header.stamp);
+            if !fresh(t, &mut self.counts) {
+                continue;
+            }
+            let v = io::sensor_wrench(&m, &self.sensor_frame);
+            if let Err(e) = &v {
+                self.reject(Input::Wrench, e);
+            }
+            slots.entry(t).or_insert_with(Slot::new).wrench = Some(v);
+        }
+        while let Some(m) = self.io.reference.take() {
+            let t = key(&m.header.stamp);
+            if !fresh(t, &mut self.counts) {
+                continue;
+            }
+            let v = io::reference(&m);
+            if let Err(e) = &v {
+                self.reject(Input::Reference, e);
+            }
+            slots.entry(t).or_insert_with(Slot::new).reference = Some(v);
+        }
+        while slots.len() > MAX_BUFFERED_STAMPS {
+            slots.pop_first();
+            self.counts.dropped += 1;
+        }
+    }
+
+    fn run_real_time(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
+        let period = self.cfg.core.control_period_s;
+        let timeout = self.cfg.shell.input_timeout_s;
+        let mut joints: Option<Latest<JointVector>> = None;
+        let mut wrench: Option<Latest<SensorWrench>> = None;
+        let mut reference: Option<Latest<Reference>> = None;
+        let mut next_due: Option<f64> = None;
+        let mut holding = false;
+        while !shutdown.requested() {
+            self.take_latest(&mut joints, &mut wrench, &mut reference);
+            let now_t = clock.now();
+            let now = secs_from_time(&now_t);
+            let started = !(clock.is_sim() && now == 0.0);
+            let due = *next_due.get_or_insert(now);
+            if started && now >= due {
+                let ages = [
+                    (Input::Joints, joints.as_ref().map(|l| now - l.stamp_s)),
+                    (Input::Wrench, wrench.as_ref().map(|l| now - l.stamp_s)),
+                    (
+                        Input::Reference,
+                        reference.as_ref().map(|l| now - l.stamp_s),
+                    ),
+                ];
+                let bad: Vec<String> = ages
+                    .iter()
+                    .filter_map(|(input, age)| match age {
+                        None => Some(format!("{} missing", input.name())),
+                        Some(a) if a.abs() > timeout => {
+                            Some(format!("{} stamped {a:.3} s before now", input.name()))
+                        }
+                        Some(_) => None,
+                    })
+                    .collect();
+                match (&joints, &wrench, &reference) {
+                    (Some(q), Some(w), Some(r)) if bad.is_empty() => {
+                        let (q, w, r) = (q.value, w.value, r.value);
+                        self.step(&r, &w, &q, &now_t);
+                        if holding {
+                            log::info!("inputs back at t = {now:.3} s: stepping again");
+                            holding = false;
+                        }
+                    }
+                    _ => {
+                        // Before the first step this is just waiting for the inputs.
+                        if self.counts.steps > 0 {
+                            self.counts.holds += 1;
+                            if !holding {
+                                log::warn!(
+                                    "holding at t = {now:.3} s (publishing nothing): {}",
+                                    bad.join(", ")
+                                );
+                                holding = true;
+                            }
+                        }
+                    }
+                }
+                let mut next = due + period;
+                if next <= now {
+                    // Behind (or the clock jumped): the next tick one period from now.
+                    next = now + period;
+                }
+                next_due = Some(next);
+            } else if clock.is_sim() && now < due - 10.0 * period {
+                // The simulated clock went back (a restart): follow it.
+                next_due = Some(now);
+            }
+            let wait = if clock.is_sim() {
+                0.001
+            } else {
+                (next_due.unwrap_or(now) - clock.now_secs()).clamp(0.0, period)
+            };
+            std::thread::sleep(Duration::from_secs_f64(wait));
+        }
+        Ok(())
+    }
+
+    /// Takes every received input; keeps the newest good one of each kind (real time).
+    fn take_latest(
+        &mut self,
+        joints: &mut Option<Latest<JointVector>>,
+        wrench: &mut Option<Latest<SensorWrench>>,
+        reference: &mut Option<Latest<Reference>>,
+    ) {
+        fn keep<T>(slot: &mut Option<Latest<T>>, value: T, stamp_s: f64, c: &mut Counts) {
+            if slot.as_ref().is_some_and(|l| stamp_s < l.stamp_s) {
+                c.out_of_order += 1;
+            } else {
+                *slot = Some(Latest { value, stamp_s });
+            }
+        }
+        while let Some(m) = self.io.joint_states.take() {
+            match self.picker.pick(&m) {
+                Ok(q) => keep(joints, q, secs_from_time(&m.header.stamp), &mut self.counts),
+                Err(e) => self.reject(Input::Joints, &e),
+            }
+        }
+        while let Some(m) = self.io.wrench.take() {
+            match io::sensor_wrench(&m, &self.sensor_frame) {
+                Ok(w) => keep(wrench, w, secs_from_time(&m.header.stamp), &mut self.counts),
+                Err(e) => self.reject(Input::Wrench, &e),
+            }
+        }
+        while let Some(m) = self.io.reference.take() {
+            match io::reference(&m) {
+                Ok(r) => keep(
+                    reference,
+                    r,
+                    secs_from_time(&m.header.stamp),
+                    &mut self.counts,
+                ),
+                Err(e) => self.reject(Input::Reference, &e),
+            }
+        }
+    }
+}

@@ -1,0 +1,219 @@
+//! The impedance_controller node's topics, and the conversions between its messages and the
+//! core's types, with the checks that keep bad input away from the core.
+
+use nalgebra::{Quaternion as NaQuaternion, Translation3, UnitQuaternion, Vector3};
+use pneumarm_impedance::{ImpedanceOutput, Reference, SensorWrench, TaskVector};
+use pneumarm_interfaces::builtin_interfaces::Time;
+use pneumarm_interfaces::geometry_msgs::WrenchStamped;
+use pneumarm_interfaces::pneumarm_msgs::{ImpedanceReference, ImpedanceState};
+use pneumarm_interfaces::sensor_msgs::JointState;
+use pneumarm_interfaces::std_msgs::Header;
+use pneumarm_model::{JointVector, Pose, Side};
+use pneumarm_node::{qos, Node, NodeError, Publisher, Subscription};
+
+/// The frame of the state and of the references.
+pub const BASE_FRAME: &str = "base_link";
+
+/// Topic names as the node asks for them; relative ones follow the node's namespace.
+pub mod topics {
+    /// sensor_msgs/JointState of all 14 joints (absolute).
+    pub const JOINT_STATES: &str = "/joint_states";
+    /// geometry_msgs/WrenchStamped in the arm's sensor frame.
+    pub const WRENCH: &str = "wrench";
+    /// pneumarm_msgs/ImpedanceReference.
+    pub const REFERENCE: &str = "impedance_reference";
+    /// pneumarm_msgs/ImpedanceState (published).
+    pub const STATE: &str = "impedance_state";
+}
+
+/// The node's endpoints; all reliable, volatile, keep last 10 (docs/TOPICS.md "default").
+pub struct Io<'n> {
+    /// `/joint_states`.
+    pub joint_states: Subscription<'n, JointState>,
+    /// `wrench`.
+    pub wrench: Subscription<'n, WrenchStamped>,
+    /// `impedance_reference`.
+    pub reference: Subscription<'n, ImpedanceReference>,
+    state: Publisher<'n, ImpedanceState>,
+}
+
+impl<'n> Io<'n> {
+    /// Creates every endpoint.
+    pub fn new(node: &'n Node) -> Result<Io<'n>, NodeError> {
+        Ok(Io {
+            joint_states: node.subscription(topics::JOINT_STATES, qos::ros_default())?,
+            wrench: node.subscription(topics::WRENCH, qos::ros_default())?,
+            reference: node.subscription(topics::REFERENCE, qos::ros_default())?,
+            state: node.publisher(topics::STATE, qos::ros_default())?,
+        })
+    }
+
+    /// The resolved names of the subscribed topics, for the start-up log.
+    pub fn subscribed_topics(&self) -> Vec<&str> {
+        vec![
+            self.joint_states.topic(),
+            self.wrench.topic(),
+            self.reference.topic(),
+        ]
+    }
+
+    /// The resolved name of the published topic.
+    pub fn state_topic(&self) -> &str {
+        self.state.topic()
+    }
+
+    /// Publishes a state (a failed publish is counted by the publisher).
+    pub fn publish(&self, msg: ImpedanceState) {
+        let _ = self.state.publish(msg);
+    }
+
+    /// Messages not published so far.
+    pub fn publish_failures(&self) -> u64 {
+        self.state.failures()
+    }
+
+    /// Samples that did not decode, over all subscriptions.
+    pub fn decode_errors(&self) -> u64 {
+        self.joint_states.decode_errors()
+            + self.wrench.decode_errors()
+            + self.reference.decode_errors()
+    }
+}
+
+/// Picks one arm's seven joint angles out of a joint-state message by name.
+#[derive(Debug, Clone)]
+pub struct JointPicker {
+    names: [String; 7],
+}
+
+impl JointPicker {
+    /// For the joints of `side`.
+    pub fn new(side: Side) -> JointPicker {
+        JointPicker {
+            names: side.joint_names(),
+        }
+    }
+
+    /// The arm's joint names, in chain order.
+    pub fn names(&self) -> &[String; 7] {
+        &self.names
+    }
+
+    /// The arm's angles, or why not: every joint must be there once, with a finite position.
+    pub fn pick(&self, msg: &JointState) -> Result<JointVector, String> {
+        if msg.position.len() != msg.name.len() {
+            return Err(format!(
+                "{} names but {} positions",
+                msg.name.len(),
+                msg.position.len()
+            ));
+        }
+        let mut out = JointVector::zeros();
+        for (i, n) in self.names.iter().enumerate() {
+            let mut found = msg.name.iter().enumerate().filter(|(_, m)| *m == n);
+            let Some((j, _)) = found.next() else {
+                return Err(format!("no joint {n}"));
+            };
+            if found.next().is_some() {
+                return Err(format!("joint {n} twice"));
+            }
+            let v = msg.position[j];
+            if !v.is_finite() {
+                return Err(format!("joint {n} at {v}"));
+            }
+            out[i] = v;
+        }
+        Ok(out)
+    }
+}
+
+fn finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// The sensor's reading, or why not: finite, and in `frame` (an empty frame_id is taken as
+/// that frame).
+pub fn sensor_wrench(msg: &WrenchStamped, frame: &str) -> Result<SensorWrench, String> {
+    if !msg.header.frame_id.is_empty() && msg.header.frame_id != frame {
+        return Err(format!(
+            "wrench in frame {:?}, expected {frame:?}",
+            msg.header.frame_id
+        ));
+    }
+    let (f, t) = (&msg.wrench.force, &msg.wrench.torque);
+    let force = Vector3::new(f.x, f.y, f.z);
+    let torque = Vector3::new(t.x, t.y, t.z);
+    if !(finite(force.as_slice()) && finite(torque.as_slice())) {
+        return Err(format!("wrench not finite: {force:?}, {torque:?}"));
+    }
+    Ok(SensorWrench { force, torque })
+}
+
+/// The reference as the core's, F* from the message (never the `force_ref` parameter), or
+/// why not: in the base frame (an empty frame_id is taken as it), finite, with a quaternion
+/// of norm within 1 ± 1e-3 (normalised here).
+pub fn reference(msg: &ImpedanceReference) -> Result<Reference, String> {
+    if !msg.header.frame_id.is_empty() && msg.header.frame_id != BASE_FRAME {
+        return Err(format!(
+            "reference in frame {:?}, expected {BASE_FRAME:?}",
+            msg.header.frame_id
+        ));
+    }
+    let p = &msg.pose.position;
+    let o = &msg.pose.orientation;
+    let (v, w) = (&msg.twist.linear, &msg.twist.angular);
+    let (f, m) = (&msg.force_ref.force, &msg.force_ref.torque);
+    let twist = TaskVector::new(v.x, v.y, v.z, w.x, w.y, w.z);
+    let force_ref = TaskVector::new(f.x, f.y, f.z, m.x, m.y, m.z);
+    let accel = TaskVector::from_column_slice(&msg.accel);
+    let position = [p.x, p.y, p.z];
+    let quat = NaQuaternion::new(o.w, o.x, o.y, o.z);
+    if !(finite(&position)
+        && finite(quat.coords.as_slice())
+        && finite(twist.as_slice())
+        && finite(force_ref.as_slice())
+        && finite(accel.as_slice()))
+    {
+        return Err("reference not finite".to_string());
+    }
+    let norm = quat.norm();
+    if (norm - 1.0).abs() > 1e-3 {
+        return Err(format!(
+            "reference orientation not a unit quaternion (norm {norm})"
+        ));
+    }
+    let rotation = UnitQuaternion::from_quaternion(quat).to_rotation_matrix();
+    Ok(Reference {
+        pose: Pose::from_parts(Translation3::new(p.x, p.y, p.z), rotation),
+        twist,
+        accel,
+        force_ref: Some(force_ref),
+    })
+}
+
+/// The core's output as the message.
+pub fn state(
+    out: &ImpedanceOutput,
+    impedance_axis: [bool; 6],
+    joint_names: &[String; 7],
+    stamp: &Time,
+) -> ImpedanceState {
+    let six = |v: &TaskVector| -> [f64; 6] { std::array::from_fn(|i| v[i]) };
+    ImpedanceState {
+        header: Header {
+            stamp: stamp.clone(),
+            frame_id: BASE_FRAME.to_string(),
+        },
+        y_d: six(&out.y_d),
+        y_m: six(&out.y_m),
+        y_e: six(&out.y_e),
+        y: six(&out.y),
+        force: six(&out.force),
+        force_ref: six(&out.force_ref),
+        impedance_axis,
+        joint_names: joint_names.to_vec(),
+        theta_m: out.theta_m.iter().copied().collect(),
+        theta_m_dot: out.theta_m_dot.iter().copied().collect(),
+        pinv_damping: out.pinv_damping,
+    }
+}

@@ -1,0 +1,642 @@
+//! `pneumarm_launch`: the paper's ball-handling experiment with every node a separate process.
+//!
+//! Starts the recorder, the ball task, both impedance controllers, both SAC controllers and
+//! the pressure bridge, waits until DDS discovery shows every endpoint of the graph in
+//! docs/TOPICS.md, then starts the plant. Lock-step (default): the plant advances one control
+//! period when the set points for its last state arrive, so the run takes seconds and repeats
+//! exactly; a node that stays silent stalls the chain, and the launcher names it and fails the
+//! run. `--real-time`: every node on its own 10 ms timer, the plant paced by the wall clock.
+//!
+//! DDS stays on this host: every child gets `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`. Each
+//! child runs in its own process group with its output in `RUN/logs/NAME.log`; Ctrl-C, a
+//! failing node or the end of the task stops them all (SIGINT, then SIGKILL after a grace
+//! period), the recorder last. Then `report` turns the bag into plots and a summary.
+
+use std::collections::HashMap;
+use std::fs::{self, File};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitCode, Stdio};
+use std::time::{Duration, Instant, SystemTime};
+
+use nix::sys::signal::{killpg, Signal};
+use nix::unistd::Pid;
+use pneumarm_interfaces::builtin_interfaces::Time;
+use pneumarm_interfaces::pneumarm_msgs::{
+    ChamberPressures, ImpedanceReference, ImpedanceState, PressureCommand,
+};
+use pneumarm_interfaces::sensor_msgs::JointState;
+use pneumarm_node::{qos, DdsConfig, Node, NodeError, RosArgs, Shutdown, Subscription};
+
+const USAGE: &str = "\
+usage: pneumarm_launch [options]
+
+Runs the paper's ball-handling experiment on the simulated plant, every node a process.
+
+  --real-time          each node on its own 10 ms timer, the plant paced by the wall clock
+                       (default: lock-step, as fast as the chain allows, repeatable)
+  --run-dir DIR        where the run's outputs go (default runs/YYYYmmdd-HHMMSS)
+  --task-params FILE   a parameter file for ball_task (e.g. a shortened experiment)
+  --duration SECONDS   stop the plant after this much simulated time (default: when the
+                       task is done)
+  --domain N           ROS_DOMAIN_ID for the run (default: $ROS_DOMAIN_ID or 0)
+  --bin-dir DIR        where the node binaries are (default: beside this one)
+  --stall-timeout S    lock-step: fail when simulated time stands still this long (default 10)
+  --no-report          skip the plots and the summary
+  -h, --help
+";
+
+/// The node binaries, in start order; the plant comes last, once the graph stands.
+const NODES: &[&str] = &[
+    "recorder",
+    "ball_task",
+    "left_impedance",
+    "right_impedance",
+    "left_sac",
+    "right_sac",
+    "pressure_bridge",
+];
+
+struct Options {
+    real_time: bool,
+    run_dir: Option<PathBuf>,
+    task_params: Option<PathBuf>,
+    duration_s: Option<f64>,
+    domain: Option<u16>,
+    bin_dir: Option<PathBuf>,
+    stall_timeout: Duration,
+    report: bool,
+    help: bool,
+}
+
+fn parse(args: &[String]) -> Result<Options, String> {
+    let mut o = Options {
+        real_time: false,
+        run_dir: None,
+        task_params: None,
+        duration_s: None,
+        domain: None,
+        bin_dir: None,
+        stall_timeout: Duration::from_secs(10),
+        report: true,
+        help: false,
+    };
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut value = |what: &str| {
+            it.next()
+                .cloned()
+                .ok_or_else(|| format!("{a} needs {what}"))
+        };
+        match a.as_str() {
+            "--real-time" => o.real_time = true,
+            "--run-dir" => o.run_dir = Some(value("a directory")?.into()),
+            "--task-params" => o.task_params = Some(value("a file")?.into()),
+            "--bin-dir" => o.bin_dir = Some(value("a directory")?.into()),
+            "--duration" => {
+                let v = value("seconds")?;
+                o.duration_s = Some(
+                    v.parse::<f64>()
+                        .ok()
+                        .filter(|d| d.is_finite() && *d > 0.0)
+                        .ok_or(format!("--duration {v:?}: expected seconds > 0"))?,
+                );
+            }
+            "--stall-timeout" => {
+                let v = value("seconds")?;
+                let s = v
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|d| d.is_finite() && *d > 0.0)
+                    .ok_or(format!("--stall-timeout {v:?}: expected seconds > 0"))?;
+                o.stall_timeout = Duration::from_secs_f64(s);
+            }
+            "--domain" => {
+                let v = value("a domain id")?;
+                o.domain = Some(
+                    v.parse::<u16>()
+                        .ok()
+                        .filter(|d| *d <= 232)
+                        .ok_or(format!("--domain {v:?}: expected 0..232"))?,
+                );
+            }
+            "--no-report" => o.report = false,
+            "-h" | "--help" => o.help = true,
+            other => return Err(format!("unknown argument {other:?} (see --help)")),
+        }
+    }
+    Ok(o)
+}
+
+/// A started node process.
+struct Proc {
+    name: &'static str,
+    child: Child,
+    status: Option<std::process::ExitStatus>,
+}
+
+impl Proc {
+    fn pgid(&self) -> Pid {
+        Pid::from_raw(self.child.id() as i32)
+    }
+
+    fn poll(&mut self) -> Option<std::process::ExitStatus> {
+        if self.status.is_none() {
+            self.status = self.child.try_wait().ok().flatten();
+        }
+        self.status
+    }
+}
+
+struct Launch {
+    bin_dir: PathBuf,
+    run_dir: PathBuf,
+    domain: u16,
+    procs: Vec<Proc>,
+}
+
+impl Launch {
+    fn spawn(&mut self, name: &'static str, program: &str, args: &[String]) -> Result<(), String> {
+        let exe = self.bin_dir.join(program);
+        if !exe.is_file() {
+            return Err(format!(
+                "{}: no such binary (build with `cargo build --release`)",
+                exe.display()
+            ));
+        }
+        let log = File::create(self.run_dir.join("logs").join(format!("{name}.log")))
+            .map_err(|e| format!("log file for {name}: {e}"))?;
+        let err = log.try_clone().map_err(|e| e.to_string())?;
+        use std::os::unix::process::CommandExt;
+        let child = Command::new(&exe)
+            .args(args)
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env("ROS_DOMAIN_ID", self.domain.to_string())
+            .env_remove("ROS_STATIC_PEERS")
+            .stdin(Stdio::null())
+            .stdout(log)
+            .stderr(err)
+            // Its own process group: the terminal's Ctrl-C reaches only the launcher, which
+            // then stops the nodes in order.
+            .process_group(0)
+            .spawn()
+            .map_err(|e| format!("starting {name}: {e}"))?;
+        log::info!("started {name} (pid {})", child.id());
+        self.procs.push(Proc {
+            name,
+            child,
+            status: None,
+        });
+        Ok(())
+    }
+
+    /// Stops every node still running, in reverse start order except the recorder, which
+    /// goes last so that it records everything the others sent.
+    fn stop_all(&mut self) {
+        let mut order: Vec<usize> = (0..self.procs.len()).rev().collect();
+        if let Some(pos) = order.iter().position(|&i| self.procs[i].name == "recorder") {
+            let r = order.remove(pos);
+            order.push(r);
+        }
+        for i in order {
+            let p = &mut self.procs[i];
+            if p.poll().is_some() {
+                continue;
+            }
+            let _ = killpg(p.pgid(), Signal::SIGINT);
+            let deadline = Instant::now() + Duration::from_secs(10);
+            while p.poll().is_none() && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            if p.poll().is_none() {
+                log::warn!("{} did not stop within 10 s of SIGINT; killing it", p.name);
+                let _ = killpg(p.pgid(), Signal::SIGKILL);
+                let _ = p.child.wait();
+                p.status = p.child.try_wait().ok().flatten();
+            }
+        }
+        // Anything a node left in its group goes too.
+        for p in &self.procs {
+            let _ = killpg(p.pgid(), Signal::SIGKILL);
+        }
+    }
+}
+
+impl Drop for Launch {
+    fn drop(&mut self) {
+        self.stop_all();
+    }
+}
+
+/// What the launcher watches: the newest stamp on each topic of the lock-step chain.
+struct Monitor<'n> {
+    joint_states: Subscription<'n, JointState>,
+    references: [Subscription<'n, ImpedanceReference>; 2],
+    impedance: [Subscription<'n, ImpedanceState>; 2],
+    commands: [Subscription<'n, PressureCommand>; 2],
+    setpoints: Subscription<'n, ChamberPressures>,
+    latest: HashMap<&'static str, i128>,
+}
+
+fn ns(t: &Time) -> i128 {
+    i128::from(t.sec) * 1_000_000_000 + i128::from(t.nanosec)
+}
+
+impl<'n> Monitor<'n> {
+    fn new(node: &'n Node) -> Result<Monitor<'n>, NodeError> {
+        let q = || qos::reliable(100);
+        Ok(Monitor {
+            joint_states: node.subscription("/joint_states", q())?,
+            references: [
+                node.subscription("/left_arm/impedance_reference", q())?,
+                node.subscription("/right_arm/impedance_reference", q())?,
+            ],
+            impedance: [
+                node.subscription("/left_arm/impedance_state", q())?,
+                node.subscription("/right_arm/impedance_state", q())?,
+            ],
+            commands: [
+                node.subscription("/left_arm/pressure_command", q())?,
+                node.subscription("/right_arm/pressure_command", q())?,
+            ],
+            setpoints: node.subscription("/pressure_setpoints", q())?,
+            latest: HashMap::new(),
+        })
+    }
+
+    fn drain(&mut self) {
+        let mut note = |k: &'static str, t: i128| {
+            let e = self.latest.entry(k).or_insert(t);
+            *e = (*e).max(t);
+        };
+        for m in self.joint_states.take_all() {
+            note("joint_states", ns(&m.header.stamp));
+        }
+        for (a, k) in ["left", "right"].iter().enumerate() {
+            let _ = k;
+            for m in self.references[a].take_all() {
+                note(["ref_left", "ref_right"][a], ns(&m.header.stamp));
+            }
+            for m in self.impedance[a].take_all() {
+                note(["imp_left", "imp_right"][a], ns(&m.header.stamp));
+            }
+            for m in self.commands[a].take_all() {
+                note(["cmd_left", "cmd_right"][a], ns(&m.header.stamp));
+            }
+        }
+        for m in self.setpoints.take_all() {
+            note("setpoints", ns(&m.header.stamp));
+        }
+    }
+
+    /// The first link of the chain that has not answered the newest state: its topic and the
+    /// node that publishes it.
+    fn silent(&self) -> Option<(&'static str, &'static str, f64)> {
+        let t = *self.latest.get("joint_states")?;
+        let chain: [(&str, &str, &str); 7] = [
+            ("ref_left", "/left_arm/impedance_reference", "ball_task"),
+            ("ref_right", "/right_arm/impedance_reference", "ball_task"),
+            ("imp_left", "/left_arm/impedance_state", "left_impedance"),
+            ("imp_right", "/right_arm/impedance_state", "right_impedance"),
+            ("cmd_left", "/left_arm/pressure_command", "left_sac"),
+            ("cmd_right", "/right_arm/pressure_command", "right_sac"),
+            ("setpoints", "/pressure_setpoints", "pressure_bridge"),
+        ];
+        chain.into_iter().find_map(|(k, topic, node)| {
+            let seen = self.latest.get(k).copied().unwrap_or(i128::MIN);
+            (seen < t).then_some((topic, node, t as f64 * 1e-9))
+        })
+    }
+}
+
+/// The graph the plant needs before its first state: (topic, writers, readers) as DDS
+/// discovery must show them (other participants only: not the launcher's own monitor).
+const GRAPH: &[(&str, usize, usize, &str)] = &[
+    ("/joint_states", 0, 6, "ball_task, impedance, sac, recorder"),
+    (
+        "/left_arm/wrench",
+        0,
+        2,
+        "left impedance_controller, recorder",
+    ),
+    (
+        "/right_arm/wrench",
+        0,
+        2,
+        "right impedance_controller, recorder",
+    ),
+    (
+        "/chamber_pressures",
+        0,
+        4,
+        "sac_controller x2, pressure_bridge, recorder",
+    ),
+    (
+        "/left_arm/impedance_reference",
+        1,
+        2,
+        "ball_task -> left impedance",
+    ),
+    (
+        "/right_arm/impedance_reference",
+        1,
+        2,
+        "ball_task -> right impedance",
+    ),
+    ("/task_phase", 1, 1, "ball_task -> recorder"),
+    (
+        "/left_arm/impedance_state",
+        1,
+        2,
+        "left impedance -> left sac",
+    ),
+    (
+        "/right_arm/impedance_state",
+        1,
+        2,
+        "right impedance -> right sac",
+    ),
+    ("/left_arm/pressure_command", 1, 2, "left sac -> bridge"),
+    ("/right_arm/pressure_command", 1, 2, "right sac -> bridge"),
+    ("/pressure_setpoints", 1, 1, "pressure_bridge -> recorder"),
+];
+
+fn await_graph(node: &Node, shutdown: &Shutdown, launch: &mut Launch) -> Result<(), String> {
+    let start = Instant::now();
+    loop {
+        let mut missing = Vec::new();
+        for (topic, w, r, who) in GRAPH {
+            let pubs = node
+                .discovered_publishers(topic)
+                .map_err(|e| e.to_string())?;
+            let subs = node
+                .discovered_subscriptions(topic)
+                .map_err(|e| e.to_string())?;
+            if pubs < *w || subs < *r {
+                missing.push(format!(
+                    "{topic}: {pubs}/{w} writers, {subs}/{r} readers ({who})"
+                ));
+            }
+        }
+        if missing.is_empty() {
+            log::info!("graph formed after {:.2} s", start.elapsed().as_secs_f64());
+            return Ok(());
+        }
+        if shutdown.requested() {
+            return Err("interrupted while waiting for the graph".into());
+        }
+        for p in launch.procs.iter_mut() {
+            p.poll();
+        }
+        if let Some(p) = launch.procs.iter().find(|p| p.status.is_some()) {
+            return Err(format!(
+                "{} exited ({}) before the graph formed; see logs/{}.log",
+                p.name,
+                p.status.map(|s| s.to_string()).unwrap_or_default(),
+                p.name
+            ));
+        }
+        if start.elapsed() > Duration::from_secs(60) {
+            return Err(format!(
+                "the graph did not form within 60 s: {}",
+                missing.join("; ")
+            ));
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+fn default_run_dir() -> PathBuf {
+    let secs = SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    // UTC civil time from the Unix day count (Howard Hinnant's days-to-civil algorithm).
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    PathBuf::from("runs").join(format!(
+        "{y:04}{m:02}{d:02}-{:02}{:02}{:02}",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    ))
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err((code, message)) => {
+            eprintln!("pneumarm_launch: error: {message}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+fn run() -> Result<(), (u8, String)> {
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    let o = parse(&argv).map_err(|e| (2, e))?;
+    if o.help {
+        print!("{USAGE}");
+        return Ok(());
+    }
+    pneumarm_node::logging::init("pneumarm_launch", &[]);
+    let shutdown = Shutdown::install().map_err(|e| (1, format!("signal handlers: {e}")))?;
+    let bin_dir = match o.bin_dir.clone() {
+        Some(d) => d,
+        None => std::env::current_exe()
+            .ok()
+            .and_then(|p| p.parent().map(Path::to_path_buf))
+            .ok_or((1, "cannot find the node binaries".to_string()))?,
+    };
+    let run_dir = o.run_dir.clone().unwrap_or_else(default_run_dir);
+    if run_dir.join("bag").exists() {
+        return Err((2, format!("{} already holds a run", run_dir.display())));
+    }
+    fs::create_dir_all(run_dir.join("logs"))
+        .map_err(|e| (1, format!("{}: {e}", run_dir.display())))?;
+    let domain = match o.domain {
+        Some(d) => d,
+        None => std::env::var("ROS_DOMAIN_ID")
+            .ok()
+            .and_then(|v| v.trim().parse().ok())
+            .unwrap_or(0),
+    };
+    let mut launch = Launch {
+        bin_dir,
+        run_dir: run_dir.clone(),
+        domain,
+        procs: Vec::new(),
+    };
+    let result = experiment(&o, &mut launch, &shutdown);
+    launch.stop_all();
+    for p in &mut launch.procs {
+        if let Some(s) = p.poll() {
+            log::info!("{} exited: {s}", p.name);
+        }
+    }
+    let (wall, sim) = result.map_err(|e| (1, e))?;
+    println!(
+        "run finished: {sim:.2} s simulated in {wall:.2} s wall ({}); outputs in {}",
+        if o.real_time {
+            "real time"
+        } else {
+            "lock-step"
+        },
+        run_dir.display()
+    );
+    if o.report {
+        let status = Command::new(launch.bin_dir.join("report"))
+            .arg(run_dir.join("bag"))
+            .arg("--out")
+            .arg(&run_dir)
+            .status()
+            .map_err(|e| (1, format!("report: {e}")))?;
+        if !status.success() {
+            return Err((1, format!("report failed ({status})")));
+        }
+        println!(
+            "bag: {}\nplots and summary: {}",
+            run_dir.join("bag").display(),
+            run_dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// Runs the nodes until the task is done; the wall and simulated seconds of the run proper.
+fn experiment(o: &Options, launch: &mut Launch, shutdown: &Shutdown) -> Result<(f64, f64), String> {
+    let lock = (!o.real_time).then(|| "--lock-step".to_string());
+    let sim = ["-p".to_string(), "use_sim_time:=true".to_string()];
+    let with = |mode: &Option<String>, ros: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = mode.iter().cloned().collect();
+        v.push("--ros-args".into());
+        v.extend(sim.iter().cloned());
+        v.extend(ros.iter().map(|s| s.to_string()));
+        v
+    };
+    let bag = launch.run_dir.join("bag");
+    let mut rec = vec!["--output".to_string(), bag.display().to_string()];
+    rec.extend(with(&None, &[]));
+    launch.spawn("recorder", "recorder", &rec)?;
+    let mut task = with(&lock, &[]);
+    if let Some(f) = &o.task_params {
+        task.push("--params-file".into());
+        task.push(f.display().to_string());
+    }
+    launch.spawn("ball_task", "ball_task", &task)?;
+    for side in ["left", "right"] {
+        let ns = format!("__ns:=/{side}_arm");
+        launch.spawn(
+            if side == "left" {
+                "left_impedance"
+            } else {
+                "right_impedance"
+            },
+            "impedance_controller",
+            &with(&lock, &["-r", &ns]),
+        )?;
+    }
+    for side in ["left", "right"] {
+        let ns = format!("__ns:=/{side}_arm");
+        let arm = format!("arm:={side}");
+        launch.spawn(
+            if side == "left" {
+                "left_sac"
+            } else {
+                "right_sac"
+            },
+            "sac_controller",
+            &with(&lock, &["-r", &ns, "-p", &arm]),
+        )?;
+    }
+    launch.spawn("pressure_bridge", "pressure_bridge", &with(&lock, &[]))?;
+    debug_assert_eq!(launch.procs.len(), NODES.len());
+
+    // The launcher's own participant watches the graph and the chain.
+    let dds = DdsConfig::localhost(launch.domain);
+    let node = Node::builder("pneumarm_launch")
+        .args(RosArgs::parse(Vec::<String>::new()).map_err(|e| e.to_string())?)
+        .dds(dds)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let mut monitor = Monitor::new(&node).map_err(|e| e.to_string())?;
+    await_graph(&node, shutdown, launch)?;
+
+    let mut plant = Vec::new();
+    if !o.real_time {
+        plant.push("--stepped".to_string());
+        // Task, two impedance controllers, two SAC, the recorder (and this launcher's
+        // monitor, which the plant sees as a seventh).
+        plant.push("--await-subscribers".into());
+        plant.push("7".into());
+    }
+    if let Some(d) = o.duration_s {
+        plant.push("--duration".into());
+        plant.push(d.to_string());
+    }
+    plant.push("--ros-args".into());
+    let start = Instant::now();
+    launch.spawn("plant", "plant", &plant)?;
+
+    let mut last_t = i128::MIN;
+    let mut last_progress = Instant::now();
+    loop {
+        std::thread::sleep(Duration::from_millis(20));
+        monitor.drain();
+        let t = monitor
+            .latest
+            .get("joint_states")
+            .copied()
+            .unwrap_or(i128::MIN);
+        if t > last_t {
+            last_t = t;
+            last_progress = Instant::now();
+        }
+        let sim_s = if last_t == i128::MIN {
+            0.0
+        } else {
+            last_t as f64 * 1e-9
+        };
+        if shutdown.requested() {
+            return Err(format!("interrupted at t = {sim_s:.2} s"));
+        }
+        for p in launch.procs.iter_mut() {
+            if let Some(status) = p.poll() {
+                let normal = status.success() && (p.name == "ball_task" || p.name == "plant");
+                if normal {
+                    log::info!("{} finished at t = {sim_s:.2} s", p.name);
+                    return Ok((start.elapsed().as_secs_f64(), sim_s));
+                }
+                return Err(format!(
+                    "{} exited ({status}) at t = {sim_s:.2} s; see {}",
+                    p.name,
+                    launch
+                        .run_dir
+                        .join("logs")
+                        .join(format!("{}.log", p.name))
+                        .display()
+                ));
+            }
+        }
+        if !o.real_time && last_t != i128::MIN && last_progress.elapsed() > o.stall_timeout {
+            return Err(match monitor.silent() {
+                Some((topic, who, t)) => format!(
+                    "lock-step stalled at t = {t:.2} s: {who} sent nothing on {topic} for that \
+                     state within {:.0} s; see its log",
+                    o.stall_timeout.as_secs_f64()
+                ),
+                None => format!(
+                    "lock-step stalled at t = {sim_s:.2} s: the plant took no step although every \
+                     node answered; see logs/plant.log"
+                ),
+            });
+        }
+    }
+}

@@ -1,0 +1,372 @@
+//! `pressure_bridge`: both arms' pressure commands to chamber set points, as a ROS 2 node.
+//!
+//! Subscribes `/left_arm/pressure_command` and `/right_arm/pressure_command`
+//! (pneumarm_msgs/PressureCommand by cylinder name `{side}_c{n}`; a command may come in parts
+//! from several SAC processes, merged by cylinder name) and `/chamber_pressures`
+//! (pneumarm_msgs/ChamberPressures: the first good one gives the initial set points, a
+//! bumpless start; nothing is published before it). Publishes the set points through the
+//! backend chosen by the parameter `backend` (`dds`: `/pressure_setpoints`,
+//! pneumarm_msgs/ChamberPressures, chambers `{side}_s{j}_p{k}` in plant order, absolute Pa)
+//! and its state on `pressure_bridge/state` (pneumarm_msgs/BridgeState) every update. The DDS
+//! topics, with the default namespace: `rt/left_arm/pressure_command`,
+//! `rt/right_arm/pressure_command`, `rt/chamber_pressures`, `rt/pressure_setpoints`,
+//! `rt/pressure_bridge/state`; all QoS "default" of docs/TOPICS.md (reliable, volatile, keep
+//! last 10).
+//!
+//! `--lock-step`: once commands for all 14 cylinders stamped t_k have arrived, the core takes
+//! them, updates at t_k and the set points and state go out stamped t_k; stamps not newer
+//! than the last processed are ignored and counted. Real time (default): every
+//! control_period_s of the node's clock, the newest complete command (every cylinder heard
+//! from within the core's hold_timeout_s) goes to the core when a new part came, and the core
+//! updates; when commands stop, its watchdog holds, then vents to P0. Bad commands (names and
+//! values of different lengths, unknown cylinders, NaN, out of range) are refused and counted.
+//! Exits on SIGINT/SIGTERM with a one-line report.
+
+#[path = "pressure_bridge/config.rs"]
+mod config;
+#[path = "pressure_bridge/io.rs"]
+mod io;
+
+use std::collections::BTreeMap;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use config::{Backend, Config, Mode, OwnArgs};
+use io::{CylinderMap, DdsBackend, Io};
+use pneumarm_bridge::{PressureBridge, CHAMBERS, CYLINDERS};
+use pneumarm_interfaces::builtin_interfaces::Time;
+use pneumarm_node::time::{secs_from_time, time_from_secs};
+use pneumarm_node::{Clock, Node, RosArgs, Shutdown, WaitSet};
+
+/// The node's name unless `-r __node:=` says otherwise.
+const NODE_NAME: &str = "pressure_bridge";
+
+/// Lock-step: at most this many incomplete stamps wait; older ones are dropped.
+const MAX_PENDING: usize = 200;
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err((code, message)) => {
+            eprintln!("{NODE_NAME}: error: {message}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+/// Exit status 2 for a bad configuration, 1 for a failure at run time.
+type Failure = (u8, String);
+
+fn config_error(e: impl std::fmt::Display) -> Failure {
+    (2, e.to_string())
+}
+
+fn run() -> Result<(), Failure> {
+    let args = RosArgs::from_env().map_err(config_error)?;
+    let own = OwnArgs::parse(&args.node_args).map_err(config_error)?;
+    if own.help {
+        print!("{}", config::USAGE);
+        return Ok(());
+    }
+    let shutdown = Shutdown::install().map_err(|e| (1, format!("signal handlers: {e}")))?;
+    pneumarm_node::logging::init(args.node_name(NODE_NAME), &args.log_levels);
+
+    // Everything is checked before the node joins DDS.
+    let pending = Node::builder(NODE_NAME)
+        .args(args)
+        .default_params(
+            "built-in params/pressure_bridge.yaml",
+            pneumarm_bridge::DEFAULT_YAML,
+        )
+        .load()
+        .map_err(config_error)?;
+    let cfg = config::load(pending.parameters()).map_err(config_error)?;
+    let node = pending.join().map_err(|e| (1, e.to_string()))?;
+    let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
+    let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
+    let backend = match cfg.backend {
+        Backend::Dds => DdsBackend::new(&node).map_err(|e| (1, e.to_string()))?,
+    };
+
+    let (published, subscribed) = io.topics();
+    log::info!(
+        "{} on {}; backend {}; {}",
+        node.fully_qualified_name(),
+        node.dds_config(),
+        cfg.shell.backend,
+        match own.mode {
+            Mode::RealTime => format!(
+                "real time every {} s of the {} clock",
+                cfg.shell.control_period_s,
+                if clock.is_sim() { "/clock" } else { "system" }
+            ),
+            Mode::LockStep => "lock-step on complete pressure commands".to_string(),
+        },
+    );
+    log::info!(
+        "publishes {} {}; subscribes {}",
+        backend.topic(),
+        published.join(" "),
+        subscribed.join(" ")
+    );
+
+    let mut shell = Shell {
+        cfg,
+        io,
+        backend,
+        map: CylinderMap::new(),
+        chambers: io::chamber_names(),
+        bridge: None,
+        counts: Counts::default(),
+    };
+    let result = match own.mode {
+        Mode::LockStep => shell.run_lock_step(&shutdown),
+        Mode::RealTime => shell.run_real_time(&shutdown, &clock),
+    };
+    shell.report();
+    drop(shell);
+    drop(clock);
+    drop(node);
+    result.map_err(|e| (1, e))
+}
+
+/// What the shell itself refused or dropped, for the report.
+#[derive(Debug, Default)]
+struct Counts {
+    /// Command messages refused before the core (names, lengths).
+    rejected_messages: u64,
+    /// Chamber-pressure messages refused as the start.
+    rejected_pressures: u64,
+    /// Lock-step: parts stamped no later than the last processed stamp, or dropped unmatched.
+    stale_stamps: u64,
+    /// Updates published.
+    updates: u64,
+}
+
+/// One command part: cylinder index, ΔPc.
+type Part = (usize, f64);
+
+/// Lock-step: the parts merged so far per stamp (exact sec, nanosec), by cylinder.
+type Pending = BTreeMap<(i32, u32), (Time, [Option<f64>; CYLINDERS])>;
+
+struct Shell<'n> {
+    cfg: Config,
+    io: Io<'n>,
+    backend: DdsBackend<'n>,
+    map: CylinderMap,
+    chambers: Vec<String>,
+    bridge: Option<PressureBridge>,
+    counts: Counts,
+}
+
+impl Shell<'_> {
+    /// Takes the chamber pressures (the first good one starts the bridge) and every waiting
+    /// command: the good ones' stamps and parts.
+    fn take_inputs(&mut self) -> Vec<(Time, Vec<Part>)> {
+        while let Some(msg) = self.io.pressures.take() {
+            if self.bridge.is_some() {
+                continue;
+            }
+            match io::initial_pressures(&self.chambers, &msg) {
+                Ok(p) => {
+                    log::info!(
+                        "initial set points from the chamber pressures stamped {:.6} s",
+                        secs_from_time(&msg.header.stamp)
+                    );
+                    self.bridge = Some(PressureBridge::new(self.cfg.bridge.clone(), &p));
+                }
+                Err(e) => {
+                    self.counts.rejected_pressures += 1;
+                    if self.counts.rejected_pressures == 1 {
+                        log::warn!("rejected: {e} (further ones are counted)");
+                    }
+                }
+            }
+        }
+        let mut out = Vec::new();
+        for arm in 0..2 {
+            while let Some(msg) = self.io.commands[arm].take() {
+                match self.map.parts(&msg) {
+                    Ok(parts) => out.push((msg.header.stamp, parts)),
+                    Err(e) => {
+                        self.counts.rejected_messages += 1;
+                        if self.counts.rejected_messages == 1 {
+                            log::warn!(
+                                "rejected on {}: {e} (further ones are counted)",
+                                self.io.commands[arm].topic()
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Commands (if given) and updates the core at `t_s`, stamped `stamp`; publishes the
+    /// state. Needs the bridge started.
+    fn update(&mut self, command: Option<&[f64; CYLINDERS]>, stamp: &Time, t_s: f64, dt: f64) {
+        let Some(bridge) = self.bridge.as_mut() else {
+            return;
+        };
+        if let Some(c) = command {
+            if let Err(e) = bridge.command(c, t_s) {
+                if bridge.counters().rejected == 1 {
+                    log::warn!("refused a command: {e} (further ones are counted)");
+                }
+            }
+        }
+        self.backend.stamp_next(stamp);
+        let before = bridge.counters().backend_errors;
+        let setpoints: [f64; CHAMBERS] = bridge.update(t_s, dt, &mut self.backend);
+        let counters = bridge.counters();
+        if counters.backend_errors > before && before == 0 {
+            log::warn!("the backend failed to send set points (further failures are counted)");
+        }
+        self.io.publish_state(
+            stamp,
+            bridge.mode(),
+            counters,
+            self.counts.rejected_messages,
+            &setpoints,
+        );
+        self.counts.updates += 1;
+    }
+
+    fn run_lock_step(&mut self, shutdown: &Shutdown) -> Result<(), String> {
+        let mut waitset = WaitSet::new().map_err(|e| format!("wait set: {e}"))?;
+        for r in [
+            waitset.add(&mut self.io.pressures),
+            waitset.add(&mut self.io.commands[0]),
+            waitset.add(&mut self.io.commands[1]),
+        ] {
+            r.map_err(|e| format!("wait set: {e}"))?;
+        }
+        let period = self.cfg.shell.control_period_s;
+        let mut pending: Pending = BTreeMap::new();
+        let mut last: Option<((i32, u32), f64)> = None;
+        while !shutdown.requested() {
+            for (stamp, parts) in self.take_inputs() {
+                let k = (stamp.sec, stamp.nanosec);
+                if last.is_some_and(|(lk, _)| k <= lk) {
+                    self.counts.stale_stamps += 1;
+                    continue;
+                }
+                let entry = pending
+                    .entry(k)
+                    .or_insert_with(|| (stamp, [None; CYLINDERS]));
+                for (i, v) in parts {
+                    entry.1[i] = Some(v);
+                }
+                while pending.len() > MAX_PENDING {
+                    pending.pop_first();
+                    self.counts.stale_stamps += 1;
+                }
+            }
+            while self.bridge.is_some() {
+                let Some(k) = pending
+                    .iter()
+                    .find(|(_, (_, v))| v.iter().all(Option::is_some))
+                    .map(|(k, _)| *k)
+                else {
+                    break;
+                };
+                let (stamp, values) = pending.remove(&k).expect("present");
+                let keep = pending.split_off(&k);
+                self.counts.stale_stamps += std::mem::replace(&mut pending, keep).len() as u64;
+                let t = secs_from_time(&stamp);
+                let dt = match last {
+                    Some((_, lt)) if t > lt => t - lt,
+                    _ => period,
+                };
+                let command = values.map(|v| v.expect("complete"));
+                self.update(Some(&command), &stamp, t, dt);
+                last = Some((k, t));
+            }
+            waitset
+                .wait(Duration::from_millis(50))
+                .map_err(|e| format!("wait: {e}"))?;
+        }
+        Ok(())
+    }
+
+    fn run_real_time(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
+        let period = self.cfg.shell.control_period_s;
+        let fresh_s = self.cfg.bridge.hold_timeout_s;
+        // Per cylinder: the newest ΔPc and when it came (node clock).
+        let mut newest: [Option<(f64, f64)>; CYLINDERS] = [None; CYLINDERS];
+        let mut new_part = false;
+        let mut next_due: Option<f64> = None;
+        let mut last_update: Option<f64> = None;
+        while !shutdown.requested() {
+            let inputs = self.take_inputs();
+            let now = clock.now_secs();
+            for (_, parts) in inputs {
+                for (i, v) in parts {
+                    newest[i] = Some((v, now));
+                    new_part = true;
+                }
+            }
+            let running = !(clock.is_sim() && now == 0.0) && self.bridge.is_some();
+            if running {
+                let due = *next_due.get_or_insert(now);
+                if now >= due {
+                    let complete = newest
+                        .iter()
+                        .all(|c| c.is_some_and(|(_, at)| now - at <= fresh_s));
+                    let command = (new_part && complete)
+                        .then(|| newest.map(|c| c.map_or(f64::NAN, |(v, _)| v)));
+                    if command.is_some() {
+                        new_part = false;
+                    }
+                    let dt = match last_update {
+                        Some(l) if now > l => now - l,
+                        _ => period,
+                    };
+                    let stamp = time_from_secs(now);
+                    self.update(command.as_ref(), &stamp, now, dt);
+                    last_update = Some(now);
+                    let mut next = due + period;
+                    if next <= now {
+                        next = now + period;
+                    }
+                    next_due = Some(next);
+                } else if clock.is_sim() && now < due - 10.0 * period {
+                    next_due = Some(now);
+                    last_update = None;
+                }
+            }
+            let wait = match (clock.is_sim(), next_due) {
+                (false, Some(d)) => (d - clock.now_secs()).clamp(0.0, period),
+                _ => 0.001,
+            };
+            std::thread::sleep(Duration::from_secs_f64(wait));
+        }
+        Ok(())
+    }
+
+    fn report(&self) {
+        let core = self
+            .bridge
+            .as_ref()
+            .map(|b| b.counters())
+            .unwrap_or_default();
+        log::info!(
+            "stopping: updates {}, commands accepted {}, refused {} (by the core {}, \
+             malformed {}), holds {}, vents {}, backend errors {}, stale stamps {}, \
+             rejected chamber pressures {}, undecodable {}, unpublished {}",
+            self.counts.updates,
+            core.accepted,
+            core.rejected + self.counts.rejected_messages,
+            core.rejected,
+            self.counts.rejected_messages,
+            core.holds,
+            core.vents,
+            core.backend_errors,
+            self.counts.stale_stamps,
+            self.counts.rejected_pressures,
+            self.io.decode_errors(),
+            self.io.publish_failures(),
+        );
+    }
+}

@@ -1,0 +1,277 @@
+//! The pressure_bridge node's topics, its DDS valve backend, and the merging of partial
+//! pressure commands by cylinder name.
+
+use std::collections::HashMap;
+
+use pneumarm_bridge::{BridgeCounters, Mode, ValveBackend, CHAMBERS, CYLINDERS};
+use pneumarm_description::Side;
+use pneumarm_interfaces::builtin_interfaces::Time;
+use pneumarm_interfaces::pneumarm_msgs::{BridgeState, ChamberPressures, PressureCommand};
+use pneumarm_interfaces::std_msgs::Header;
+use pneumarm_node::time::time_from_secs;
+use pneumarm_node::{qos, Node, NodeError, Publisher, Subscription};
+
+/// Topic names as the node asks for them; relative ones follow the node's namespace.
+pub mod topics {
+    /// pneumarm_msgs/PressureCommand of each arm, left then right (subscribed).
+    pub const COMMAND: [&str; 2] = ["/left_arm/pressure_command", "/right_arm/pressure_command"];
+    /// pneumarm_msgs/ChamberPressures, measured (subscribed; the first one is the start).
+    pub const CHAMBER_PRESSURES: &str = "/chamber_pressures";
+    /// pneumarm_msgs/ChamberPressures, set points (published by the DDS backend).
+    pub const SETPOINTS: &str = "/pressure_setpoints";
+    /// pneumarm_msgs/BridgeState (published).
+    pub const STATE: &str = "pressure_bridge/state";
+}
+
+/// Chamber names of both arms in plant order (`{side}_s{j}_p{k}`): cylinder c owns chambers
+/// 2c (P1) and 2c + 1 (P2).
+pub fn chamber_names() -> Vec<String> {
+    let mut out = Vec::with_capacity(CHAMBERS);
+    for side in Side::BOTH {
+        for (j, lines) in [(1, 2), (2, 4), (3, 4), (4, 4)] {
+            for k in 1..=lines {
+                out.push(format!("{}s{j}_p{k}", side.prefix()));
+            }
+        }
+    }
+    out
+}
+
+/// Cylinder names of both arms in plant order: `left_c1..7`, then `right_c1..7`.
+pub fn cylinder_names() -> Vec<String> {
+    Side::BOTH
+        .iter()
+        .flat_map(|s| (1..=7).map(move |n| format!("{}c{n}", s.prefix())))
+        .collect()
+}
+
+/// The header of everything published for stamp t.
+pub fn header(stamp: &Time) -> Header {
+    Header {
+        stamp: stamp.clone(),
+        frame_id: String::new(),
+    }
+}
+
+/// The set points as `/pressure_setpoints` over DDS (reliable, keep last 10).
+pub struct DdsBackend<'n> {
+    publisher: Publisher<'n, ChamberPressures>,
+    names: Vec<String>,
+    /// The stamp of the next send (exactly t_k); without one, the send's time.
+    stamp: Option<Time>,
+}
+
+impl<'n> DdsBackend<'n> {
+    /// Creates the publisher.
+    pub fn new(node: &'n Node) -> Result<DdsBackend<'n>, NodeError> {
+        Ok(DdsBackend {
+            publisher: node.publisher(topics::SETPOINTS, qos::ros_default())?,
+            names: chamber_names(),
+            stamp: None,
+        })
+    }
+
+    /// Stamps the next send with `t` exactly.
+    pub fn stamp_next(&mut self, t: &Time) {
+        self.stamp = Some(t.clone());
+    }
+
+    /// The resolved topic.
+    pub fn topic(&self) -> &str {
+        self.publisher.topic()
+    }
+}
+
+impl ValveBackend for DdsBackend<'_> {
+    fn send(&mut self, setpoints: &[f64; CHAMBERS], time_s: f64) -> Result<(), String> {
+        let stamp = self.stamp.take().unwrap_or_else(|| time_from_secs(time_s));
+        self.publisher
+            .publish(ChamberPressures {
+                header: header(&stamp),
+                name: self.names.clone(),
+                pressure_pa: setpoints.to_vec(),
+            })
+            .map_err(|e| e.to_string())
+    }
+}
+
+/// The node's other endpoints (reliable, keep last 10, docs/TOPICS.md "default").
+pub struct Io<'n> {
+    /// Both arms' commands, left then right.
+    pub commands: [Subscription<'n, PressureCommand>; 2],
+    /// `/chamber_pressures`.
+    pub pressures: Subscription<'n, ChamberPressures>,
+    state: Publisher<'n, BridgeState>,
+}
+
+impl<'n> Io<'n> {
+    /// Creates every endpoint but the backend's.
+    pub fn new(node: &'n Node) -> Result<Io<'n>, NodeError> {
+        Ok(Io {
+            commands: [
+                node.subscription(topics::COMMAND[0], qos::ros_default())?,
+                node.subscription(topics::COMMAND[1], qos::ros_default())?,
+            ],
+            pressures: node.subscription(topics::CHAMBER_PRESSURES, qos::ros_default())?,
+            state: node.publisher(topics::STATE, qos::ros_default())?,
+        })
+    }
+
+    /// The resolved names, published (besides the backend's) and subscribed.
+    pub fn topics(&self) -> (Vec<&str>, Vec<&str>) {
+        (
+            vec![self.state.topic()],
+            vec![
+                self.commands[0].topic(),
+                self.commands[1].topic(),
+                self.pressures.topic(),
+            ],
+        )
+    }
+
+    /// Publishes the state.
+    pub fn publish_state(
+        &self,
+        stamp: &Time,
+        mode: Mode,
+        counters: BridgeCounters,
+        shell_rejected: u64,
+        setpoints: &[f64; CHAMBERS],
+    ) {
+        let _ = self.state.publish(BridgeState {
+            header: header(stamp),
+            mode: match mode {
+                Mode::Active => BridgeState::ACTIVE,
+                Mode::Holding => BridgeState::HOLDING,
+                Mode::Venting => BridgeState::VENTING,
+            },
+            accepted: counters.accepted,
+            rejected: counters.rejected + shell_rejected,
+            holds: counters.holds,
+            vents: counters.vents,
+            backend_errors: counters.backend_errors,
+            setpoints_pa: setpoints.to_vec(),
+        });
+    }
+
+    /// Messages not published so far.
+    pub fn publish_failures(&self) -> u64 {
+        self.state.failures()
+    }
+
+    /// Undecodable samples dropped so far.
+    pub fn decode_errors(&self) -> u64 {
+        self.commands[0].decode_errors()
+            + self.commands[1].decode_errors()
+            + self.pressures.decode_errors()
+    }
+}
+
+/// The first chamber pressures as the 28 initial set points, in plant order: every chamber
+/// once, finite.
+pub fn initial_pressures(
+    names: &[String],
+    msg: &ChamberPressures,
+) -> Result<[f64; CHAMBERS], String> {
+    if msg.pressure_pa.len() != msg.name.len() {
+        return Err(format!(
+            "chamber pressures: {} names but {} pressures",
+            msg.name.len(),
+            msg.pressure_pa.len()
+        ));
+    }
+    let mut out = [0.0; CHAMBERS];
+    for (i, n) in names.iter().enumerate() {
+        let mut found = msg.name.iter().enumerate().filter(|(_, m)| *m == n);
+        let Some((j, _)) = found.next() else {
+            return Err(format!("chamber pressures: no chamber {n}"));
+        };
+        if found.next().is_some() {
+            return Err(format!("chamber pressures: chamber {n} twice"));
+        }
+        let v = msg.pressure_pa[j];
+        if !v.is_finite() {
+            return Err(format!("chamber pressures: {n} at {v}"));
+        }
+        out[i] = v;
+    }
+    Ok(out)
+}
+
+/// Maps a command message's cylinder names onto the 14 cylinders.
+#[derive(Debug, Clone)]
+pub struct CylinderMap {
+    index: HashMap<String, usize>,
+}
+
+impl CylinderMap {
+    /// For [`cylinder_names`].
+    pub fn new() -> CylinderMap {
+        CylinderMap {
+            index: cylinder_names()
+                .into_iter()
+                .enumerate()
+                .map(|(i, n)| (n, i))
+                .collect(),
+        }
+    }
+
+    /// The (cylinder index, ΔPc) pairs of `msg`, or why not: one value per name, every name a
+    /// known cylinder, once. The values themselves (finite, in range) are the core's to check.
+    pub fn parts(&self, msg: &PressureCommand) -> Result<Vec<(usize, f64)>, String> {
+        if msg.cylinder.len() != msg.delta_p_pa.len() || msg.cylinder.is_empty() {
+            return Err(format!(
+                "command with {} cylinder names and {} values",
+                msg.cylinder.len(),
+                msg.delta_p_pa.len()
+            ));
+        }
+        let mut seen = [false; CYLINDERS];
+        let mut out = Vec::with_capacity(msg.cylinder.len());
+        for (n, v) in msg.cylinder.iter().zip(&msg.delta_p_pa) {
+            let Some(&i) = self.index.get(n) else {
+                return Err(format!("command for unknown cylinder {n:?}"));
+            };
+            if std::mem::replace(&mut seen[i], true) {
+                return Err(format!("command names cylinder {n:?} twice"));
+            }
+            out.push((i, *v));
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names() {
+        let c = chamber_names();
+        assert_eq!(c.len(), CHAMBERS);
+        assert_eq!(c[0], "left_s1_p1");
+        assert_eq!(c[14], "right_s1_p1");
+        assert_eq!(c[27], "right_s4_p4");
+        let n = cylinder_names();
+        assert_eq!((n[0].as_str(), n[13].as_str()), ("left_c1", "right_c7"));
+    }
+
+    #[test]
+    fn parts_by_name() {
+        let m = CylinderMap::new();
+        let cmd = |names: &[&str], v: &[f64]| PressureCommand {
+            header: Header::default(),
+            cylinder: names.iter().map(|s| s.to_string()).collect(),
+            delta_p_pa: v.to_vec(),
+        };
+        assert_eq!(
+            m.parts(&cmd(&["right_c2", "left_c1"], &[1.0, 2.0]))
+                .unwrap(),
+            vec![(8, 1.0), (0, 2.0)]
+        );
+        assert!(m.parts(&cmd(&["left_c1"], &[1.0, 2.0])).is_err());
+        assert!(m.parts(&cmd(&["left_c8"], &[1.0])).is_err());
+        assert!(m.parts(&cmd(&["left_c1", "left_c1"], &[1.0, 1.0])).is_err());
+        assert!(m.parts(&cmd(&[], &[])).is_err());
+    }
+}

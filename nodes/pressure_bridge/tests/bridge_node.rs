@@ -1,0 +1,461 @@
+//! The `pressure_bridge` binary as a ROS 2 node: started as a child process, localhost only,
+//! on a domain of this test's own, fed chamber pressures and pressure commands (in parts, as
+//! several SAC processes send them) by this test process; its set points are checked against
+//! the core run here on the same commands. Every wait is bounded; the child is killed by its
+//! PID if a test fails.
+
+use std::fs::File;
+use std::path::PathBuf;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+use pneumarm_bridge::{BridgeParams, PressureBridge, RecordingBackend, CHAMBERS, CYLINDERS};
+use pneumarm_interfaces::builtin_interfaces::Time;
+use pneumarm_interfaces::pneumarm_msgs::{BridgeState, ChamberPressures, PressureCommand};
+use pneumarm_interfaces::std_msgs::Header;
+use pneumarm_node::time::{secs_from_time, time_from_secs};
+use pneumarm_node::{qos, DdsConfig, Node, Publisher, RosArgs, Subscription};
+
+const WAIT: Duration = Duration::from_secs(15);
+
+struct BridgeNode {
+    child: Child,
+    log: PathBuf,
+}
+
+impl BridgeNode {
+    fn start(domain: u16, tag: &str, own_args: &[&str], ros_args: &[&str]) -> BridgeNode {
+        let log = std::env::temp_dir().join(format!(
+            "pneumarm_bridge_test_{tag}_{}.log",
+            std::process::id()
+        ));
+        let child = Command::new(env!("CARGO_BIN_EXE_pressure_bridge"))
+            .args(own_args)
+            .arg("--ros-args")
+            .args(ros_args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env_remove("ROS_LOCALHOST_ONLY")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(File::create(&log).unwrap())
+            .spawn()
+            .unwrap();
+        BridgeNode { child, log }
+    }
+
+    fn exited(&mut self) -> Option<ExitStatus> {
+        self.child.try_wait().unwrap()
+    }
+
+    fn wait_exit(&mut self, within: Duration) -> (ExitStatus, String) {
+        let start = Instant::now();
+        let status = loop {
+            if let Some(s) = self.exited() {
+                break s;
+            }
+            assert!(
+                start.elapsed() < within,
+                "pressure_bridge did not exit:\n{}",
+                self.log_text()
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        (status, self.log_text())
+    }
+
+    fn terminate(&mut self) -> (ExitStatus, String) {
+        let ok = Command::new("kill")
+            .args(["-TERM", &self.child.id().to_string()])
+            .status()
+            .unwrap()
+            .success();
+        assert!(ok, "kill -TERM failed");
+        self.wait_exit(Duration::from_secs(10))
+    }
+
+    fn log_text(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+}
+
+impl Drop for BridgeNode {
+    fn drop(&mut self) {
+        if self.child.try_wait().ok().flatten().is_none() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+        let _ = std::fs::remove_file(&self.log);
+    }
+}
+
+/// A domain of this test process's own (201..=230), apart from other tests' domains.
+fn test_domain(offset: u32) -> u16 {
+    (201 + (std::process::id() + 7 + offset) % 30) as u16
+}
+
+fn header(stamp: &Time) -> Header {
+    Header {
+        stamp: stamp.clone(),
+        frame_id: String::new(),
+    }
+}
+
+fn chamber_names() -> Vec<String> {
+    let mut out = Vec::new();
+    for side in ["left_", "right_"] {
+        for (j, lines) in [(1, 2), (2, 4), (3, 4), (4, 4)] {
+            for k in 1..=lines {
+                out.push(format!("{side}s{j}_p{k}"));
+            }
+        }
+    }
+    out
+}
+
+fn cylinder_names() -> Vec<String> {
+    ["left_", "right_"]
+        .iter()
+        .flat_map(|s| (1..=7).map(move |n| format!("{s}c{n}")))
+        .collect()
+}
+
+/// Chamber pressures P0 ∓ ΔPc per cylinder, plant order, listed in reverse (the node picks
+/// by name).
+fn pressures_msg(stamp: &Time, p: &[f64; CHAMBERS]) -> ChamberPressures {
+    ChamberPressures {
+        header: header(stamp),
+        name: chamber_names().into_iter().rev().collect(),
+        pressure_pa: p.iter().rev().copied().collect(),
+    }
+}
+
+fn from_delta_p(p0: f64, dp: &[f64; CYLINDERS]) -> [f64; CHAMBERS] {
+    std::array::from_fn(|i| {
+        if i % 2 == 0 {
+            p0 - dp[i / 2]
+        } else {
+            p0 + dp[i / 2]
+        }
+    })
+}
+
+/// The set points of a message in plant order.
+fn in_plant_order(m: &ChamberPressures) -> [f64; CHAMBERS] {
+    let names = chamber_names();
+    assert_eq!(m.name.len(), CHAMBERS);
+    std::array::from_fn(|i| {
+        let j = m.name.iter().position(|n| *n == names[i]).expect("chamber");
+        m.pressure_pa[j]
+    })
+}
+
+struct Fake<'n> {
+    left: Publisher<'n, PressureCommand>,
+    right: Publisher<'n, PressureCommand>,
+    pressures: Publisher<'n, ChamberPressures>,
+    setpoints: Subscription<'n, ChamberPressures>,
+    state: Subscription<'n, BridgeState>,
+}
+
+fn fake_node(domain: u16) -> Node {
+    Node::builder("fake_sac")
+        .args(RosArgs::parse(["--ros-args"]).unwrap())
+        .dds(DdsConfig::localhost(domain))
+        .build()
+        .unwrap()
+}
+
+impl<'n> Fake<'n> {
+    fn new(node: &'n Node) -> Fake<'n> {
+        Fake {
+            left: node
+                .publisher("/left_arm/pressure_command", qos::ros_default())
+                .unwrap(),
+            right: node
+                .publisher("/right_arm/pressure_command", qos::ros_default())
+                .unwrap(),
+            pressures: node
+                .publisher("/chamber_pressures", qos::ros_default())
+                .unwrap(),
+            setpoints: node
+                .subscription("/pressure_setpoints", qos::ros_default())
+                .unwrap(),
+            state: node
+                .subscription("/pressure_bridge/state", qos::ros_default())
+                .unwrap(),
+        }
+    }
+
+    /// Sends ΔPc for stamp t: the left arm whole, the right arm in two parts (as two SAC
+    /// processes would), in reverse cylinder order within each part.
+    fn command(&self, stamp: &Time, dp: &[f64; CYLINDERS]) {
+        let names = cylinder_names();
+        let part = |range: std::ops::Range<usize>| PressureCommand {
+            header: header(stamp),
+            cylinder: range.clone().rev().map(|i| names[i].clone()).collect(),
+            delta_p_pa: range.rev().map(|i| dp[i]).collect(),
+        };
+        self.left.publish(part(0..7)).unwrap();
+        self.right.publish(part(10..14)).unwrap();
+        self.right.publish(part(7..10)).unwrap();
+    }
+}
+
+fn stamped<T: pneumarm_interfaces::RosMessage>(
+    sub: &Subscription<'_, T>,
+    t: &Time,
+    stamp: impl Fn(&T) -> &Time,
+    deadline: Instant,
+) -> Option<T> {
+    loop {
+        while let Some(m) = sub.take() {
+            if stamp(&m) == t {
+                return Some(m);
+            }
+        }
+        if Instant::now() > deadline {
+            return None;
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    }
+}
+
+fn no_own_errors(log: &str) {
+    let own: Vec<&str> = log
+        .lines()
+        .filter(|l| l.starts_with("[ERROR]") && !l.contains("] [rustdds"))
+        .collect();
+    assert!(own.is_empty(), "{own:?}");
+}
+
+fn assert_close(got: &[f64; CHAMBERS], want: &[f64; CHAMBERS], at: &str) {
+    for i in 0..CHAMBERS {
+        assert!(
+            (got[i] - want[i]).abs() <= 1e-6,
+            "{at}: chamber {i}: {} vs {}",
+            got[i],
+            want[i]
+        );
+    }
+}
+
+#[test]
+fn lock_step_set_points_follow_merged_commands_and_bad_ones_are_refused() {
+    let domain = test_domain(0);
+    let mut child = BridgeNode::start(domain, "lock", &["--lock-step"], &[]);
+    let node = fake_node(domain);
+    let fake = Fake::new(&node);
+    let params = BridgeParams::shipped();
+    let p0 = params.p0_pa;
+    let initial = from_delta_p(p0, &std::array::from_fn(|c| 1_000.0 * c as f64));
+    let mut core = PressureBridge::new(params.clone(), &initial);
+    let mut rec = RecordingBackend::default();
+    let dp_at = |k: u32| -> [f64; CYLINDERS] {
+        std::array::from_fn(|c| 20_000.0 * ((k as f64 * 0.3 + c as f64).sin()))
+    };
+    let stamp_of = |k: u32| time_from_secs(2.0 + 0.01 * k as f64);
+
+    // t0, sent again until answered (before discovery, messages may be lost).
+    let t0 = stamp_of(0);
+    let start = Instant::now();
+    let first = loop {
+        assert!(
+            start.elapsed() < WAIT,
+            "no set points:\n{}",
+            child.log_text()
+        );
+        assert!(child.exited().is_none(), "{}", child.log_text());
+        fake.pressures
+            .publish(pressures_msg(&t0, &initial))
+            .unwrap();
+        fake.command(&t0, &dp_at(0));
+        let deadline = Instant::now() + Duration::from_millis(300);
+        if let Some(m) = stamped(&fake.setpoints, &t0, |m| &m.header.stamp, deadline) {
+            break m;
+        }
+    };
+    core.command(&dp_at(0), 2.0).unwrap();
+    let want = core.update(2.0, 0.01, &mut rec);
+    assert_close(&in_plant_order(&first), &want, "t0");
+    // Within the rate limit the set points are P0 ∓ ΔPc.
+    assert_close(&want, &from_delta_p(p0, &dp_at(0)), "eq. 13");
+
+    let mut t_prev = 2.0;
+    let mut step = |k: u32, dp: &[f64; CYLINDERS], core: &mut PressureBridge| {
+        let stamp = stamp_of(k);
+        fake.command(&stamp, dp);
+        let deadline = Instant::now() + Duration::from_secs(5);
+        let m = stamped(&fake.setpoints, &stamp, |m| &m.header.stamp, deadline)
+            .unwrap_or_else(|| panic!("no set points for {k}:\n{}", child.log_text()));
+        let s = stamped(&fake.state, &stamp, |m| &m.header.stamp, deadline).expect("state");
+        let t = secs_from_time(&stamp);
+        let _ = core.command(dp, t);
+        let want = core.update(t, t - t_prev, &mut rec);
+        t_prev = t;
+        assert_close(&in_plant_order(&m), &want, &format!("step {k}"));
+        (m, s)
+    };
+    for k in 1..=20 {
+        let (m, s) = step(k, &dp_at(k), &mut core);
+        assert_close(&in_plant_order(&m), &from_delta_p(p0, &dp_at(k)), "eq. 13");
+        assert_eq!(s.mode, BridgeState::ACTIVE);
+        assert_eq!(s.accepted, k as u64 + 1);
+    }
+    // NaN and out of range: refused whole, the set points held.
+    let mut bad = dp_at(21);
+    bad[9] = f64::NAN;
+    let (m, s) = step(21, &bad, &mut core);
+    assert_close(&in_plant_order(&m), &from_delta_p(p0, &dp_at(20)), "held");
+    assert_eq!(s.rejected, 1);
+    let mut bad = dp_at(22);
+    bad[3] = 1.0e6;
+    let (_, s) = step(22, &bad, &mut core);
+    assert_eq!(s.rejected, 2);
+    // Names and values of different lengths: refused before merging, so stamp 23 never
+    // completes; stamp 24 does.
+    let names = cylinder_names();
+    fake.left
+        .publish(PressureCommand {
+            header: header(&stamp_of(23)),
+            cylinder: names[..7].to_vec(),
+            delta_p_pa: vec![0.0; 6],
+        })
+        .unwrap();
+    fake.right
+        .publish(PressureCommand {
+            header: header(&stamp_of(23)),
+            cylinder: names[7..].to_vec(),
+            delta_p_pa: vec![0.0; 7],
+        })
+        .unwrap();
+    let (m, s) = step(24, &dp_at(24), &mut core);
+    assert_eq!(s.rejected, 3, "{s:?}");
+    assert_eq!(s.mode, BridgeState::ACTIVE);
+    assert_eq!(s.setpoints_pa.len(), CHAMBERS);
+    assert_eq!(m.header.stamp, stamp_of(24));
+    assert!(child.exited().is_none(), "{}", child.log_text());
+    let (status, log) = child.terminate();
+    eprintln!("pressure_bridge's log:\n{log}");
+    assert!(status.success(), "{status}: {log}");
+    assert!(log.contains("stopping: updates"), "{log}");
+    no_own_errors(&log);
+}
+
+#[test]
+fn real_time_starts_bumpless_then_holds_and_vents_to_p0_when_commands_stop() {
+    let domain = test_domain(10);
+    let mut child = BridgeNode::start(domain, "rt", &[], &[]);
+    let node = fake_node(domain);
+    let fake = Fake::new(&node);
+    let params = BridgeParams::shipped();
+    let p0 = params.p0_pa;
+    let dp: [f64; CYLINDERS] = std::array::from_fn(|c| 20_000.0 + 1_000.0 * c as f64);
+    let initial = from_delta_p(p0, &dp);
+
+    // Pressures and commands (the measured ΔPc, so the set points stay) every 10 ms until
+    // set points have come for 1 s.
+    let start = Instant::now();
+    let mut got: Vec<ChamberPressures> = Vec::new();
+    let mut states: Vec<BridgeState> = Vec::new();
+    let mut first_at: Option<Instant> = None;
+    while first_at.is_none_or(|t| t.elapsed() < Duration::from_secs(1)) {
+        assert!(
+            start.elapsed() < WAIT,
+            "no set points:\n{}",
+            child.log_text()
+        );
+        let now = pneumarm_node::time::wall_now();
+        fake.pressures
+            .publish(pressures_msg(&now, &initial))
+            .unwrap();
+        fake.command(&now, &dp);
+        let new = fake.setpoints.take_all();
+        if !new.is_empty() && first_at.is_none() {
+            first_at = Some(Instant::now());
+        }
+        got.extend(new);
+        states.extend(fake.state.take_all());
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // Bumpless: the first set points are the measured pressures, and stay.
+    assert_close(&in_plant_order(&got[0]), &initial, "first set points");
+    for m in &got {
+        assert_close(&in_plant_order(m), &initial, "while commanded");
+    }
+    let last_active = states.last().expect("states").clone();
+    assert_eq!(last_active.mode, BridgeState::ACTIVE, "{last_active:?}");
+    assert!(last_active.accepted > 10, "{last_active:?}");
+
+    // Commands stop: HOLDING, then VENTING, set points ramping to P0.
+    let stopped = Instant::now();
+    let mut modes = Vec::new();
+    let mut last_sp: Option<[f64; CHAMBERS]> = None;
+    loop {
+        assert!(
+            stopped.elapsed() < Duration::from_secs(8),
+            "not vented: modes {modes:?}, set points {last_sp:?}"
+        );
+        for s in fake.state.take_all() {
+            if modes.last() != Some(&s.mode) {
+                modes.push(s.mode);
+            }
+        }
+        for m in fake.setpoints.take_all() {
+            let sp = in_plant_order(&m);
+            if let Some(prev) = last_sp {
+                for i in 0..CHAMBERS {
+                    // Never away from P0 once the commands have stopped.
+                    assert!((sp[i] - p0).abs() <= (prev[i] - p0).abs() + 1e-6);
+                }
+            }
+            last_sp = Some(sp);
+        }
+        if last_sp.is_some_and(|sp| sp.iter().all(|p| (p - p0).abs() < 1e-6)) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // Venting took at least the vent timeout and about max|ΔPc| / vent rate.
+    assert!(stopped.elapsed().as_secs_f64() >= params.vent_timeout_s);
+    let modes: Vec<u8> = modes
+        .into_iter()
+        .skip_while(|m| *m == BridgeState::ACTIVE)
+        .collect();
+    assert_eq!(modes, vec![BridgeState::HOLDING, BridgeState::VENTING]);
+    std::thread::sleep(Duration::from_millis(100));
+    let s = fake.state.take_all().pop().expect("state");
+    assert_eq!(
+        (s.holds, s.vents),
+        (last_active.holds + 1, last_active.vents + 1),
+        "{s:?}"
+    );
+    assert!(child.exited().is_none());
+    let (status, log) = child.terminate();
+    eprintln!("pressure_bridge's log:\n{log}");
+    assert!(status.success(), "{status}: {log}");
+    assert!(log.contains("stopping: updates"), "{log}");
+    no_own_errors(&log);
+}
+
+#[test]
+fn an_unknown_backend_or_bad_value_exits_2_naming_the_key() {
+    let domain = test_domain(20);
+    for (args, key) in [
+        (["-p", "backend:=valve_boards"], "key backend"),
+        (["-p", "p0_pa:=1.0"], "key p0_pa"),
+        (["-p", "vent_rate_pa_per_s:=x"], "key vent_rate_pa_per_s"),
+    ] {
+        let mut child = BridgeNode::start(domain, "bad", &[], &args);
+        let (status, log) = child.wait_exit(Duration::from_secs(10));
+        assert_eq!(status.code(), Some(2), "{args:?}: {log}");
+        assert!(log.contains(key), "{args:?}: {log}");
+        assert!(log.contains("node pressure_bridge"), "{log}");
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_pressure_bridge"))
+        .arg("--help")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("/pressure_setpoints"));
+}

@@ -1,0 +1,598 @@
+//! The `sac_controller` binary as a ROS 2 node: started as a child process, localhost only, on
+//! a domain of this test's own, fed joint states, impedance states and chamber pressures by
+//! this test process; its pressure commands are checked against the core run here on the
+//! same inputs (with the same bumpless preset). Every wait is bounded; the child is killed by
+//! its PID if a test fails.
+
+use std::fs::File;
+use std::path::PathBuf;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+use nalgebra::SVector;
+use pneumarm_description::Side;
+use pneumarm_interfaces::builtin_interfaces::Time;
+use pneumarm_interfaces::pneumarm_msgs::{
+    ChamberPressures, ImpedanceState, PressureCommand, SacState,
+};
+use pneumarm_interfaces::sensor_msgs::JointState;
+use pneumarm_interfaces::std_msgs::Header;
+use pneumarm_node::time::time_from_secs;
+use pneumarm_node::{qos, DdsConfig, Node, Publisher, RosArgs, Subscription};
+use pneumarm_sac::{Arm, ArmInput, ArmSac, SacConfig, SacInput};
+
+const WAIT: Duration = Duration::from_secs(15);
+const P0: f64 = 493_325.0;
+
+/// The child, killed (by its PID) if the test ends before it exited.
+struct SacNode {
+    child: Child,
+    log: PathBuf,
+}
+
+impl SacNode {
+    fn start(domain: u16, tag: &str, own_args: &[&str], ros_args: &[&str]) -> SacNode {
+        let log = std::env::temp_dir().join(format!(
+            "pneumarm_sac_test_{tag}_{}.log",
+            std::process::id()
+        ));
+        let child = Command::new(env!("CARGO_BIN_EXE_sac_controller"))
+            .args(own_args)
+            .arg("--ros-args")
+            .args(ros_args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env_remove("ROS_LOCALHOST_ONLY")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(File::create(&log).unwrap())
+            .spawn()
+            .unwrap();
+        SacNode { child, log }
+    }
+
+    fn exited(&mut self) -> Option<ExitStatus> {
+        self.child.try_wait().unwrap()
+    }
+
+    fn wait_exit(&mut self, within: Duration) -> (ExitStatus, String) {
+        let start = Instant::now();
+        let status = loop {
+            if let Some(s) = self.exited() {
+                break s;
+            }
+            assert!(
+                start.elapsed() < within,
+                "sac_controller did not exit:\n{}",
+                self.log_text()
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        (status, self.log_text())
+    }
+
+    fn terminate(&mut self) -> (ExitStatus, String) {
+        let ok = Command::new("kill")
+            .args(["-TERM", &self.child.id().to_string()])
+            .status()
+            .unwrap()
+            .success();
+        assert!(ok, "kill -TERM failed");
+        self.wait_exit(Duration::from_secs(10))
+    }
+
+    fn log_text(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+}
+
+impl Drop for SacNode {
+    fn drop(&mut self) {
+        if self.child.try_wait().ok().flatten().is_none() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+        let _ = std::fs::remove_file(&self.log);
+    }
+}
+
+/// A domain of this test process's own (101..=200), apart from other tests' domains.
+fn test_domain(offset: u32) -> u16 {
+    (101 + (std::process::id() + 17 + offset) % 100) as u16
+}
+
+fn header(stamp: &Time) -> Header {
+    Header {
+        stamp: stamp.clone(),
+        frame_id: String::new(),
+    }
+}
+
+/// Joint angles and rates of the left arm at step k (the right arm's are listed first, at
+/// other values: the node picks by name).
+fn joints_at(k: u32) -> ([f64; 7], [f64; 7]) {
+    let t = k as f64 * 0.01;
+    (
+        std::array::from_fn(|i| 0.1 * i as f64 - 0.2 + 0.03 * (3.0 * t + i as f64).sin()),
+        std::array::from_fn(|i| 0.09 * (3.0 * t + i as f64).cos()),
+    )
+}
+
+fn targets_at(k: u32) -> ([f64; 7], [f64; 7]) {
+    let t = k as f64 * 0.01;
+    (
+        std::array::from_fn(|i| 0.1 * i as f64 - 0.15 + 0.02 * t),
+        [0.02; 7],
+    )
+}
+
+fn joint_state(stamp: &Time, q: &[f64; 7], qd: &[f64; 7]) -> JointState {
+    let mut name = Vec::new();
+    let mut position = Vec::new();
+    let mut velocity = Vec::new();
+    for side in [Side::Right, Side::Left] {
+        for (i, n) in side.joint_names().into_iter().enumerate() {
+            name.push(n);
+            let (p, v) = if side == Side::Left {
+                (q[i], qd[i])
+            } else {
+                (-1.0, 0.5)
+            };
+            position.push(p);
+            velocity.push(v);
+        }
+    }
+    JointState {
+        header: header(stamp),
+        effort: vec![0.0; name.len()],
+        name,
+        position,
+        velocity,
+    }
+}
+
+fn impedance_state(stamp: &Time, qm: &[f64; 7], qmd: &[f64; 7]) -> ImpedanceState {
+    // Listed in reverse: the node picks by name.
+    let names = Side::Left.joint_names();
+    ImpedanceState {
+        header: header(stamp),
+        joint_names: names.iter().rev().cloned().collect(),
+        theta_m: qm.iter().rev().copied().collect(),
+        theta_m_dot: qmd.iter().rev().copied().collect(),
+        ..Default::default()
+    }
+}
+
+/// ΔPc per left cylinder at the take-over.
+fn measured_delta_p() -> [f64; 7] {
+    std::array::from_fn(|c| 12_000.0 * c as f64 - 30_000.0)
+}
+
+/// Both arms' chambers in plant order: the left at P0 ∓ ΔPc, the right at P0.
+fn chamber_pressures(stamp: &Time) -> ChamberPressures {
+    let dp = measured_delta_p();
+    let mut name = Vec::new();
+    let mut pressure_pa = Vec::new();
+    for side in Side::BOTH {
+        let mut c = 0;
+        for (j, lines) in [(1, 2), (2, 4), (3, 4), (4, 4)] {
+            for k in 1..=lines {
+                name.push(format!("{}s{j}_p{k}", side.prefix()));
+                let d = if side == Side::Left { dp[c / 2] } else { 0.0 };
+                pressure_pa.push(if c % 2 == 0 { P0 - d } else { P0 + d });
+                c += 1;
+            }
+        }
+    }
+    ChamberPressures {
+        header: header(stamp),
+        name,
+        pressure_pa,
+    }
+}
+
+struct Fake<'n> {
+    joints: Publisher<'n, JointState>,
+    impedance: Publisher<'n, ImpedanceState>,
+    pressures: Publisher<'n, ChamberPressures>,
+    commands: Subscription<'n, PressureCommand>,
+    states: Subscription<'n, SacState>,
+}
+
+fn fake_node(domain: u16) -> Node {
+    Node::builder("fake_inputs")
+        .args(RosArgs::parse(["--ros-args"]).unwrap())
+        .dds(DdsConfig::localhost(domain))
+        .build()
+        .unwrap()
+}
+
+impl<'n> Fake<'n> {
+    fn new(node: &'n Node) -> Fake<'n> {
+        Fake {
+            joints: node.publisher("/joint_states", qos::ros_default()).unwrap(),
+            impedance: node
+                .publisher("/left_arm/impedance_state", qos::ros_default())
+                .unwrap(),
+            pressures: node
+                .publisher("/chamber_pressures", qos::ros_default())
+                .unwrap(),
+            commands: node
+                .subscription("/left_arm/pressure_command", qos::ros_default())
+                .unwrap(),
+            states: node
+                .subscription("/left_arm/sac_state", qos::ros_default())
+                .unwrap(),
+        }
+    }
+
+    fn send(&self, k: u32, stamp: &Time) {
+        let (q, qd) = joints_at(k);
+        let (qm, qmd) = targets_at(k);
+        self.joints.publish(joint_state(stamp, &q, &qd)).unwrap();
+        self.impedance
+            .publish(impedance_state(stamp, &qm, &qmd))
+            .unwrap();
+    }
+}
+
+/// Takes from `sub` into `all` until a message stamped `t` comes (returned), within
+/// `deadline`.
+fn stamped<T: pneumarm_interfaces::RosMessage + Clone>(
+    sub: &Subscription<'_, T>,
+    all: &mut Vec<T>,
+    t: &Time,
+    stamp: impl Fn(&T) -> &Time,
+    deadline: Instant,
+) -> Option<T> {
+    loop {
+        while let Some(m) = sub.take() {
+            all.push(m.clone());
+            if stamp(&m) == t {
+                return Some(m);
+            }
+        }
+        if Instant::now() > deadline {
+            return None;
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    }
+}
+
+/// The core as the node runs it: the left arm, preset to the measured ΔPc.
+fn expected_core() -> ArmSac {
+    let mut sac = ArmSac::new(SacConfig::shipped().arm(Arm::Left)).unwrap();
+    assert!(sac.preset_output(&measured_delta_p()));
+    sac
+}
+
+fn input_at(k: u32) -> ArmInput {
+    let (theta, theta_dot) = joints_at(k);
+    let (theta_m, theta_m_dot) = targets_at(k);
+    ArmInput {
+        theta,
+        theta_dot,
+        theta_m,
+        theta_m_dot,
+    }
+}
+
+fn check_command(msg: &PressureCommand, names: &[&str], expected: &[f64], at: &str) {
+    assert_eq!(
+        msg.cylinder,
+        names.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+        "{at}"
+    );
+    assert_eq!(msg.delta_p_pa.len(), expected.len(), "{at}");
+    for (g, e) in msg.delta_p_pa.iter().zip(expected) {
+        assert!(g.is_finite(), "{at}: {:?}", msg.delta_p_pa);
+        assert!(
+            (g - e).abs() <= 1e-6,
+            "{at}: {:?} vs {expected:?}",
+            msg.delta_p_pa
+        );
+    }
+}
+
+fn no_own_errors(log: &str) {
+    let own: Vec<&str> = log
+        .lines()
+        .filter(|l| l.starts_with("[ERROR]") && !l.contains("] [rustdds"))
+        .collect();
+    assert!(own.is_empty(), "{own:?}");
+}
+
+/// Sends the inputs for stamp t0 (and the chamber pressures) until the node answers.
+fn first_answer(
+    fake: &Fake<'_>,
+    child: &mut SacNode,
+    t0: &Time,
+    all: &mut Vec<PressureCommand>,
+) -> PressureCommand {
+    let start = Instant::now();
+    loop {
+        assert!(
+            start.elapsed() < WAIT,
+            "no answer to the first inputs:\n{}",
+            child.log_text()
+        );
+        assert!(child.exited().is_none(), "exited:\n{}", child.log_text());
+        fake.pressures.publish(chamber_pressures(t0)).unwrap();
+        fake.send(0, t0);
+        let deadline = Instant::now() + Duration::from_millis(300);
+        if let Some(m) = stamped(&fake.commands, all, t0, |m| &m.header.stamp, deadline) {
+            return m;
+        }
+    }
+}
+
+#[test]
+fn lock_step_publishes_one_command_per_stamp_equal_to_the_core_with_the_preset() {
+    let domain = test_domain(0);
+    let mut child = SacNode::start(
+        domain,
+        "lock",
+        &["--lock-step"],
+        &["-r", "__ns:=/left_arm", "-p", "arm:=left"],
+    );
+    let node = fake_node(domain);
+    let fake = Fake::new(&node);
+    let mut core = expected_core();
+    let names = [
+        "left_c1", "left_c2", "left_c3", "left_c4", "left_c5", "left_c6", "left_c7",
+    ];
+    let stamp_of = |k: u32| time_from_secs(5.0 + 0.01 * k as f64);
+
+    let mut all = Vec::new();
+    let mut states = Vec::new();
+    let first = first_answer(&fake, &mut child, &stamp_of(0), &mut all);
+    let o = core.step(&input_at(0), 0.01);
+    check_command(&first, &names, &o.delta_p_pa, "t0");
+    // The preset: the first output is (nearly) the measured ΔPc, not zero.
+    for (g, m) in o.delta_p_pa.iter().zip(measured_delta_p()) {
+        assert!((g - m).abs() < 5_000.0, "{:?}", o.delta_p_pa);
+    }
+    let st = stamped(
+        &fake.states,
+        &mut states,
+        &stamp_of(0),
+        |m| &m.header.stamp,
+        Instant::now() + Duration::from_secs(5),
+    )
+    .expect("sac_state for t0");
+    assert_eq!(
+        st.subsystems
+            .iter()
+            .map(|s| s.subsystem)
+            .collect::<Vec<_>>(),
+        vec![1, 2, 3, 4]
+    );
+    assert_eq!(
+        st.subsystems[1].joint_names,
+        ["left_shoulder_bend", "left_shoulder_roll"]
+    );
+    assert_eq!(
+        (st.subsystems[1].gain_rows, st.subsystems[1].gain_cols),
+        (2, 6)
+    );
+    assert_eq!(st.subsystems[1].gain_i.len(), 12);
+    assert_eq!(st.subsystems[2].u, first.delta_p_pa[3..5].to_vec());
+
+    // Then one step per stamp, each answered before the next; every one matches the core.
+    for k in 1..=40 {
+        let stamp = stamp_of(k);
+        fake.send(k, &stamp);
+        let deadline = Instant::now() + Duration::from_secs(5);
+        let m = stamped(
+            &fake.commands,
+            &mut all,
+            &stamp,
+            |m| &m.header.stamp,
+            deadline,
+        )
+        .unwrap_or_else(|| panic!("no command for step {k}:\n{}", child.log_text()));
+        let o = core.step(&input_at(k), 0.01);
+        check_command(&m, &names, &o.delta_p_pa, &format!("step {k}"));
+        let s = stamped(
+            &fake.states,
+            &mut states,
+            &stamp,
+            |m| &m.header.stamp,
+            deadline,
+        )
+        .expect("sac_state");
+        assert_eq!(s.subsystems[0].u, vec![o.delta_p_pa[0]]);
+        assert_eq!(s.subsystems[0].e, vec![o.s1.e[0]]);
+    }
+    // A stamp older than the last processed is ignored.
+    fake.send(3, &stamp_of(3));
+    std::thread::sleep(Duration::from_millis(300));
+    all.extend(fake.commands.take_all());
+    let mut stamps: Vec<(i32, u32)> = all
+        .iter()
+        .map(|m| (m.header.stamp.sec, m.header.stamp.nanosec))
+        .collect();
+    let n = stamps.len();
+    stamps.dedup();
+    assert_eq!(stamps.len(), n, "a stamp answered twice");
+    assert_eq!(n, 41, "one command per stamp");
+    assert!(child.exited().is_none());
+    let (status, log) = child.terminate();
+    eprintln!("sac_controller's log:\n{log}");
+    assert!(status.success(), "exited with {status}:\n{log}");
+    assert!(log.contains("stopping: steps 41"), "{log}");
+    no_own_errors(&log);
+}
+
+#[test]
+fn one_subsystem_commands_only_its_cylinders_and_survives_nan_joint_states() {
+    let domain = test_domain(40);
+    let mut child = SacNode::start(
+        domain,
+        "s2",
+        &["--lock-step"],
+        &[
+            "-r",
+            "__ns:=/left_arm",
+            "-p",
+            "arm:=left",
+            "-p",
+            "subsystems:=[2]",
+        ],
+    );
+    let node = fake_node(domain);
+    let fake = Fake::new(&node);
+    let mut core = expected_core();
+    let stamp_of = |k: u32| time_from_secs(0.01 * k as f64);
+    let step2 = |core: &mut ArmSac, k: u32| {
+        let i = input_at(k);
+        let p = |v: &[f64; 7]| SVector::<f64, 2>::new(v[1], v[2]);
+        core.actuators[0]
+            .step(
+                &SacInput {
+                    theta: p(&i.theta),
+                    theta_dot: p(&i.theta_dot),
+                    theta_m: p(&i.theta_m),
+                    theta_m_dot: p(&i.theta_m_dot),
+                },
+                0.01,
+            )
+            .delta_p_pa
+    };
+    let mut all = Vec::new();
+    let first = first_answer(&fake, &mut child, &stamp_of(0), &mut all);
+    let o = step2(&mut core, 0);
+    check_command(&first, &["left_c2", "left_c3"], o.as_slice(), "t0");
+    for k in 1..=5 {
+        fake.send(k, &stamp_of(k));
+        let m = stamped(
+            &fake.commands,
+            &mut all,
+            &stamp_of(k),
+            |m| &m.header.stamp,
+            Instant::now() + Duration::from_secs(5),
+        )
+        .expect("command");
+        check_command(
+            &m,
+            &["left_c2", "left_c3"],
+            step2(&mut core, k).as_slice(),
+            "k",
+        );
+    }
+    // A NaN joint state (and a joint state without the arm's names) for stamp 6: rejected,
+    // no step; stamp 7 is answered as if 6 had not been.
+    let (mut q, qd) = joints_at(6);
+    q[1] = f64::NAN;
+    fake.joints
+        .publish(joint_state(&stamp_of(6), &q, &qd))
+        .unwrap();
+    let mut no_names = joint_state(&stamp_of(6), &q, &qd);
+    no_names.name.truncate(7);
+    no_names.position.truncate(7);
+    no_names.velocity.truncate(7);
+    fake.joints.publish(no_names).unwrap();
+    let (qm, qmd) = targets_at(6);
+    fake.impedance
+        .publish(impedance_state(&stamp_of(6), &qm, &qmd))
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    fake.send(7, &stamp_of(7));
+    let m = stamped(
+        &fake.commands,
+        &mut all,
+        &stamp_of(7),
+        |m| &m.header.stamp,
+        Instant::now() + Duration::from_secs(5),
+    )
+    .unwrap_or_else(|| panic!("no command after the NaN:\n{}", child.log_text()));
+    check_command(
+        &m,
+        &["left_c2", "left_c3"],
+        step2(&mut core, 7).as_slice(),
+        "after NaN",
+    );
+    assert!(
+        all.iter()
+            .all(|m| m.delta_p_pa.iter().all(|v| v.is_finite()) && m.header.stamp != stamp_of(6)),
+        "{all:?}"
+    );
+    assert!(child.exited().is_none(), "{}", child.log_text());
+    let (status, log) = child.terminate();
+    assert!(status.success(), "{log}");
+    assert!(log.contains("rejected joint states 2"), "{log}");
+    no_own_errors(&log);
+}
+
+#[test]
+fn bad_parameters_exit_2_naming_the_key() {
+    let domain = test_domain(80);
+    let dir = std::env::temp_dir();
+    let bad_file = dir.join(format!("pneumarm_sac_bad_{}.yaml", std::process::id()));
+    std::fs::write(
+        &bad_file,
+        "/**:\n  ros__parameters:\n    left:\n      s3:\n        sigma_per_s: -1.0\n",
+    )
+    .unwrap();
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec![
+                "-p".into(),
+                "arm:=left".into(),
+                "-p".into(),
+                "left.s2.sigma_per_s:=-0.5".into(),
+            ],
+            "left.s2.sigma_per_s",
+        ),
+        (vec!["-p".into(), "arm:=middle".into()], "key arm"),
+        (vec![], "key arm"),
+        (
+            vec![
+                "-p".into(),
+                "arm:=left".into(),
+                "-p".into(),
+                "subsystems:=[2, 5]".into(),
+            ],
+            "key subsystems",
+        ),
+        (
+            vec![
+                "-p".into(),
+                "arm:=right".into(),
+                "-p".into(),
+                "compensator.s2.k:=[1.0]".into(),
+            ],
+            "compensator.s2.k",
+        ),
+        (
+            vec![
+                "-p".into(),
+                "arm:=left".into(),
+                "-p".into(),
+                "left.s1.gain:=1.0".into(),
+            ],
+            "left.s1.gain",
+        ),
+        (
+            vec![
+                "-p".into(),
+                "arm:=left".into(),
+                "--params-file".into(),
+                bad_file.display().to_string(),
+            ],
+            "left.s3.sigma_per_s",
+        ),
+    ];
+    for (args, key) in cases {
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let mut child = SacNode::start(domain, "bad", &[], &refs);
+        let (status, log) = child.wait_exit(Duration::from_secs(10));
+        assert_eq!(status.code(), Some(2), "{args:?}: {log}");
+        assert!(log.contains(key), "{args:?}: {log}");
+        assert!(log.contains("node sac_controller"), "{args:?}: {log}");
+        if key.contains("s3") {
+            assert!(log.contains("pneumarm_sac_bad_"), "names the file: {log}");
+        }
+    }
+    let _ = std::fs::remove_file(&bad_file);
+}

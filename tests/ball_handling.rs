@@ -1,0 +1,215 @@
+//! The paper's ball-handling experiment end to end: `pneumarm_launch` starts every node as a
+//! separate process talking over DDS (localhost only), the plant in lock-step, and the bag it
+//! records is read with outside readers and compared with a second lock-step run; the ball is
+//! gripped and lifted. The paper's figures are printed from the report's summary; which of
+//! them hold is the report's `paper_comparison` (not yet all: the release knocks the ball off
+//! its stand).
+//!
+//! The node binaries must be built in release first (tests/run.sh does it):
+//! `cargo build --release --locked --bins -p pneumarm_plant -p pneumarm_task -p pneumarm_impedance
+//! -p pneumarm_sac -p pneumarm_bridge -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch`.
+
+mod support;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Mutex;
+use std::time::Instant;
+
+use pneumarm_recorder::Bag;
+use serde_json::Value;
+
+/// One launch at a time: the runs share two cores.
+static RUNS: Mutex<()> = Mutex::new(());
+
+fn bin_dir() -> PathBuf {
+    if let Ok(d) = std::env::var("PNEUMARM_BIN_DIR") {
+        return PathBuf::from(d);
+    }
+    let target = std::env::var("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| support::repo_path("target"));
+    let target = if target.is_absolute() {
+        target
+    } else {
+        support::repo_root().join(target)
+    };
+    target.join("release")
+}
+
+struct Run {
+    dir: PathBuf,
+    wall_s: f64,
+    stdout: String,
+}
+
+fn launch(tag: &str, domain: u16, extra: &[&str]) -> Run {
+    let exe = bin_dir().join("pneumarm_launch");
+    assert!(
+        exe.is_file(),
+        "{} is missing: build the nodes first (tests/run.sh does: cargo build --release --locked \
+         --bins -p pneumarm_plant -p pneumarm_task -p pneumarm_impedance -p pneumarm_sac \
+         -p pneumarm_bridge -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch)",
+        exe.display()
+    );
+    let dir = support::scratch_dir(tag).join("run");
+    let _ = std::fs::remove_dir_all(&dir);
+    let start = Instant::now();
+    let out = Command::new(&exe)
+        .arg("--run-dir")
+        .arg(&dir)
+        .arg("--domain")
+        .arg(domain.to_string())
+        .args(extra)
+        .current_dir(support::repo_root())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .output()
+        .expect("run pneumarm_launch");
+    let wall_s = start.elapsed().as_secs_f64();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        out.status.success(),
+        "pneumarm_launch failed ({}):\n{stdout}\n{stderr}\nlogs in {}",
+        out.status,
+        dir.join("logs").display()
+    );
+    Run {
+        dir,
+        wall_s,
+        stdout,
+    }
+}
+
+fn summary(run: &Run) -> Value {
+    let text = std::fs::read_to_string(run.dir.join("summary.json")).expect("summary.json");
+    serde_json::from_str(&text).expect("summary.json parses")
+}
+
+/// The paper's figures beside ours, as the report judged them.
+fn print_paper_comparison(s: &Value) {
+    for c in s["paper_comparison"].as_array().into_iter().flatten() {
+        println!("{c}");
+    }
+}
+
+/// The ball's highest point above its start while the task is in LIFT, from the bag.
+fn ball_rise_during_lift(bag: &Path) -> f64 {
+    use pneumarm_interfaces::geometry_msgs::PoseStamped;
+    use pneumarm_interfaces::pneumarm_msgs::TaskPhase;
+    let bag = Bag::open(bag).expect("bag opens");
+    let phases = bag.decode::<TaskPhase>("/task_phase").expect("phases");
+    let poses = bag.decode::<PoseStamped>("/ball/pose").expect("ball poses");
+    let lift: Vec<u64> = phases
+        .iter()
+        .filter(|p| p.message.phase == TaskPhase::LIFT)
+        .map(|p| p.publish_time_ns)
+        .collect();
+    assert!(!lift.is_empty(), "no LIFT phase recorded");
+    let (t0, t1) = (lift[0], *lift.last().unwrap());
+    let z0 = poses.first().expect("a ball pose").message.pose.position.z;
+    poses
+        .iter()
+        .filter(|p| (t0..=t1).contains(&p.publish_time_ns))
+        .map(|p| p.message.pose.position.z - z0)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Every message per topic, in the order received, as (log time, bytes). Across topics the
+/// file's interleaving follows DDS delivery, which no run controls; per topic it is fixed.
+fn messages(bag: &Path) -> BTreeMap<String, Vec<(u64, Vec<u8>)>> {
+    let bag = Bag::open(bag).expect("bag opens");
+    assert!(
+        bag.is_complete(),
+        "bag not finished: {:?}",
+        bag.truncation()
+    );
+    let topics = bag.topics();
+    let mut out: BTreeMap<String, Vec<(u64, Vec<u8>)>> = BTreeMap::new();
+    for m in bag.messages() {
+        out.entry(topics[m.topic].name.clone())
+            .or_default()
+            .push((m.log_time_ns, m.data.clone()));
+    }
+    out
+}
+
+#[test]
+fn lock_step_experiment_over_dds_lifts_the_ball_records_readably_and_repeats_exactly() {
+    let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
+    support::require_python_modules(&["mcap", "mcap_ros2", "rosbags"]);
+    let a = launch("ball_handling_a", 71, &[]);
+    println!("{}", a.stdout);
+    println!(
+        "lock-step run, all nodes as processes: {:.1} s wall",
+        a.wall_s
+    );
+    let s = summary(&a);
+    print_paper_comparison(&s);
+    let rise = ball_rise_during_lift(&a.dir.join("bag"));
+    println!("the ball rose {:.0} mm during LIFT", rise * 1e3);
+    assert!(rise > 0.10, "the ball was not lifted: {rise} m");
+
+    // Outside readers, as ROS 2 users read a bag.
+    let out = support::run_python_script("run_bag_check.py", &[a.dir.join("bag").as_os_str()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let outside: Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(outside["errors"], Value::Array(vec![]), "{outside}");
+    assert_eq!(outside["profile"], "ros2");
+    let ours = messages(&a.dir.join("bag"));
+    let total: usize = ours.values().map(Vec::len).sum();
+    for (topic, msgs) in &ours {
+        let n = msgs.len() as u64;
+        assert_eq!(outside["mcap"][topic].as_u64(), Some(n), "mcap {topic}");
+        assert_eq!(
+            outside["rosbags"][topic].as_u64(),
+            Some(n),
+            "rosbags {topic}"
+        );
+    }
+    println!(
+        "outside readers decoded all {total} messages on {} topics",
+        ours.len()
+    );
+    assert!(
+        ours["/joint_states"].len() > 9000,
+        "{}",
+        ours["/joint_states"].len()
+    );
+
+    // A second run gives the same messages, topic by topic.
+    let b = launch("ball_handling_b", 72, &["--no-report"]);
+    let theirs = messages(&b.dir.join("bag"));
+    assert_eq!(
+        ours.keys().collect::<Vec<_>>(),
+        theirs.keys().collect::<Vec<_>>()
+    );
+    // The run ends when the task node exits after DONE; the launcher then stops the others,
+    // so the last period may be in flight in one run and not the other. Everything before it
+    // must be the same, byte for byte.
+    for (topic, x) in &ours {
+        let y = &theirs[topic];
+        assert!(
+            x.len().abs_diff(y.len()) <= 1,
+            "{topic}: {} vs {} messages",
+            x.len(),
+            y.len()
+        );
+        let n = x.len().min(y.len());
+        if let Some(i) = x[..n].iter().zip(&y[..n]).position(|(a, b)| a != b) {
+            panic!(
+                "{topic}: message {i} differs (log times {} vs {})",
+                x[i].0, y[i].0
+            );
+        }
+    }
+    println!(
+        "second run: identical up to the stop; {:.1} s wall",
+        b.wall_s
+    );
+}
