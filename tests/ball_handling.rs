@@ -213,3 +213,110 @@ fn lock_step_experiment_over_dds_lifts_the_ball_records_readably_and_repeats_exa
         b.wall_s
     );
 }
+
+/// The node PIDs the launcher reported on stderr ("started NAME (pid N)").
+fn started_pids(stderr: &str) -> Vec<(String, u32)> {
+    stderr
+        .lines()
+        .filter_map(|l| {
+            let rest = l.split("]: started ").nth(1)?;
+            let (name, pid) = rest.split_once(" (pid ")?;
+            Some((name.to_string(), pid.trim_end_matches(')').parse().ok()?))
+        })
+        .collect()
+}
+
+fn alive(pid: u32) -> bool {
+    // A zombie is gone as far as the node goes; only a running or sleeping process counts.
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .map(|s| !s.contains(") Z "))
+        .unwrap_or(false)
+}
+
+/// A node that fails at start fails the run, naming it, and leaves no node behind.
+#[test]
+fn a_failing_node_fails_the_run_with_its_name_and_leaves_no_process() {
+    let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = support::scratch_dir("ball_handling_fail");
+    let bad = dir.join("bad_task.yaml");
+    std::fs::write(&bad, "/**:\n  ros__parameters:\n    grip_force_n: -5.0\n").unwrap();
+    let run_dir = dir.join("run");
+    let _ = std::fs::remove_dir_all(&run_dir);
+    let out = Command::new(bin_dir().join("pneumarm_launch"))
+        .args(["--domain", "74", "--no-report", "--task-params"])
+        .arg(&bad)
+        .arg("--run-dir")
+        .arg(&run_dir)
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .output()
+        .expect("run pneumarm_launch");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    println!("{stderr}");
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("error: ball_task exited"),
+        "the failing node is not named"
+    );
+    let pids = started_pids(&stderr);
+    assert!(pids.len() >= 7, "{pids:?}");
+    for (name, pid) in pids {
+        assert!(!alive(pid), "{name} (pid {pid}) is still running");
+    }
+}
+
+/// SIGINT to the launcher (Ctrl-C) mid-run stops every node; the recorder finishes its bag.
+#[test]
+fn interrupting_the_launcher_stops_every_node_and_finishes_the_bag() {
+    use std::io::Read;
+    let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
+    let run_dir = support::scratch_dir("ball_handling_int").join("run");
+    let _ = std::fs::remove_dir_all(&run_dir);
+    let mut child = Command::new(bin_dir().join("pneumarm_launch"))
+        .args(["--domain", "75", "--no-report", "--run-dir"])
+        .arg(&run_dir)
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start pneumarm_launch");
+    // Let the plant run a few simulated seconds.
+    let bag_dir = run_dir.join("bag");
+    let start = Instant::now();
+    loop {
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        let progressed = Bag::open(&bag_dir)
+            .map(|b| b.messages().len() > 5000)
+            .unwrap_or(false);
+        if progressed || start.elapsed().as_secs() > 90 {
+            break;
+        }
+    }
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let code = child.wait().expect("wait");
+    let mut stderr = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut stderr)
+        .unwrap();
+    assert!(!code.success(), "an interrupted run reports failure");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    let pids = started_pids(&stderr);
+    assert_eq!(pids.len(), 8, "{pids:?}");
+    for (name, pid) in &pids {
+        assert!(!alive(*pid), "{name} (pid {pid}) is still running");
+    }
+    let bag = Bag::open(&bag_dir).expect("bag");
+    assert!(bag.is_complete(), "{:?}", bag.truncation());
+    println!(
+        "interrupted after {:.1} s: {} nodes stopped, bag complete with {} messages",
+        start.elapsed().as_secs_f64(),
+        pids.len(),
+        bag.messages().len()
+    );
+}
