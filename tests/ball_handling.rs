@@ -320,3 +320,69 @@ fn interrupting_the_launcher_stops_every_node_and_finishes_the_bag() {
         bag.messages().len()
     );
 }
+
+/// A node that stays silent in lock-step (here: the right arm's SAC, stopped with SIGSTOP
+/// mid-run) stalls the chain; the launcher names it and fails the run, and stops the rest.
+#[test]
+fn a_silent_node_stalls_the_lock_step_and_is_named() {
+    use std::io::{BufRead, BufReader};
+    let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
+    let run_dir = support::scratch_dir("ball_handling_silent").join("run");
+    let _ = std::fs::remove_dir_all(&run_dir);
+    let mut child = Command::new(bin_dir().join("pneumarm_launch"))
+        .args([
+            "--domain",
+            "76",
+            "--no-report",
+            "--stall-timeout",
+            "2",
+            "--run-dir",
+        ])
+        .arg(&run_dir)
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start pneumarm_launch");
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    let mut log = String::new();
+    let mut sac = None;
+    let mut plant_started = false;
+    for line in lines.by_ref() {
+        let line = line.expect("stderr");
+        log.push_str(&line);
+        log.push('\n');
+        if let Some((name, pid)) = started_pids(&line).pop() {
+            if name == "right_sac" {
+                sac = Some(pid);
+            }
+            if name == "plant" {
+                plant_started = true;
+                break;
+            }
+        }
+    }
+    assert!(plant_started, "{log}");
+    let sac = sac.expect("right_sac started");
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    let stopped = Command::new("kill")
+        .args(["-STOP", &sac.to_string()])
+        .status()
+        .expect("kill");
+    assert!(stopped.success());
+    for line in lines {
+        log.push_str(&line.expect("stderr"));
+        log.push('\n');
+    }
+    let code = child.wait().expect("wait");
+    println!("{log}");
+    assert!(!code.success());
+    assert!(
+        log.contains("lock-step stalled")
+            && log.contains("right_sac sent nothing on /right_arm/pressure_command"),
+        "the silent node is not named"
+    );
+    for (name, pid) in started_pids(&log) {
+        assert!(!alive(pid), "{name} (pid {pid}) is still running");
+    }
+}
