@@ -271,8 +271,7 @@ impl<'n> Monitor<'n> {
         for m in self.joint_states.take_all() {
             note("joint_states", ns(&m.header.stamp));
         }
-        for (a, k) in ["left", "right"].iter().enumerate() {
-            let _ = k;
+        for a in 0..2 {
             for m in self.references[a].take_all() {
                 note(["ref_left", "ref_right"][a], ns(&m.header.stamp));
             }
