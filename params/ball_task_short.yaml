@@ -25,3 +25,6 @@
     retract:
       move_s: 2.0
       to_start: true
+    load_feedforward:
+      share: 0.5
+      ramp_s: 2.0

@@ -31,6 +31,14 @@
     # θ_m kept this far (rad) inside each joint limit, pushed off them through the null space.
     joint_limit_margin_rad: 0.05
     null_space_gain_per_s: 1.0
+    # Joint torque feedforward (not in the paper; each impedance_state carries it, SAC adds it
+    # to its pressure commands, params/sac.yaml joint_torque_feedforward_gain):
+    # tau_ff = J^T (F*_a + load) + [g(theta_m) - g(theta_m at start) if gravity_feedforward]:
+    # the torque that makes the hand push with F* on its impedance axes and carry the load the
+    # task expects (ImpedanceReference.load_wrench), and the change of the arm's own gravity
+    # load since the controller took over (at the start the joint loop holds the arm, so the
+    # take-over stays bumpless).
+    gravity_feedforward: true
     control_period_s: 0.01
 /right_arm/impedance_controller:
   ros__parameters:
@@ -47,4 +55,5 @@
     pinv_max_damping: 0.01
     joint_limit_margin_rad: 0.05
     null_space_gain_per_s: 1.0
+    gravity_feedforward: true
     control_period_s: 0.01

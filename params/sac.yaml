@@ -31,6 +31,15 @@
     # acts up to the loop's crossover, while a one-sample jump of the command is spread over
     # about two samples.
     derivative_filter_time_constant_s: 0.005
+    # Joint torque feedforward (not in the paper): the impedance controller sends
+    # tau_ff = J^T (F* + load) with each impedance_state, the torque the arm must add to push
+    # with F* (the grip) and carry an expected load (the ball's weight, from the task); SAC
+    # adds gain * R~^-1 tau_ff (the nominal plant below) to its dPc, outside the adaptive law.
+    # Without it the grip and the ball's weight are carried by D(s)'s integral alone, which
+    # on this plant takes seconds to build and to unwind: at the release the arms, still
+    # holding the squeeze, drift 4-5 cm and drag the ball off its stand (DERIVATION.md 9.4).
+    # 0 = the paper's structure, 1 = the nominal R~^-1 in full.
+    joint_torque_feedforward_gain: 1.0
 
     # Reference model, eq. (18), on every channel: dx_r/dt = a_r x_r + b_r u_r, y_r = x_r,
     # u_r = (-a_r theta_m + dtheta_m/dt)/b_r = 2 theta_m + dtheta_m/dt (the paper prints
@@ -55,8 +64,8 @@
       s4: {k: [-1.0, 1.0, 1.0, 1.0], d_s: [-0.01, 0.01, 0.01, 0.01]}
 
     # Nominal plant of each subsystem (eq. 14 without w), our joint order [theta_b, theta_r],
-    # both arms alike (mirror images). Used only to check the SAC conditions at load; the
-    # law itself does not use it. Values from the shipped URDF and params/plant.yaml (a test
+    # both arms alike (mirror images). Used to check the SAC conditions at load and, through
+    # the torque per Pa, by the torque feedforward; the adaptive law itself does not use it. Values from the shipped URDF and params/plant.yaml (a test
     # recomputes them):
     #   inertia    M~ = m_ll(theta_0) + 2 I_s (I_s once at the shoulder, one sprocket),
     #              m_ll the diagonal of the arm's M(theta) at the plant's initial pose,

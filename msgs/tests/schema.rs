@@ -152,6 +152,7 @@ fn fields_of_a_few_types_written_out() {
             "float64[] theta_m",
             "float64[] theta_m_dot",
             "float64 pinv_damping",
+            "float64[] joint_torque_feedforward",
         ]
     );
     assert_eq!(

@@ -18,3 +18,8 @@ geometry_msgs/Wrench force_ref
 # Desired end-effector acceleration (second time derivative of y_d) in the base frame:
 # linear in m/s^2, then angular in rad/s^2.
 float64[6] accel
+
+# Expected load on the hand, fed forward to the joints with F* but not part of the impedance
+# law: the wrench the load adds to what the hand exerts on its environment (e.g. +z half the
+# weight of a ball carried by two hands), N and N*m, base frame. Zero for none.
+geometry_msgs/Wrench load_wrench

@@ -40,3 +40,7 @@ float64[] theta_m_dot
 
 # Damping lambda^2 used in the damped pseudo-inverse of the Jacobian; 0 when undamped.
 float64 pinv_damping
+
+# Joint torque feedforward tau_ff = J^T (F*_a + load) at theta_m (N*m), F*_a being F* on the
+# impedance axes: what the joint loop may add so that the hand exerts F* and carries the load.
+float64[] joint_torque_feedforward

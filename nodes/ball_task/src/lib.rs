@@ -80,6 +80,8 @@ pub struct Ball {
     pub centre: Vector3<f64>,
     /// Radius, m.
     pub radius_m: f64,
+    /// Weight, N (mass times the plant's gravity).
+    pub weight_n: f64,
 }
 
 impl Ball {
@@ -93,6 +95,7 @@ impl Ball {
         Ball {
             centre: Vector3::from(s.circle_centre_m) + Vector3::new(0.0, 0.0, height),
             radius_m: b.radius_m,
+            weight_n: b.mass_kg * p.gravity_m_per_s2,
         }
     }
 }
@@ -119,6 +122,10 @@ pub struct HandReference {
     pub accel: Vector6<f64>,
     /// F*: force (N) then torque (N·m) the hand should exert on the ball.
     pub force_ref: Vector6<f64>,
+    /// The ball's weight share this hand is expected to carry, as a wrench the hand exerts
+    /// (+z, N): fed forward to the joints, not part of the impedance law. Zero while the ball
+    /// sits on its stand.
+    pub load_wrench: Vector6<f64>,
 }
 
 /// Both hands' references and the phase at one instant.
@@ -186,7 +193,40 @@ pub struct BallTask {
     ball: Ball,
     hands: [HandTrack; 2],
     phases: Vec<PhaseSpan>,
+    /// The carried share of the load feedforward, 0..1, shared by both hands.
+    load: Vec<RampSegment>,
     duration_s: f64,
+}
+
+/// The load feedforward's timeline, 0..1: taken on over `ramp_s` from the start of the first
+/// LIFT (the ball leaves its stand in the first part of the lift), given off over `ramp_s`
+/// from `given_off_t0` (the ball back on its pins: the start of LOWER's hold). Minimum-jerk
+/// ramps, like F*. Empty without a lift.
+fn load_schedule(
+    phases: &[PhaseSpan],
+    p: &params::LoadFeedforward,
+    given_off_t0: f64,
+) -> Vec<RampSegment> {
+    let Some(lift) = phases.iter().find(|s| s.phase == Phase::Lift) else {
+        return Vec::new();
+    };
+    let (on, off) = (lift.t0, given_off_t0.max(lift.t0 + p.ramp_s));
+    // Each ramp holds its end values outside its span (RampSegment::at clamps), and `find`
+    // picks the first segment before it starts.
+    vec![
+        RampSegment {
+            t0: on,
+            t1: on + p.ramp_s,
+            from: 0.0,
+            to: 1.0,
+        },
+        RampSegment {
+            t0: off,
+            t1: off + p.ramp_s,
+            from: 1.0,
+            to: 0.0,
+        },
+    ]
 }
 
 /// The mirror in the XZ plane.
@@ -298,7 +338,9 @@ impl BallTask {
         }
         if !(ball.centre.iter().all(|v| v.is_finite())
             && ball.radius_m.is_finite()
-            && ball.radius_m > 0.0)
+            && ball.radius_m > 0.0
+            && ball.weight_n.is_finite()
+            && ball.weight_n >= 0.0)
         {
             return Err(TaskError::BadBall);
         }
@@ -352,17 +394,20 @@ impl BallTask {
             p.lower.move_s,
             at_offset(-p.grasp_squeeze_m, -p.lower.set_down_m),
         );
+        let lower_hold_t0 = b.t;
         b.hold(Phase::Lower, p.lower.hold_s);
         b.ramp(Phase::Release, p.release.force_ramp_s, 0.0);
         b.moving(Phase::Release, p.release.open_s, pre_grasp);
         let end = if p.retract.to_start { start } else { pre_grasp };
         b.moving(Phase::Retract, p.retract.move_s, end);
         let duration_s = b.t;
+        let load = load_schedule(&b.phases, &p.load_feedforward, lower_hold_t0);
         Ok(BallTask {
             params,
             ball,
             hands: b.hands,
             phases: b.phases,
+            load,
             duration_s,
         })
     }
@@ -457,6 +502,8 @@ impl BallTask {
             let grip = find(&track.grip, t, |s| s.t0).expect("at least one segment");
             let (g, _, _) = grip.at(t);
             let f = track.force_dir * g;
+            let share = find(&self.load, t, |s| s.t0).map_or(0.0, |s| s.at(t).0);
+            let lift = share * self.params.load_feedforward.share * self.ball.weight_n;
             let v = st.velocity;
             let w = st.angular_velocity;
             let a = st.acceleration;
@@ -466,6 +513,7 @@ impl BallTask {
                 twist: Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z),
                 accel: Vector6::new(a.x, a.y, a.z, al.x, al.y, al.z),
                 force_ref: Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0),
+                load_wrench: Vector6::new(0.0, 0.0, lift, 0.0, 0.0, 0.0),
             }
         };
         TaskSample {

@@ -97,6 +97,18 @@ pub struct Retract {
     pub to_start: bool,
 }
 
+/// The ball's weight fed forward to the joints while it is carried (not in the paper).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadFeedforward {
+    /// The share of the ball's weight each hand is expected to carry, 0..=1 (0: none; 0.5:
+    /// half each).
+    pub share: f64,
+    /// Taking the load on at the lift's start and giving it off once the ball is back on its
+    /// stand, s.
+    pub ramp_s: f64,
+}
+
 /// Every parameter of the task core.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -124,6 +136,8 @@ pub struct TaskParams {
     pub release: Release,
     /// RETRACT.
     pub retract: Retract,
+    /// The load feedforward.
+    pub load_feedforward: LoadFeedforward,
 }
 
 #[derive(Deserialize)]
@@ -246,6 +260,18 @@ impl TaskParams {
             "grasp.hold_s",
             p.grasp.hold_s,
             "must be in [0, 600] s",
+        )?;
+        check(
+            p.load_feedforward.share.is_finite() && (0.0..=1.0).contains(&p.load_feedforward.share),
+            "load_feedforward.share",
+            p.load_feedforward.share,
+            "must be in [0, 1]",
+        )?;
+        check(
+            moving(p.load_feedforward.ramp_s),
+            "load_feedforward.ramp_s",
+            p.load_feedforward.ramp_s,
+            "must be in (0, 600] s",
         )?;
         let l = &p.lift;
         check(

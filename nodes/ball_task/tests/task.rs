@@ -536,3 +536,39 @@ fn both_arms_reach_every_waypoint_and_follow_the_whole_path_within_limits() {
         assert!(f.max_step < 0.05, "{side:?}: joint step {} rad", f.max_step);
     }
 }
+
+/// The load feedforward is zero until the lift starts, half the ball's weight (+z) at each hand
+/// from `ramp_s` into the lift until the ball is back on its stand (LOWER's hold), zero after
+/// `ramp_s` more; in between it is a minimum-jerk ramp, continuous like F*.
+#[test]
+fn load_feedforward_carries_half_the_ball_from_the_lift_until_it_is_set_down() {
+    let task = shipped_task();
+    let p = TaskParams::shipped();
+    let weight = 3.7 * 9.80665;
+    let lift = task.phase_span(Phase::Lift).unwrap();
+    let lower = task.phase_span(Phase::Lower).unwrap();
+    let ramp = p.load_feedforward.ramp_s;
+    let set_down = lower.t0 + p.lower.move_s;
+    let mut last: Option<f64> = None;
+    for t in times(&task, 0.01) {
+        let s = task.sample(t);
+        for side in Side::BOTH {
+            let l = s.hand(side).load_wrench;
+            assert!(l.iter().enumerate().all(|(i, v)| i == 2 || *v == 0.0));
+            let z = l[2];
+            if t < lift.t0 || t > set_down + ramp + 1e-9 {
+                assert_eq!(z, 0.0, "t = {t}");
+            } else if t >= lift.t0 + ramp && t <= set_down {
+                assert!((z - 0.5 * weight).abs() < 1e-9, "t = {t}: {z}");
+            } else {
+                assert!((0.0..=0.5 * weight + 1e-9).contains(&z), "t = {t}: {z}");
+            }
+        }
+        let z = s.left.load_wrench[2];
+        if let Some(prev) = last {
+            // Minimum jerk over ramp_s: the steepest slope is 1.875 · (W/2) / ramp_s.
+            assert!((z - prev).abs() <= 1.875 * 0.5 * weight / ramp * 0.01 + 1e-9, "t = {t}");
+        }
+        last = Some(z);
+    }
+}

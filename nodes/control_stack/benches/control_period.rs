@@ -132,6 +132,7 @@ fn bench(c: &mut Criterion) {
                     theta_dot: arr(&s.measurement.theta_dot[a]),
                     theta_m: arr(&s.measurement.theta[a]),
                     theta_m_dot: [0.0; 7],
+                    torque_feedforward: [0.0; 7],
                 };
                 black_box(stack.arms[a].sac.step(&input, 0.01));
             }

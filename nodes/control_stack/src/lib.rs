@@ -157,18 +157,31 @@ impl ControlStack {
                 .step(&references[a], &m.wrench[a], &m.theta[a], h)
         });
         let targets = imp.map(|o| (o.theta_m, o.theta_m_dot));
-        let mut r = self.step_joint_targets(time_s, m, &targets, backend);
+        let feedforward = imp.map(|o| o.joint_torque_feedforward);
+        let mut r = self.step_sac_and_bridge(time_s, m, &targets, &feedforward, backend);
         r.impedance = imp.map(Some);
         r
     }
 
     /// One period with the joint targets (θ_m, θ̇_m) of each arm given directly (SAC and
-    /// bridge only).
+    /// bridge only, no torque feedforward).
     pub fn step_joint_targets(
         &mut self,
         time_s: f64,
         m: &Measurement,
         targets: &[(JointVector, JointVector); 2],
+        backend: &mut dyn ValveBackend,
+    ) -> StepReport {
+        let none = [JointVector::zeros(); 2];
+        self.step_sac_and_bridge(time_s, m, targets, &none, backend)
+    }
+
+    fn step_sac_and_bridge(
+        &mut self,
+        time_s: f64,
+        m: &Measurement,
+        targets: &[(JointVector, JointVector); 2],
+        torque_feedforward: &[JointVector; 2],
         backend: &mut dyn ValveBackend,
     ) -> StepReport {
         let h = self.period_s;
@@ -180,6 +193,7 @@ impl ControlStack {
                     theta_dot: arr(&m.theta_dot[a]),
                     theta_m: arr(&targets[a].0),
                     theta_m_dot: arr(&targets[a].1),
+                    torque_feedforward: arr(&torque_feedforward[a]),
                 },
                 h,
             )

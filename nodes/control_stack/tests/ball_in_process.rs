@@ -59,6 +59,7 @@ fn the_hands_carry_the_ball_up_and_down_and_put_it_back() {
             twist: h.twist,
             accel: h.accel,
             force_ref: Some(h.force_ref),
+            load_wrench: h.load_wrench,
         });
         let m = measure(&plant);
         let r = stack.step(t, &m, &refs, &mut Null);

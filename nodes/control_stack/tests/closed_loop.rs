@@ -201,6 +201,7 @@ fn impedance_and_sac_carry_the_hands_along_a_slow_cartesian_path() {
                 twist,
                 accel,
                 force_ref: Some(Vector6::zeros()),
+                load_wrench: Vector6::zeros(),
             }
         });
         let m = measure(&plant);

@@ -54,6 +54,11 @@ pub struct Reference {
     /// F*: the force and torque the hand should exert on its environment, N and N·m; `None`
     /// uses the `force_ref` parameter.
     pub force_ref: Option<TaskVector>,
+    /// The wrench an expected load adds to what the hand exerts on its environment, N and
+    /// N·m, base axes at the tool centre: e.g. +z half the weight of a ball carried by two
+    /// hands. Not part of the impedance law (eq. 2); only fed forward to the joints, with F*,
+    /// as [`ImpedanceOutput::joint_torque_feedforward`]. Zero for none.
+    pub load_wrench: TaskVector,
 }
 
 /// A wrench measured by the wrist sensor: the hand's push on its environment, in the sensor
@@ -89,6 +94,10 @@ pub struct ImpedanceOutput {
     pub pinv_damping: f64,
     /// Whether θ_m was held at a limit margin this period.
     pub limit_held: bool,
+    /// τ_ff = Jᵀ(F*_a + load), N·m: the joint torques that make the hand exert F* on its
+    /// impedance axes (F*_a, zero on '*' axes) and carry the reference's load wrench, with J at
+    /// the joint targets θ_m. The joint loop may feed them forward.
+    pub joint_torque_feedforward: JointVector,
 }
 
 /// Exact discretisation of one axis: x = (e, ė), inputs (F* − F, ÿ_d).
@@ -133,6 +142,8 @@ pub struct ImpedanceController {
     /// Per axis (e, ė).
     error: [Vector2<f64>; 6],
     theta_m: JointVector,
+    /// g(θ_m) when the controller started: the gravity load the joint loop was holding then.
+    gravity_at_start: JointVector,
     started: bool,
     pinv: pinv::PinvSolver,
     lower: JointVector,
@@ -159,6 +170,7 @@ impl ImpedanceController {
             step_dt: dt,
             error: [Vector2::zeros(); 6],
             theta_m: JointVector::zeros(),
+            gravity_at_start: JointVector::zeros(),
             started: false,
             pinv: pinv::PinvSolver::default(),
             lower,
@@ -201,6 +213,7 @@ impl ImpedanceController {
     /// by the impedance dynamics instead of jumping.
     pub fn start(&mut self, theta: &JointVector, reference: &Reference) {
         self.theta_m = clamp(theta, &self.lower, &self.upper);
+        self.gravity_at_start = self.model.gravity(&self.theta_m);
         let pose = self.model.tool_pose(&self.theta_m);
         let e = pose_error(&pose, &reference.pose);
         for i in 0..6 {
@@ -264,6 +277,7 @@ impl ImpedanceController {
                 .iter()
                 .chain(reference.accel.iter())
                 .chain(reference.force_ref.iter().flatten())
+                .chain(reference.load_wrench.iter())
                 .all(|v| v.is_finite())
             && reference
                 .pose
@@ -321,6 +335,20 @@ impl ImpedanceController {
         };
         // Closed-loop inverse kinematics towards y_m.
         let (pose_m, jac) = self.model.tool_pose_and_jacobian(&self.theta_m);
+        let joint_torque_feedforward = if finite {
+            let pushed = TaskVector::from_fn(|i, _| {
+                let f = if p.impedance_axis[i] { force_ref[i] } else { 0.0 };
+                f + reference.load_wrench[i]
+            });
+            let gravity = if p.gravity_feedforward {
+                self.model.gravity(&self.theta_m) - self.gravity_at_start
+            } else {
+                JointVector::zeros()
+            };
+            jac.transpose() * pushed + gravity
+        } else {
+            JointVector::zeros()
+        };
         let correction = pose_error(&y_m_pose, &pose_m);
         let cmd = y_m_dot + correction * p.clik_gain_per_s;
         let q_inv = JointVector::from_fn(|i, _| 1.0 / p.joint_weights[i]);
@@ -360,6 +388,7 @@ impl ImpedanceController {
             force_ref,
             pinv_damping: pinv.damping,
             limit_held,
+            joint_torque_feedforward,
         }
     }
 }

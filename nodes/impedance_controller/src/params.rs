@@ -56,6 +56,9 @@ pub struct ImpedanceParams {
     pub pinv_max_damping: f64,
     pub joint_limit_margin_rad: f64,
     pub null_space_gain_per_s: f64,
+    /// Add g(θ_m) − g(θ_m at start) to the joint torque feedforward: the change of the arm's
+    /// own gravity load since the joint loop took over (not in the paper).
+    pub gravity_feedforward: bool,
     pub control_period_s: f64,
 }
 

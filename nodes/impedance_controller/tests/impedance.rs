@@ -73,6 +73,7 @@ fn moving_reference(start: &Pose, t: f64, force_ref: TaskVector) -> Reference {
         twist: TaskVector::new(vel.x, vel.y, vel.z, 0.0, 0.0, 0.0),
         accel: TaskVector::new(acc.x, acc.y, acc.z, 0.0, 0.0, 0.0),
         force_ref: Some(force_ref),
+        load_wrench: TaskVector::zeros(),
     }
 }
 
@@ -133,6 +134,7 @@ fn a_force_step_gives_the_second_order_response() {
         twist: TaskVector::zeros(),
         accel: TaskVector::zeros(),
         force_ref: None,
+        load_wrench: TaskVector::zeros(),
     };
     let mut worst: f64 = 0.0;
     for n in 1..=1000 {
@@ -266,6 +268,7 @@ fn non_finite_input_holds_the_targets() {
         twist: TaskVector::zeros(),
         accel: TaskVector::zeros(),
         force_ref: None,
+        load_wrench: TaskVector::zeros(),
     };
     let good = c.step(&r, &SensorWrench::default(), &q, 0.01);
     let bad = SensorWrench {
@@ -334,4 +337,65 @@ fn factored_pinv_matches_the_reference() {
     assert!(worst_sigma < 1e-8, "{worst_sigma}");
     assert!(worst_apply < 1e-9, "{worst_apply}");
     assert!(damped > 0, "the path must reach the damped zone");
+}
+
+/// τ_ff is the joint torque that makes the hand exert F* (on the impedance axes only) plus the
+/// load wrench: by virtual work, τ_ff·δθ = (F*_a + load)·(J δθ) for every joint motion δθ,
+/// with J at the joint targets θ_m. F* on a '*' axis (the left hand's x) contributes nothing.
+/// With `gravity_feedforward` it also carries the change of the arm's own gravity load since
+/// the start, g(θ_m) − g(θ_m at start), and nothing of it at the start itself (bumpless).
+#[test]
+fn torque_feedforward_is_the_virtual_work_of_f_star_and_the_load() {
+    let model = ArmModel::from_description(Side::Left).unwrap();
+    let side = Side::Left;
+    let with_gravity = |on: bool| {
+        let mut p = ImpedanceParams::shipped(ArmName::Left);
+        p.gravity_feedforward = on;
+        ImpedanceController::new(p, model.clone(), &side.sensor_frame()).unwrap()
+    };
+    let (mut plain, mut heavy) = (with_gravity(false), with_gravity(true));
+    let q = ik(&model, &beside_ball(side, 0.45, 0.1));
+    let start = model.tool_pose(&q);
+    let force_ref = TaskVector::new(40.0, -90.0, 5.0, 0.0, 0.0, 0.0);
+    let load = TaskVector::new(0.0, 0.0, 18.1, 0.0, 0.0, 0.5);
+    // The reference 3 cm above the hand: θ_m moves, so gravity's part is not zero.
+    let mut r = moving_reference(&start, 0.5, force_ref);
+    r.load_wrench = load;
+    let w = sensor_reading(&model, side, &q, &force_ref);
+    let first = heavy.step(&r, &w, &q, 0.01);
+    assert!(
+        first.joint_torque_feedforward == plain.step(&r, &w, &q, 0.01).joint_torque_feedforward,
+        "no gravity part at the start"
+    );
+    let mut theta_m = first.theta_m;
+    for _ in 0..20 {
+        let a = plain.step(&r, &w, &q, 0.01);
+        let b = heavy.step(&r, &w, &q, 0.01);
+        assert_eq!(a.theta_m, b.theta_m);
+        // J and g at the targets this step started from.
+        let jac = model.jacobian(&theta_m);
+        let axes = ImpedanceParams::shipped(ArmName::Left).impedance_axis;
+        assert!(!axes[0], "the left hand's x is a '*' axis");
+        let pushed =
+            TaskVector::from_fn(|i, _| if axes[i] { force_ref[i] } else { 0.0 } + load[i]);
+        for k in 0..7 {
+            let dq = JointVector::from_fn(|i, _| if i == k { 1.0 } else { 0.0 });
+            let work = pushed.dot(&(jac * dq));
+            let got = a.joint_torque_feedforward[k];
+            assert!(
+                (got - work).abs() <= 1e-9 * (1.0 + work.abs()),
+                "joint {k}: {got} vs {work}"
+            );
+        }
+        let gravity = model.gravity(&theta_m) - model.gravity(&q);
+        let diff = b.joint_torque_feedforward - a.joint_torque_feedforward;
+        assert!((diff - gravity).amax() < 1e-9, "{diff:?} vs {gravity:?}");
+        theta_m = a.theta_m;
+    }
+    assert!((theta_m - q).amax() > 1e-3, "θ_m moved");
+    // Without F* on impedance axes and without a load, no feedforward.
+    let quiet = moving_reference(&start, 0.0, TaskVector::new(40.0, 0.0, 0.0, 0.0, 0.0, 0.0));
+    let mut fresh = with_gravity(false);
+    let o = fresh.step(&quiet, &w, &q, 0.01);
+    assert!(o.joint_torque_feedforward.iter().all(|v| *v == 0.0));
 }

@@ -223,6 +223,8 @@ fn moving(start: &Pose, t: f64, force_ref: TaskVector) -> Reference {
         twist: TaskVector::new(vel.x, vel.y, vel.z, 0.0, 0.0, 0.0),
         accel: TaskVector::new(acc.x, acc.y, acc.z, 0.0, 0.0, 0.0),
         force_ref: Some(force_ref),
+        // Half a 3.7 kg ball: exercises the feedforward path through the messages.
+        load_wrench: TaskVector::new(0.0, 0.0, 18.1, 0.0, 0.0, 0.0),
     }
 }
 
@@ -258,6 +260,10 @@ fn reference_msg(stamp: &Time, r: &Reference) -> ImpedanceReference {
             torque: v3(f[3], f[4], f[5]),
         },
         accel: std::array::from_fn(|i| r.accel[i]),
+        load_wrench: Wrench {
+            force: v3(r.load_wrench[0], r.load_wrench[1], r.load_wrench[2]),
+            torque: v3(r.load_wrench[3], r.load_wrench[4], r.load_wrench[5]),
+        },
     }
 }
 
@@ -267,6 +273,7 @@ fn as_received(msg: &ImpedanceReference) -> Reference {
     let p = &msg.pose.position;
     let (v, w) = (&msg.twist.linear, &msg.twist.angular);
     let (f, m) = (&msg.force_ref.force, &msg.force_ref.torque);
+    let (lf, lm) = (&msg.load_wrench.force, &msg.load_wrench.torque);
     Reference {
         pose: Pose::from_parts(
             Translation3::new(p.x, p.y, p.z),
@@ -276,6 +283,7 @@ fn as_received(msg: &ImpedanceReference) -> Reference {
         twist: TaskVector::new(v.x, v.y, v.z, w.x, w.y, w.z),
         accel: TaskVector::from_column_slice(&msg.accel),
         force_ref: Some(TaskVector::new(f.x, f.y, f.z, m.x, m.y, m.z)),
+        load_wrench: TaskVector::new(lf.x, lf.y, lf.z, lm.x, lm.y, lm.z),
     }
 }
 
@@ -339,6 +347,7 @@ fn all_finite(m: &ImpedanceState) -> bool {
         && m.theta_m
             .iter()
             .chain(&m.theta_m_dot)
+            .chain(&m.joint_torque_feedforward)
             .all(|x| x.is_finite())
         && m.pinv_damping.is_finite()
 }
@@ -386,6 +395,12 @@ fn same_as_core(m: &ImpedanceState, out: &ImpedanceOutput, side: Side, what: &st
         out.theta_m_dot.as_slice(),
         1e-9,
         &format!("{what} theta_m_dot"),
+    );
+    close(
+        &m.joint_torque_feedforward,
+        out.joint_torque_feedforward.as_slice(),
+        1e-9,
+        &format!("{what} joint_torque_feedforward"),
     );
     assert!((m.pinv_damping - out.pinv_damping).abs() <= tol, "{what}");
 }

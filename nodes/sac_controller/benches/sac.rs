@@ -18,6 +18,7 @@ fn arm_step(c: &mut Criterion) {
                 theta_dot: std::array::from_fn(|j| 0.1 * (t + j as f64).cos()),
                 theta_m: std::array::from_fn(|j| 0.11 * (t + 0.05 + j as f64).sin()),
                 theta_m_dot: std::array::from_fn(|j| 0.11 * (t + 0.05 + j as f64).cos()),
+                torque_feedforward: [0.0; 7],
             }
         })
         .collect();

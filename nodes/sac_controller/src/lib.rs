@@ -75,6 +75,11 @@ pub struct SacInput<const M: usize> {
     pub theta_m: SVector<f64, M>,
     /// Target rates θ̇_m, rad/s.
     pub theta_m_dot: SVector<f64, M>,
+    /// Joint torques the arm is expected to need beyond holding itself, N·m (τ, or
+    /// [τ_b, τ_r]): Jᵀ of the wrench the hand is to exert, from the impedance controller. Fed
+    /// forward through the nominal R̃⁻¹ (scaled by `torque_feedforward_gain`), outside the
+    /// adaptive law; zero for the paper's structure.
+    pub torque_feedforward: SVector<f64, M>,
 }
 
 impl<const M: usize> SacInput<M> {
@@ -84,6 +89,7 @@ impl<const M: usize> SacInput<M> {
             .chain(self.theta_dot.iter())
             .chain(self.theta_m.iter())
             .chain(self.theta_m_dot.iter())
+            .chain(self.torque_feedforward.iter())
             .all(|v| v.is_finite())
     }
 }
@@ -107,6 +113,9 @@ pub struct SacOutput<const M: usize, const Z: usize> {
     pub u_sac: SVector<f64, M>,
     /// The integral w of D(s), kgf/cm².
     pub u_integral: SVector<f64, M>,
+    /// The torque feedforward's part of `delta_p_pa` (before the ±ΔPc_max clamp), Pa, our
+    /// input order.
+    pub feedforward_pa: SVector<f64, M>,
     /// K_P = −e zᵀ Γ_P, kgf/cm² per rad.
     pub gain_p: SMatrix<f64, M, Z>,
     /// K_I, kgf/cm² per rad.
@@ -127,6 +136,7 @@ impl<const M: usize, const Z: usize> SacOutput<M, Z> {
             u_r: SVector::zeros(),
             u_sac: SVector::zeros(),
             u_integral: SVector::zeros(),
+            feedforward_pa: SVector::zeros(),
             gain_p: SMatrix::zeros(),
             gain_i: SMatrix::zeros(),
             held: false,
@@ -190,6 +200,8 @@ pub struct SacSubsystem<const M: usize, const Z: usize> {
     nominal_coeffs: StepCoeffs,
     /// 98 066.5 · T_u K_H: Pa per kgf/cm² of integral.
     integral_to_pa: SMatrix<f64, M, M>,
+    /// g·R̃⁻¹ of the nominal plant: ΔPc (Pa) per N·m of joint torque feedforward.
+    torque_to_pa: SMatrix<f64, M, M>,
     started: bool,
     x_r: SVector<f64, M>,
     u_r_prev: SVector<f64, M>,
@@ -209,6 +221,15 @@ pub type SacSiso = SacSubsystem<1, 3>;
 /// A 2-DOF actuator subsystem (j = 2..4).
 pub type SacMimo = SacSubsystem<2, 6>;
 
+/// g·R̃⁻¹: R̃ (eq. 14, our order) maps ΔPc to joint torque, τ = A·r·ΔPc (j = 1) or
+/// [τ_b, τ_r] = A·r·[[1, 1], [−1, 1]]·[ΔPc1, ΔPc2], so its inverse turns a wanted torque into
+/// pressure commands: ΔPc1 = (τ_b − τ_r)/(2 A·r), ΔPc2 = (τ_b + τ_r)/(2 A·r).
+fn torque_to_pa<const M: usize, const Z: usize>(p: &SubsystemParams<M, Z>) -> SMatrix<f64, M, M> {
+    let r = model::r_tilde::<M>(p.nominal.twin_cylinder_torque_per_pa_nm_per_pa);
+    // Validated: A·r > 0, so R̃ is regular.
+    r.try_inverse().unwrap_or_else(SMatrix::zeros) * p.torque_feedforward_gain
+}
+
 fn excess<const M: usize>(u: &SVector<f64, M>, max: f64) -> f64 {
     u.iter().map(|v| (v.abs() - max).max(0.0)).sum()
 }
@@ -221,6 +242,7 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
         let mut s = SacSubsystem {
             nominal_coeffs: StepCoeffs::new(&params, params.control_period_s),
             integral_to_pa: params.map.input * params.compensator.k * KGF_PER_CM2_PA,
+            torque_to_pa: torque_to_pa(&params),
             p: params,
             started: false,
             x_r: SVector::zeros(),
@@ -401,13 +423,14 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
         };
         let (k_h, d_h) = (p.compensator.k, p.compensator.d_s);
         let (c_old, c_new) = c.deriv;
+        let feedforward_pa = self.torque_to_pa * input.torque_feedforward;
         let compose = |w: &SVector<f64, M>| {
             let s = u_sac + w;
             let ds = match s_prev {
                 Some(sp) => ds_prev * c_old + (s - sp) * c_new,
                 None => SVector::zeros(),
             };
-            let u_pa = t_u * (k_h * s + d_h * ds) * KGF_PER_CM2_PA;
+            let u_pa = t_u * (k_h * s + d_h * ds) * KGF_PER_CM2_PA + feedforward_pa;
             (s, ds, u_pa)
         };
         let max = p.delta_p_max_pa;
@@ -459,6 +482,7 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
             u_r,
             u_sac,
             u_integral: w,
+            feedforward_pa,
             gain_p: k_p,
             gain_i: k_i,
             held: false,
@@ -490,6 +514,8 @@ pub struct ArmInput {
     pub theta_m: [f64; 7],
     /// θ̇_m, rad/s.
     pub theta_m_dot: [f64; 7],
+    /// Joint torque feedforward, N·m (see [`SacInput::torque_feedforward`]); zeros for none.
+    pub torque_feedforward: [f64; 7],
 }
 
 /// An arm's commands and each subsystem's report.
@@ -534,6 +560,7 @@ impl ArmSac {
                 theta_dot: pick1(&input.theta_dot),
                 theta_m: pick1(&input.theta_m),
                 theta_m_dot: pick1(&input.theta_m_dot),
+                torque_feedforward: pick1(&input.torque_feedforward),
             },
             dt,
         );
@@ -549,6 +576,7 @@ impl ArmSac {
                     theta_dot: pick(&input.theta_dot),
                     theta_m: pick(&input.theta_m),
                     theta_m_dot: pick(&input.theta_m_dot),
+                    torque_feedforward: pick(&input.torque_feedforward),
                 },
                 dt,
             );

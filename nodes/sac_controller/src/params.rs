@@ -216,8 +216,11 @@ pub struct SubsystemParams<const M: usize, const Z: usize> {
     pub initial_gain: SMatrix<f64, M, Z>,
     /// H(s).
     pub compensator: Compensator<M>,
-    /// The nominal plant, for the condition check.
+    /// The nominal plant, for the condition check and the torque feedforward (R̃).
     pub nominal: NominalPlant<M>,
+    /// Scale of the joint torque feedforward (0 = the paper's structure, 1 = the nominal
+    /// R̃⁻¹ in full), dimensionless, in [0, 2].
+    pub torque_feedforward_gain: f64,
     /// Our coordinates ↔ the SAC's channels.
     pub map: ChannelMap<M>,
 }
@@ -297,6 +300,13 @@ impl<const M: usize, const Z: usize> SubsystemParams<M, Z> {
             &kc("delta_p_max_pa"),
             self.delta_p_max_pa,
             "must be in (0, 1e6] Pa",
+        )?;
+        let g = self.torque_feedforward_gain;
+        check(
+            g.is_finite() && (0.0..=2.0).contains(&g),
+            &kc("joint_torque_feedforward_gain"),
+            g,
+            "must be in [0, 2] (0: none, 1: the nominal plant's R̃⁻¹)",
         )?;
         let tf = self.derivative_filter_time_constant_s;
         check(
@@ -474,6 +484,7 @@ struct RawParams {
     control_period_s: f64,
     delta_p_max_pa: f64,
     derivative_filter_time_constant_s: f64,
+    joint_torque_feedforward_gain: f64,
     reference_model: RawReference,
     sigma_leak_target: LeakTarget,
     compensator: PerSubsystem<RawCompensator>,
@@ -558,6 +569,7 @@ struct Common {
     control_period_s: f64,
     delta_p_max_pa: f64,
     derivative_filter_time_constant_s: f64,
+    torque_feedforward_gain: f64,
     reference: ReferenceModel,
 }
 
@@ -575,6 +587,7 @@ fn subsystem<const M: usize, const Z: usize>(
         control_period_s: common.control_period_s,
         delta_p_max_pa: common.delta_p_max_pa,
         derivative_filter_time_constant_s: common.derivative_filter_time_constant_s,
+        torque_feedforward_gain: common.torque_feedforward_gain,
         reference: common.reference,
         adaptation: Adaptation {
             sigma_per_s: g.sigma_per_s,
@@ -631,6 +644,7 @@ impl SacConfig {
             control_period_s: p.control_period_s,
             delta_p_max_pa: p.delta_p_max_pa,
             derivative_filter_time_constant_s: p.derivative_filter_time_constant_s,
+            torque_feedforward_gain: p.joint_torque_feedforward_gain,
             reference: ReferenceModel {
                 a_r_per_s: p.reference_model.a_r_per_s,
                 b_r: p.reference_model.b_r,

@@ -22,6 +22,7 @@ fn input(theta: [f64; 2], theta_m: [f64; 2], theta_m_dot: [f64; 2]) -> SacInput<
         theta_dot: Vector2::zeros(),
         theta_m: Vector2::from(theta_m),
         theta_m_dot: Vector2::from(theta_m_dot),
+        torque_feedforward: Vector2::zeros(),
     }
 }
 
@@ -152,6 +153,7 @@ fn gain_changes_are_bumpless() {
         theta_dot: plant.omega,
         theta_m: th_m,
         theta_m_dot: th_m_dot,
+        torque_feedforward: Vector2::zeros(),
     };
     let a = sac.step(&inp, 0.01);
     let b = changed.step(&inp, 0.01);
@@ -299,6 +301,7 @@ fn runs_are_deterministic() {
                     theta_dot: [0.0; 7],
                     theta_m,
                     theta_m_dot: [0.0; 7],
+                    torque_feedforward: [0.0; 7],
                 },
                 0.01,
             ));
@@ -333,6 +336,7 @@ fn arm_routes_joints_and_cylinders_as_the_plant() {
                 theta_dot: [0.0; 7],
                 theta_m,
                 theta_m_dot: [0.0; 7],
+                torque_feedforward: [0.0; 7],
             },
             0.01,
         );
@@ -342,6 +346,7 @@ fn arm_routes_joints_and_cylinders_as_the_plant() {
                 theta_dot: Vector1::zeros(),
                 theta_m: Vector1::new(theta_m[0]),
                 theta_m_dot: Vector1::zeros(),
+                torque_feedforward: Vector1::zeros(),
             },
             0.01,
         );
@@ -358,4 +363,54 @@ fn arm_routes_joints_and_cylinders_as_the_plant() {
             );
         }
     }
+}
+
+/// The torque feedforward adds g·R̃⁻¹τ to ΔPc and nothing else: the nominal plant's R̃ turns
+/// the added pressures back into exactly τ (τ_b = A·r(ΔPc1 + ΔPc2), τ_r = A·r(ΔPc2 − ΔPc1)),
+/// and the adaptive state (K_I, the integral) is that of a twin run without it. With gain 0
+/// the output is the paper's law alone.
+#[test]
+fn torque_feedforward_adds_the_nominal_inverse_of_r_tilde_outside_the_law() {
+    let p = elbow();
+    assert_eq!(p.torque_feedforward_gain, 1.0, "shipped in full");
+    let mut plain = SacMimo::new(p).unwrap();
+    let mut fed = SacMimo::new(p).unwrap();
+    let tau = Vector2::new(6.0, -2.5);
+    let ar = p.nominal.twin_cylinder_torque_per_pa_nm_per_pa;
+    for k in 0..50 {
+        let t = k as f64 * 0.01;
+        let base = input([0.1 + 0.02 * t, -0.05], [0.12 + 0.03 * t, -0.04], [0.03, 0.0]);
+        let a = plain.step(&base, 0.01);
+        let b = fed.step(
+            &SacInput {
+                torque_feedforward: tau,
+                ..base
+            },
+            0.01,
+        );
+        assert!(!a.saturated && !b.saturated);
+        let added = b.delta_p_pa - a.delta_p_pa;
+        assert!((added - b.feedforward_pa).amax() < 1e-9, "step {k}");
+        let back = Vector2::new(ar * (added[0] + added[1]), ar * (added[1] - added[0]));
+        assert!((back - tau).amax() < 1e-6, "step {k}: {back:?}");
+        assert_eq!(a.gain_i, b.gain_i, "step {k}");
+        assert_eq!(a.u_integral, b.u_integral, "step {k}");
+    }
+    let mut off = p;
+    off.torque_feedforward_gain = 0.0;
+    let mut none = SacMimo::new(off).unwrap();
+    let mut twin = SacMimo::new(off).unwrap();
+    let base = input([0.1, -0.05], [0.12, -0.04], [0.0, 0.0]);
+    let a = none.step(&base, 0.01);
+    let b = twin.step(
+        &SacInput {
+            torque_feedforward: tau,
+            ..base
+        },
+        0.01,
+    );
+    assert_eq!(a.delta_p_pa, b.delta_p_pa);
+    let mut bad = p;
+    bad.torque_feedforward_gain = 2.5;
+    assert!(SacMimo::new(bad).is_err());
 }

@@ -126,6 +126,12 @@ fn targets_at(k: u32) -> ([f64; 7], [f64; 7]) {
     )
 }
 
+/// The impedance controller's joint torque feedforward at step k, N·m.
+fn feedforward_at(k: u32) -> [f64; 7] {
+    let t = k as f64 * 0.01;
+    std::array::from_fn(|i| 2.0 * i as f64 - 5.0 + t)
+}
+
 fn joint_state(stamp: &Time, q: &[f64; 7], qd: &[f64; 7]) -> JointState {
     let mut name = Vec::new();
     let mut position = Vec::new();
@@ -151,7 +157,12 @@ fn joint_state(stamp: &Time, q: &[f64; 7], qd: &[f64; 7]) -> JointState {
     }
 }
 
-fn impedance_state(stamp: &Time, qm: &[f64; 7], qmd: &[f64; 7]) -> ImpedanceState {
+fn impedance_state(
+    stamp: &Time,
+    qm: &[f64; 7],
+    qmd: &[f64; 7],
+    ff: &[f64; 7],
+) -> ImpedanceState {
     // Listed in reverse: the node picks by name.
     let names = Side::Left.joint_names();
     ImpedanceState {
@@ -159,6 +170,7 @@ fn impedance_state(stamp: &Time, qm: &[f64; 7], qmd: &[f64; 7]) -> ImpedanceStat
         joint_names: names.iter().rev().cloned().collect(),
         theta_m: qm.iter().rev().copied().collect(),
         theta_m_dot: qmd.iter().rev().copied().collect(),
+        joint_torque_feedforward: ff.iter().rev().copied().collect(),
         ..Default::default()
     }
 }
@@ -231,7 +243,7 @@ impl<'n> Fake<'n> {
         let (qm, qmd) = targets_at(k);
         self.joints.publish(joint_state(stamp, &q, &qd)).unwrap();
         self.impedance
-            .publish(impedance_state(stamp, &qm, &qmd))
+            .publish(impedance_state(stamp, &qm, &qmd, &feedforward_at(k)))
             .unwrap();
     }
 }
@@ -274,6 +286,7 @@ fn input_at(k: u32) -> ArmInput {
         theta_dot,
         theta_m,
         theta_m_dot,
+        torque_feedforward: feedforward_at(k),
     }
 }
 
@@ -454,6 +467,7 @@ fn one_subsystem_commands_only_its_cylinders_and_survives_nan_joint_states() {
                     theta_dot: p(&i.theta_dot),
                     theta_m: p(&i.theta_m),
                     theta_m_dot: p(&i.theta_m_dot),
+                    torque_feedforward: p(&i.torque_feedforward),
                 },
                 0.01,
             )
@@ -494,7 +508,7 @@ fn one_subsystem_commands_only_its_cylinders_and_survives_nan_joint_states() {
     fake.joints.publish(no_names).unwrap();
     let (qm, qmd) = targets_at(6);
     fake.impedance
-        .publish(impedance_state(&stamp_of(6), &qm, &qmd))
+        .publish(impedance_state(&stamp_of(6), &qm, &qmd, &feedforward_at(6)))
         .unwrap();
     std::thread::sleep(Duration::from_millis(300));
     fake.send(7, &stamp_of(7));

@@ -123,11 +123,11 @@ fn run() -> Result<(), Failure> {
     result.map_err(|e| (1, e))
 }
 
-/// One checked input: (θ, θ̇) or (θ_m, θ̇_m), and its stamp.
+/// One checked input: (θ, θ̇, zeros) or (θ_m, θ̇_m, τ_ff), and its stamp.
 #[derive(Debug, Clone)]
 struct Sample {
     stamp: Time,
-    value: ([f64; 7], [f64; 7]),
+    value: ([f64; 7], [f64; 7], [f64; 7]),
 }
 
 /// What was rejected or skipped, for the report.
@@ -225,11 +225,11 @@ impl<'n> Shell<'n> {
         let mut joints = Vec::new();
         while let Some(js) = self.io.joint_states.take() {
             match io::pick_joints(&self.joint_names, &js) {
-                Ok(value) => {
+                Ok((theta, theta_dot)) => {
                     self.seen[0] = true;
                     joints.push(Sample {
                         stamp: js.header.stamp,
-                        value,
+                        value: (theta, theta_dot, [0.0; 7]),
                     });
                 }
                 Err(e) => Self::reject(&mut self.counts.rejected_joint_states, &e),
@@ -277,8 +277,8 @@ impl<'n> Shell<'n> {
     fn step(
         &mut self,
         stamp: &Time,
-        joints: &([f64; 7], [f64; 7]),
-        targets: &([f64; 7], [f64; 7]),
+        joints: &([f64; 7], [f64; 7], [f64; 7]),
+        targets: &([f64; 7], [f64; 7], [f64; 7]),
         dt: f64,
     ) -> (PressureCommand, SacState) {
         let input = ArmInput {
@@ -286,6 +286,7 @@ impl<'n> Shell<'n> {
             theta_dot: joints.1,
             theta_m: targets.0,
             theta_m_dot: targets.1,
+            torque_feedforward: targets.2,
         };
         let mut command = PressureCommand {
             header: io::header(stamp),
@@ -306,6 +307,7 @@ impl<'n> Shell<'n> {
                         theta_dot: pick(&input.theta_dot),
                         theta_m: pick(&input.theta_m),
                         theta_m_dot: pick(&input.theta_m_dot),
+                        torque_feedforward: pick(&input.torque_feedforward),
                     },
                     dt,
                 );
@@ -321,6 +323,7 @@ impl<'n> Shell<'n> {
                         theta_dot: pick(&input.theta_dot),
                         theta_m: pick(&input.theta_m),
                         theta_m_dot: pick(&input.theta_m_dot),
+                        torque_feedforward: pick(&input.torque_feedforward),
                     },
                     dt,
                 );

@@ -183,6 +183,7 @@ pub fn run<const M: usize, const Z: usize>(
                 theta_dot: plant.omega,
                 theta_m: th_m,
                 theta_m_dot: th_m_dot,
+                torque_feedforward: SVector::zeros(),
             },
             period,
         );

@@ -94,7 +94,7 @@ fn vector3(x: f64, y: f64, z: f64) -> Vector3 {
 pub fn reference(h: &HandReference, stamp: &Time) -> ImpedanceReference {
     let p = h.pose.translation.vector;
     let q = UnitQuaternion::from_rotation_matrix(&h.pose.rotation);
-    let (v, f) = (&h.twist, &h.force_ref);
+    let (v, f, l) = (&h.twist, &h.force_ref, &h.load_wrench);
     ImpedanceReference {
         header: header(stamp),
         pose: Pose {
@@ -119,6 +119,10 @@ pub fn reference(h: &HandReference, stamp: &Time) -> ImpedanceReference {
             torque: vector3(f[3], f[4], f[5]),
         },
         accel: h.accel.into(),
+        load_wrench: Wrench {
+            force: vector3(l[0], l[1], l[2]),
+            torque: vector3(l[3], l[4], l[5]),
+        },
     }
 }
 

@@ -165,6 +165,8 @@ pub fn reference(msg: &ImpedanceReference) -> Result<Reference, String> {
     let (f, m) = (&msg.force_ref.force, &msg.force_ref.torque);
     let twist = TaskVector::new(v.x, v.y, v.z, w.x, w.y, w.z);
     let force_ref = TaskVector::new(f.x, f.y, f.z, m.x, m.y, m.z);
+    let (lf, lm) = (&msg.load_wrench.force, &msg.load_wrench.torque);
+    let load_wrench = TaskVector::new(lf.x, lf.y, lf.z, lm.x, lm.y, lm.z);
     let accel = TaskVector::from_column_slice(&msg.accel);
     let position = [p.x, p.y, p.z];
     let quat = NaQuaternion::new(o.w, o.x, o.y, o.z);
@@ -172,6 +174,7 @@ pub fn reference(msg: &ImpedanceReference) -> Result<Reference, String> {
         && finite(quat.coords.as_slice())
         && finite(twist.as_slice())
         && finite(force_ref.as_slice())
+        && finite(load_wrench.as_slice())
         && finite(accel.as_slice()))
     {
         return Err("reference not finite".to_string());
@@ -188,6 +191,7 @@ pub fn reference(msg: &ImpedanceReference) -> Result<Reference, String> {
         twist,
         accel,
         force_ref: Some(force_ref),
+        load_wrench,
     })
 }
 
@@ -215,5 +219,6 @@ pub fn state(
         theta_m: out.theta_m.iter().copied().collect(),
         theta_m_dot: out.theta_m_dot.iter().copied().collect(),
         pinv_damping: out.pinv_damping,
+        joint_torque_feedforward: out.joint_torque_feedforward.iter().copied().collect(),
     }
 }

@@ -138,21 +138,25 @@ pub fn pick_joints(names: &[String; 7], js: &JointState) -> Result<([f64; 7], [f
     Ok((v[0], v[1]))
 }
 
-/// θ_m and θ̇_m of the arm's joints (chain order) from an impedance state.
+/// θ_m, θ̇_m and the joint torque feedforward of the arm's joints (chain order) from an
+/// impedance state. An empty `joint_torque_feedforward` is none (zeros), e.g. a state
+/// published by hand without it.
 pub fn pick_targets(
     names: &[String; 7],
     s: &ImpedanceState,
-) -> Result<([f64; 7], [f64; 7]), String> {
-    let v = pick7(
-        "impedance state",
-        names,
-        &s.joint_names,
-        &[
-            ("theta_m", s.theta_m.as_slice()),
-            ("theta_m_dot", s.theta_m_dot.as_slice()),
-        ],
-    )?;
-    Ok((v[0], v[1]))
+) -> Result<([f64; 7], [f64; 7], [f64; 7]), String> {
+    let mut fields = vec![
+        ("theta_m", s.theta_m.as_slice()),
+        ("theta_m_dot", s.theta_m_dot.as_slice()),
+    ];
+    if !s.joint_torque_feedforward.is_empty() {
+        fields.push((
+            "joint_torque_feedforward",
+            s.joint_torque_feedforward.as_slice(),
+        ));
+    }
+    let v = pick7("impedance state", names, &s.joint_names, &fields)?;
+    Ok((v[0], v[1], v.get(2).copied().unwrap_or([0.0; 7])))
 }
 
 /// The arm's chamber names in plant order (`{side}_s{j}_p{k}`): twin cylinder c owns chambers

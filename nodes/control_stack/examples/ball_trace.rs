@@ -1,0 +1,122 @@
+//! The in-process ball task with a trace: one CSV row every `--every` seconds (default 0.1)
+//! on stdout, for looking at what the controllers and the ball do.
+//!
+//! `cargo run --release -p pneumarm_stack --example ball_trace > trace.csv`
+
+use pneumarm_bridge::ValveBackend;
+use pneumarm_impedance::{Reference, SensorWrench};
+use pneumarm_plant::{Plant, PlantParams};
+use pneumarm_stack::{ControlStack, Measurement, StackParams, SIDES};
+use pneumarm_task::{Ball, BallTask, TaskParams};
+
+struct Null;
+
+impl ValveBackend for Null {
+    fn send(&mut self, _: &[f64; 28], _: f64) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+fn measure(plant: &Plant) -> Measurement {
+    let s = SIDES.map(|s| plant.arm_state(s));
+    let wrench = SIDES.map(|s| {
+        let w = plant.wrist_wrench(s);
+        SensorWrench {
+            force: w.force,
+            torque: w.torque,
+        }
+    });
+    Measurement {
+        theta: [s[0].0, s[1].0],
+        theta_dot: [s[0].1, s[1].1],
+        wrench,
+    }
+}
+
+fn main() {
+    let every: f64 = std::env::args()
+        .skip_while(|a| a != "--every")
+        .nth(1)
+        .map(|v| v.parse().expect("--every SECONDS"))
+        .unwrap_or(0.1);
+    let pp = PlantParams::shipped();
+    let mut plant = Plant::new(pp.clone()).unwrap();
+    let mut stack =
+        ControlStack::new(&StackParams::shipped(), &plant.chamber_pressures_pa()).unwrap();
+    let m0 = measure(&plant);
+    let p0 = [0, 1].map(|a| stack.arms[a].impedance.model().tool_pose(&m0.theta[a]));
+    let task = BallTask::new(TaskParams::shipped(), Ball::from_plant(&pp), &p0[0], &p0[1]).unwrap();
+    let start = plant.ball_pose().translation.vector;
+    let steps = (stack.period_s() / plant.dt_s()).round() as usize;
+    let mut header = String::from("t,phase,bx,by,bz,cl,cr,stand");
+    for side in ["l", "r"] {
+        for k in ["fx", "fy", "fz"] {
+            header += &format!(",{side}_{k}");
+        }
+        for k in ["ex", "ey", "ez", "dx", "dy", "dz"] {
+            header += &format!(",{side}_{k}");
+        }
+        for j in 0..7 {
+            header += &format!(",{side}_q{j}");
+        }
+        for j in 0..7 {
+            header += &format!(",{side}_w{j}");
+        }
+    }
+    println!("{header}");
+    let n = (task.duration_s() / stack.period_s()) as usize;
+    let stride = (every / stack.period_s()).round().max(1.0) as usize;
+    for k in 0..n {
+        let t = plant.time_s();
+        let s = task.sample(t);
+        let refs = [&s.left, &s.right].map(|h| Reference {
+            pose: h.pose,
+            twist: h.twist,
+            accel: h.accel,
+            force_ref: Some(h.force_ref),
+            load_wrench: h.load_wrench,
+        });
+        let m = measure(&plant);
+        let r = stack.step(t, &m, &refs, &mut Null);
+        plant.set_pressure_setpoints(&r.setpoints).unwrap();
+        for _ in 0..steps {
+            plant.step();
+        }
+        if !k.is_multiple_of(stride) {
+            continue;
+        }
+        let b = plant.ball_pose().translation.vector - start;
+        let c = plant.ball_contacts();
+        let mut row = format!(
+            "{t:.2},{:?},{:.2},{:.2},{:.2},{},{},{}",
+            s.phase,
+            b.x * 1e3,
+            b.y * 1e3,
+            b.z * 1e3,
+            u8::from(c.left_pad),
+            u8::from(c.right_pad),
+            u8::from(c.stand)
+        );
+        for a in 0..2 {
+            let o = r.impedance[a].expect("impedance ran");
+            for i in 0..3 {
+                row += &format!(",{:.1}", o.force[i]);
+            }
+            for i in 0..3 {
+                row += &format!(",{:.1}", (o.y[i] - o.y_m[i]) * 1e3);
+            }
+            for i in 0..3 {
+                row += &format!(",{:.1}", (o.y[i] - o.y_d[i]) * 1e3);
+            }
+            for j in 0..7 {
+                row += &format!(",{:.1}", (m.theta[a][j] - o.theta_m[j]) * 1e3);
+            }
+            let sac = &r.sac[a];
+            row += &format!(",{:.3}", sac.s1.u_integral[0]);
+            for act in &sac.actuators {
+                row += &format!(",{:.3},{:.3}", act.u_integral[0], act.u_integral[1]);
+            }
+        }
+        println!("{row}");
+    }
+}
