@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Installs what the tests need besides the Rust toolchain: the outside references they check
 # against. Idempotent: a second run only verifies. Fails loudly when something cannot be had.
-#   Debian: liburdfdom-tools (check_urdf, the ROS URDF parser), fonts-dejavu-core (plots)
-#   PyPI, in .venv/: pin (Pinocchio), numpy, rosbags, and the C++ headers of the Pinocchio bench
+#   Debian: liburdfdom-tools (check_urdf, the ROS URDF parser), fonts-dejavu-core (plots),
+#   iproute2 (ip)
+#   PyPI, in .venv/: pin (Pinocchio), numpy, rosbags, mcap, cyclonedds, and the C++ headers of
+#   the Pinocchio bench
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -38,6 +40,13 @@ if [ ! -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ]; then
   apt_install fonts-dejavu-core
 fi
 
+# tests/ros2_interop.rs sets up a private network namespace with `ip` and `unshare`.
+if ! command -v ip >/dev/null 2>&1; then
+  say "installing Debian iproute2 (ip, for the loopback-only test's network namespace)"
+  apt_install iproute2
+fi
+command -v unshare >/dev/null 2>&1 || apt_install util-linux
+
 py=${PYTHON:-python3}
 command -v "$py" >/dev/null 2>&1 || die "$py not found: install Python 3.10 or newer"
 if [ ! -x .venv/bin/python ]; then
@@ -57,6 +66,6 @@ if [ "$(cat .venv/requirements.sha256 2>/dev/null)" != "$want" ]; then
   .venv/bin/python -m pip install -q -r tests/python/requirements.txt || die "pip install failed"
   echo "$want" > .venv/requirements.sha256
 fi
-.venv/bin/python -c 'import pinocchio, numpy, rosbags, mcap, mcap_ros2; print("setup: pinocchio", pinocchio.__version__, "rosbags, mcap ok")' \
+.venv/bin/python -c 'import pinocchio, numpy, rosbags, mcap, mcap_ros2, cyclonedds.domain; print("setup: pinocchio", pinocchio.__version__, "rosbags, mcap, cyclonedds ok")' \
   || die "the Python references do not import"
 say "ready"

@@ -101,7 +101,27 @@ pub fn generate(messages: &[MessageDef], rt: &str) -> Result<String, ParseError>
         )
         .unwrap();
     }
-    out.push_str("];\n");
+    out.push_str("];\n\n");
+
+    // The same list as a match on the type name, calling a generic visitor with the type.
+    out.push_str("/// Calls `visitor` with the type named `type_name` (`pkg/msg/Type`).\n");
+    writeln!(
+        out,
+        "pub(crate) fn visit_type_name<V: {rt}::TypeVisitor>(type_name: &str, visitor: V) \
+         -> ::core::option::Option<V::Output> {{\n    match type_name {{"
+    )
+    .unwrap();
+    for m in index.values() {
+        writeln!(
+            out,
+            "        {tn:?} => ::core::option::Option::Some(visitor.visit::<crate::{}::{}>()),",
+            m.package,
+            m.name,
+            tn = format!("{}/msg/{}", m.package, m.name),
+        )
+        .unwrap();
+    }
+    out.push_str("        _ => ::core::option::Option::None,\n    }\n}\n");
     Ok(out)
 }
 

@@ -16,7 +16,8 @@
 //! included.
 //!
 //! [`all_types`] lists every generated type with function pointers to make a
-//! deterministic sample and to convert between CDR and JSON, for tools and tests.
+//! deterministic sample and to convert between CDR and JSON, for tools and tests;
+//! [`visit_type`] calls generic code with the type a run-time name stands for.
 //!
 //! ```
 //! use pneumarm_interfaces::{from_cdr, to_cdr, geometry_msgs::Vector3, RosMessage};
@@ -42,7 +43,7 @@ mod registry;
 mod sample;
 
 pub use cdr::{from_cdr, to_cdr, CdrError};
-pub use registry::{all_types, type_info, TypeInfo};
+pub use registry::{all_types, type_info, visit_type, TypeInfo, TypeVisitor};
 pub use sample::{Sample, SampleSource};
 
 include!(concat!(env!("OUT_DIR"), "/generated.rs"));

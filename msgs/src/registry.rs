@@ -45,6 +45,39 @@ pub fn type_info(name: &str) -> Option<&'static TypeInfo> {
         .find(|t| t.package == package && t.name == ty)
 }
 
+/// Code that is generic over the message type, called by [`visit_type`] with the type a name
+/// stands for: how a tool that learns a type name at run time (from discovery, a bag or its
+/// command line) gets to typed code, such as a typed subscription, without a `match` of its
+/// own that would have to follow every new `.msg`.
+///
+/// ```
+/// use pneumarm_interfaces::{visit_type, RosMessage, TypeVisitor};
+///
+/// struct DefaultYamlLen;
+/// impl TypeVisitor for DefaultYamlLen {
+///     type Output = usize;
+///     fn visit<T: RosMessage>(self) -> usize {
+///         T::FIELDS.len()
+///     }
+/// }
+/// assert_eq!(visit_type("geometry_msgs/msg/Vector3", DefaultYamlLen), Some(3));
+/// assert_eq!(visit_type("geometry_msgs/Vector3", DefaultYamlLen), Some(3));
+/// assert_eq!(visit_type("nope_msgs/msg/Nope", DefaultYamlLen), None);
+/// ```
+pub trait TypeVisitor {
+    /// What the visit gives.
+    type Output;
+    /// Called with the named type as `T`.
+    fn visit<T: RosMessage>(self) -> Self::Output;
+}
+
+/// Calls `visitor` with the type named `name` (`pkg/msg/Type` or `pkg/Type`); `None` if no
+/// generated type has that name.
+pub fn visit_type<V: TypeVisitor>(name: &str, visitor: V) -> Option<V::Output> {
+    let info = type_info(name)?;
+    crate::visit_type_name(info.type_name, visitor)
+}
+
 /// [`TypeInfo::sample_json`] of `T`.
 pub fn sample_json<T: RosMessage + Sample>(seed: u64) -> Value {
     let msg = T::sample(&mut SampleSource::new(seed));

@@ -389,6 +389,22 @@ fn constants_and_names() {
         ],
         [0, 1, 2, 3, 4, 5, 6, 7]
     );
+    use pneumarm_interfaces::pneumarm_msgs::BridgeState;
+    assert_eq!(
+        [
+            BridgeState::ACTIVE,
+            BridgeState::HOLDING,
+            BridgeState::VENTING,
+            BridgeState::STOPPED
+        ],
+        [0, 1, 2, 3]
+    );
+    assert!(BridgeState::DEFINITION.contains("uint8 STOPPED=3"));
+    // std_msgs/Bool (/emergency_stop): one byte after the encapsulation header.
+    use pneumarm_interfaces::std_msgs::Bool;
+    assert_eq!(Bool::dds_type_name(), "std_msgs::msg::dds_::Bool_");
+    let bytes = pneumarm_interfaces::to_cdr(&Bool { data: true }).unwrap();
+    assert_eq!(bytes, [0, 1, 0, 0, 1]);
     assert_eq!(Pose::type_name(), "geometry_msgs/msg/Pose");
     assert_eq!(Pose::dds_type_name(), "geometry_msgs::msg::dds_::Pose_");
     assert_eq!(SacState::type_name(), "pneumarm_msgs/msg/SacState");

@@ -21,6 +21,25 @@ fn fixtures_round_trip() {
 }
 
 #[test]
+fn the_visitor_is_called_with_the_named_type() {
+    struct Name;
+    impl pneumarm_interfaces::TypeVisitor for Name {
+        type Output = (String, usize);
+        fn visit<T: RosMessage>(self) -> (String, usize) {
+            (T::type_name(), T::FIELDS.len())
+        }
+    }
+    for t in ALL_TYPES {
+        assert_eq!(
+            visit_type_name(t.type_name, Name),
+            Some((t.type_name.to_string(), t.fields.len()))
+        );
+    }
+    assert_eq!(visit_type_name("fixture_msgs/Inner", Name), None);
+    assert_eq!(visit_type_name("fixture_msgs/msg/Nope", Name), None);
+}
+
+#[test]
 fn bounded_fields_are_checked() {
     let ok = Bounded {
         code: "abcd".into(),

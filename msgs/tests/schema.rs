@@ -96,6 +96,7 @@ fn every_msg_file_is_a_type_and_back() {
         "builtin_interfaces/msg/Duration",
         "std_msgs/msg/Header",
         "std_msgs/msg/String",
+        "std_msgs/msg/Bool",
         "sensor_msgs/msg/JointState",
         "geometry_msgs/msg/Point",
         "geometry_msgs/msg/Quaternion",

@@ -3,12 +3,15 @@
 uint8 ACTIVE=0
 uint8 HOLDING=1
 uint8 VENTING=2
+uint8 STOPPED=3
 
 # Time of the update.
 std_msgs/Header header
 
-# The watchdog's mode, one of the constants above: ACTIVE follows commands, HOLDING keeps
-# the last set points (no command for hold_timeout_s), VENTING ramps to P0 (vent_timeout_s).
+# The mode, one of the constants above: ACTIVE follows commands, HOLDING keeps the last set
+# points (no command for hold_timeout_s), VENTING ramps to P0 (vent_timeout_s); STOPPED is
+# the latched emergency stop (/emergency_stop true): it ramps to P0 as VENTING does and
+# ignores commands until /emergency_stop false.
 uint8 mode
 
 # Commands accepted and refused (NaN, wrong length, out of range) since start.

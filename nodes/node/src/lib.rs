@@ -4,9 +4,12 @@
 //! - [`args`]: the ROS 2 command line (`--ros-args -r -p --params-file --log-level`);
 //! - [`names`]: node identity, topic name expansion and remapping as in rcl;
 //! - [`params`]: parameters files and `-p` merged into the node's typed struct;
+//! - [`param_service`]: the ROS 2 parameter services (list/get/set/describe) with online
+//!   validation, and [`ParamClient`] for tools;
 //! - [`qos`]: QoS presets named for what they are;
 //! - [`time`]: `builtin_interfaces/Time` conversions and the wall or simulated [`Clock`];
 //! - [`node`]: the [`Node`] with typed [`Publisher`]s and [`Subscription`]s;
+//! - [`graph`]: the nodes and topics on the domain, as `ros2 node list` / `topic list` see them;
 //! - [`logging`] and [`shutdown`]: ROS-style console logs, Ctrl-C and SIGTERM.
 //!
 //! ```no_run
@@ -30,9 +33,11 @@
 
 pub mod args;
 pub mod dds;
+pub mod graph;
 pub mod logging;
 pub mod names;
 pub mod node;
+pub mod param_service;
 pub mod params;
 pub mod qos;
 pub mod shutdown;
@@ -44,6 +49,7 @@ pub use names::NodeIdentity;
 pub use node::{
     Node, NodeBuilder, NodeError, PendingNode, PublishError, Publisher, Subscription, WaitSet,
 };
+pub use param_service::{Change, ParamClient, ParamClientError, ParamRules, ParamServer};
 pub use params::{ParamError, Parameters};
 pub use shutdown::Shutdown;
 pub use time::Clock;

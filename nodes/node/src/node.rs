@@ -20,6 +20,7 @@ use ros2_client::{
 use crate::args::{ArgsError, RosArgs};
 use crate::dds::{DdsConfig, EnvError};
 use crate::names::{NameError, NodeIdentity, Resolver};
+use crate::param_service::{ParamRules, ParamServer};
 use crate::params::{ParamError, Parameters};
 
 /// Anything that stops a node from starting or from creating an endpoint.
@@ -147,8 +148,9 @@ impl PendingNode {
         let context = dds.context().map_err(NodeError::Dds)?;
         let node_name = NodeName::new(identity.namespace(), identity.name())
             .map_err(|e| NodeError::Dds(format!("node name {identity}: {e}")))?;
-        // No rosout writer (logs go to stderr) and no parameter services (they need a
-        // spinner, which this toolkit does not run).
+        // No rosout writer (logs go to stderr) and none of ros2-client's parameter services:
+        // they need its async spinner and speak only the enhanced service mapping;
+        // `Node::serve_parameters` serves them instead.
         let options = NodeOptions::new()
             .enable_rosout(false)
             .start_parameter_services(false);
@@ -258,9 +260,26 @@ impl Node {
         Ok((topic, resolved))
     }
 
-    fn lock(&self) -> std::sync::MutexGuard<'_, ros2_client::Node> {
+    pub(crate) fn lock(&self) -> std::sync::MutexGuard<'_, ros2_client::Node> {
         // A panic while creating an endpoint leaves nothing half-done that matters here.
         self.inner.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Serves this node's parameters (`ros2 param list|get|set|describe`) on a thread of
+    /// its own, in the service mapping `RMW_IMPLEMENTATION` asks for; `validate` is the node's
+    /// typed load, run on every proposed set (see [`crate::param_service`]). Accepted changes
+    /// come out of [`ParamServer::take_change`].
+    pub fn serve_parameters<T: Send + 'static>(
+        &self,
+        rules: ParamRules,
+        validate: impl FnMut(&Parameters) -> Result<T, ParamError> + Send + 'static,
+    ) -> Result<ParamServer<'_, T>, NodeError> {
+        ParamServer::start(
+            self,
+            crate::param_service::mapping_from_env(),
+            rules,
+            Box::new(validate),
+        )
     }
 
     /// A publisher of `T` on `topic` (resolved and remapped) with `qos`.

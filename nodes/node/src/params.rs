@@ -199,6 +199,25 @@ impl Parameters {
         self.set(&path, o.value.clone(), &origin)
     }
 
+    /// Sets the dotted parameter `name` to `value`, as a layer of its own named `origin`
+    /// (e.g. a parameter service): for online changes, which are then checked like
+    /// start-up values, with errors naming `origin`.
+    pub fn set_value(&mut self, name: &str, value: Value, origin: &str) -> Result<(), ParamError> {
+        let path: Vec<String> = name.split('.').map(str::to_string).collect();
+        if path.iter().any(String::is_empty) {
+            return Err(ParamError {
+                origin: origin.to_string(),
+                node: Some(self.node.to_string()),
+                key: Some(name.to_string()),
+                message: "bad parameter name".to_string(),
+            });
+        }
+        if !self.layers.iter().any(|l| l == origin) {
+            self.layers.push(origin.to_string());
+        }
+        self.set(&path, value, origin)
+    }
+
     /// The node these parameters are for.
     pub fn node(&self) -> &NodeIdentity {
         &self.node

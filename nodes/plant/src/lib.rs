@@ -27,6 +27,7 @@
 
 pub mod contact;
 pub mod params;
+pub mod tf_tree;
 
 use contact::{contact_force, touch_floor, touch_pad, touch_sphere, Ball, ContactState};
 use nalgebra::{IsometryMatrix3, SMatrix, Translation3, UnitQuaternion, Vector3};

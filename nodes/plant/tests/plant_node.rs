@@ -166,6 +166,9 @@ fn plant_node_publishes_survives_bad_input_and_stops_cleanly() {
     let tf = node
         .subscription::<TFMessage>("/tf", qos::reliable(100))
         .unwrap();
+    let tf_static = node
+        .subscription::<TFMessage>("/tf_static", qos::transient_local_latched())
+        .unwrap();
     let ball = node
         .subscription::<PoseStamped>("ball/pose", qos::ros_default())
         .unwrap();
@@ -211,30 +214,45 @@ fn plant_node_publishes_survives_bad_input_and_stops_cleanly() {
         "{w:?}"
     );
 
-    // TF: every link of both arms and the ball, from base_link, stamped with sim time.
+    // TF as robot_state_publisher sends it: /tf has the 14 moving joints (parent link →
+    // child link) and the ball; /tf_static, latched, the 6 fixed ones; together every frame
+    // chains to base_link, each frame with one parent.
     let tf = next(&tf, "/tf");
-    let children: Vec<&str> = tf
-        .transforms
-        .iter()
-        .map(|t| t.child_frame_id.as_str())
-        .collect();
-    for frame in [
-        "ball",
-        "left_tool",
-        "left_ft_sensor",
-        "right_tool",
-        "right_hand",
-        "right_pad",
-    ] {
-        assert!(
-            children.contains(&frame),
-            "{frame} not in /tf: {children:?}"
-        );
-    }
-    for t in &tf.transforms {
-        assert_eq!(t.header.frame_id, "base_link");
+    let statics = next(&tf_static, "/tf_static");
+    assert_eq!(tf.transforms.len(), 15, "{:?}", tf.transforms);
+    assert_eq!(statics.transforms.len(), 6, "{:?}", statics.transforms);
+    let mut parent = std::collections::HashMap::new();
+    for t in tf.transforms.iter().chain(&statics.transforms) {
         let q = &t.transform.rotation;
         assert!(((q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w).sqrt() - 1.0).abs() < 1e-9);
+        assert!(
+            parent
+                .insert(t.child_frame_id.as_str(), t.header.frame_id.as_str())
+                .is_none(),
+            "{} twice",
+            t.child_frame_id
+        );
+    }
+    for t in &statics.transforms {
+        assert!(
+            ["ft_sensor", "tool", "pad"]
+                .iter()
+                .any(|f| t.child_frame_id.ends_with(f)),
+            "{t:?} is not a fixed frame"
+        );
+    }
+    assert_eq!(parent.get("ball"), Some(&"base_link"));
+    assert_eq!(parent.get("left_ft_sensor"), Some(&"left_hand"));
+    for frame in ["left_pad", "right_pad", "left_tool", "right_hand", "ball"] {
+        let mut at = frame;
+        let mut hops = 0;
+        while at != "base_link" {
+            at = parent
+                .get(at)
+                .unwrap_or_else(|| panic!("{frame}: {at} has no TF parent"));
+            hops += 1;
+            assert!(hops < 20, "{frame}: a TF loop");
+        }
     }
     let ball = next(&ball, "ball/pose");
     assert_eq!(ball.header.frame_id, "base_link");

@@ -13,6 +13,12 @@
 //! `vent_rate_pa_per_s`: each twin cylinder becomes balanced and exerts no torque, so nothing
 //! drives the arm any more; it settles against friction and its stops. A valid command
 //! resumes normal operation from where the set points are (rate-limited, no jump).
+//!
+//! **Emergency stop**, latching: [`PressureBridge::emergency_stop`] puts the bridge in
+//! [`Mode::Stopped`], which ramps every chamber to P0 exactly as venting does, whatever the
+//! watchdog says, and ignores commands (counted, not refused as bad). Only
+//! [`PressureBridge::release`] leaves it, with the pressures measured then as the new start,
+//! as at start-up: taking over again is bumpless even if the valves did not follow the ramp.
 #![warn(missing_docs)]
 
 use serde::Deserialize;
@@ -127,6 +133,9 @@ pub enum CommandError {
     /// NaN or infinite.
     #[error("command {0} is not finite")]
     NotFinite(usize),
+    /// The emergency stop is on: commands are ignored until it is released.
+    #[error("emergency stop: commands are ignored until it is released")]
+    Stopped,
     /// Beyond ±max_delta_p_pa.
     #[error("command {index} = {value} Pa is beyond ±{max} Pa")]
     OutOfRange {
@@ -169,6 +178,9 @@ pub enum Mode {
     Holding,
     /// No command for `vent_timeout_s`: ramping to P0.
     Venting,
+    /// Emergency stop (latched until released): ramping to P0 as when venting, commands
+    /// ignored.
+    Stopped,
 }
 
 /// Counts for reports.
@@ -184,6 +196,10 @@ pub struct BridgeCounters {
     pub vents: u64,
     /// Backend send failures.
     pub backend_errors: u64,
+    /// Emergency stops taken (a repeated stop while stopped is not counted again).
+    pub stops: u64,
+    /// Commands ignored because the emergency stop was on.
+    pub ignored_while_stopped: u64,
 }
 
 /// The bridge core.
@@ -219,8 +235,13 @@ impl PressureBridge {
         }
     }
 
-    /// A new command ΔPc per twin cylinder at time `time_s`: refused whole if bad.
+    /// A new command ΔPc per twin cylinder at time `time_s`: refused whole if bad, ignored
+    /// (and counted as such) while the emergency stop is on.
     pub fn command(&mut self, delta_p: &[f64], time_s: f64) -> Result<(), CommandError> {
+        if self.mode == Mode::Stopped {
+            self.counters.ignored_while_stopped += 1;
+            return Err(CommandError::Stopped);
+        }
         let refuse = |this: &mut Self, e| {
             this.counters.rejected += 1;
             Err(e)
@@ -257,6 +278,41 @@ impl PressureBridge {
         Ok(())
     }
 
+    /// Takes the emergency stop: from the next update the set points ramp to P0 as when
+    /// venting, and commands are ignored until [`release`](Self::release). Latching: a
+    /// second stop changes nothing.
+    pub fn emergency_stop(&mut self) {
+        if self.mode != Mode::Stopped {
+            self.mode = Mode::Stopped;
+            self.counters.stops += 1;
+        }
+    }
+
+    /// Releases the emergency stop: the set points restart from `measured` (the chamber
+    /// pressures now, clamped into range; a non-finite one from P0), as [`new`](Self::new)
+    /// does, and the bridge is active again with its watchdog restarted, so commands are
+    /// followed from there, rate-limited. Does nothing unless stopped.
+    pub fn release(&mut self, measured: &[f64; CHAMBERS]) {
+        if self.mode != Mode::Stopped {
+            return;
+        }
+        let (lo, hi, p0) = (
+            self.params.atmosphere_pa,
+            self.params.supply_pa,
+            self.params.p0_pa,
+        );
+        let start = measured.map(|p| if p.is_finite() { p.clamp(lo, hi) } else { p0 });
+        self.setpoint = start;
+        self.target = start;
+        self.last_command_s = None;
+        self.mode = Mode::Active;
+    }
+
+    /// Whether the emergency stop is on.
+    pub fn stopped(&self) -> bool {
+        self.mode == Mode::Stopped
+    }
+
     /// Advances the set points by `dt` at time `time_s` (watchdog, rate limit) and sends them.
     pub fn update(
         &mut self,
@@ -267,7 +323,9 @@ impl PressureBridge {
         // The watchdog runs from the first update: a bridge that never had a command holds its
         // initial set points, then vents, like one whose controller went silent.
         let since = time_s - *self.last_command_s.get_or_insert(time_s);
-        let mode = if since > self.params.vent_timeout_s {
+        let mode = if self.mode == Mode::Stopped {
+            Mode::Stopped
+        } else if since > self.params.vent_timeout_s {
             Mode::Venting
         } else if since > self.params.hold_timeout_s {
             Mode::Holding
@@ -278,7 +336,7 @@ impl PressureBridge {
             match mode {
                 Mode::Holding => self.counters.holds += 1,
                 Mode::Venting => self.counters.vents += 1,
-                Mode::Active => {}
+                Mode::Active | Mode::Stopped => {}
             }
             self.mode = mode;
         }
@@ -286,7 +344,7 @@ impl PressureBridge {
         let (goal, rate) = match self.mode {
             Mode::Active => (self.target, self.params.rate_limit_pa_per_s),
             Mode::Holding => (self.setpoint, self.params.rate_limit_pa_per_s),
-            Mode::Venting => (
+            Mode::Venting | Mode::Stopped => (
                 [self.params.p0_pa; CHAMBERS],
                 self.params.vent_rate_pa_per_s,
             ),

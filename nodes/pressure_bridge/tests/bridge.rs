@@ -143,3 +143,143 @@ fn a_bridge_without_commands_holds_then_vents() {
     assert_eq!(b.mode(), Mode::Venting);
     assert!(b.setpoints()[0] < start[0]);
 }
+
+/// The emergency stop ramps every chamber to P0 exactly as venting does (same rate, same
+/// goal) while commands keep coming, ignores those commands (counted, not refused), latches
+/// through a repeated stop and through the watchdog, and after release restarts from the
+/// pressures measured then: the first update is at the measured pressures moved by at most
+/// rate·dt toward the next command, not a jump back to the pre-stop set points.
+#[test]
+fn emergency_stop_vents_ignores_commands_and_resumes_from_measured() {
+    let (mut b, p) = bridge();
+    let mut be = RecordingBackend::default();
+    let cmd = [150_000.0; CYLINDERS];
+    let dt = 0.01;
+    let mut t = 0.0;
+    for _ in 0..20 {
+        b.command(&cmd, t).unwrap();
+        t += dt;
+        b.update(t, dt, &mut be);
+    }
+    assert_eq!(b.setpoints()[1], p.p0_pa + 150_000.0);
+    let accepted = b.counters().accepted;
+
+    // A twin that vents by its watchdog, to compare the stop's ramp with.
+    let mut venting = b.clone();
+    let mut tv = t;
+    let vent_start = loop {
+        let before = *venting.setpoints();
+        tv += dt;
+        venting.update(tv, dt, &mut RecordingBackend::default());
+        if venting.mode() == Mode::Venting {
+            break before;
+        }
+    };
+
+    b.emergency_stop();
+    b.emergency_stop();
+    assert!(b.stopped());
+    assert_eq!(
+        b.counters().stops,
+        1,
+        "a repeated stop is not counted again"
+    );
+    let mut sp = *b.setpoints();
+    assert_eq!(
+        sp, vent_start,
+        "both start the ramp from the same set points"
+    );
+    for k in 0..400 {
+        assert_eq!(b.command(&cmd, t), Err(CommandError::Stopped));
+        t += dt;
+        b.update(t, dt, &mut be);
+        if k > 0 {
+            tv += dt;
+            venting.update(tv, dt, &mut RecordingBackend::default());
+        }
+        assert_eq!(b.mode(), Mode::Stopped, "latched, step {k}");
+        assert_eq!(
+            b.setpoints(),
+            venting.setpoints(),
+            "the venting ramp, step {k}"
+        );
+        for (a, c) in sp.iter().zip(b.setpoints()) {
+            assert!((a - c).abs() <= p.vent_rate_pa_per_s * dt + 1e-9);
+        }
+        sp = *b.setpoints();
+    }
+    assert!(b.setpoints().iter().all(|v| (v - p.p0_pa).abs() < 1e-6));
+    let c = b.counters();
+    assert_eq!(c.accepted, accepted, "no command taken while stopped");
+    assert_eq!(c.ignored_while_stopped, 400);
+    assert_eq!(c.rejected, 0, "ignored commands are not bad commands");
+    assert_eq!(c.vents, 0, "the watchdog did not take over the stop");
+
+    // Release: the valves (say) are somewhere else than the set points; start from there.
+    let mut measured = [p.p0_pa; CHAMBERS];
+    measured[5] = p.p0_pa + 30_000.0;
+    measured[6] = f64::NAN;
+    measured[7] = 2.0 * p.supply_pa;
+    b.release(&measured);
+    assert_eq!(b.mode(), Mode::Active);
+    assert_eq!(b.setpoints()[5], p.p0_pa + 30_000.0);
+    assert_eq!(b.setpoints()[6], p.p0_pa, "non-finite measured: P0");
+    assert_eq!(b.setpoints()[7], p.supply_pa, "clamped into range");
+    b.command(&cmd, t).unwrap();
+    t += dt;
+    b.update(t, dt, &mut be);
+    let step = p.rate_limit_pa_per_s * dt;
+    assert!((b.setpoints()[5] - (p.p0_pa + 30_000.0)).abs() <= step + 1e-9);
+    assert!((b.setpoints()[1] - p.p0_pa).abs() <= step + 1e-9);
+    for _ in 0..100 {
+        b.command(&cmd, t).unwrap();
+        t += dt;
+        b.update(t, dt, &mut be);
+    }
+    assert_eq!(
+        b.setpoints()[1],
+        p.p0_pa + 150_000.0,
+        "follows commands again"
+    );
+    assert_eq!(b.counters().accepted, accepted + 101);
+    // A release when not stopped changes nothing.
+    let before = *b.setpoints();
+    b.release(&[p.p0_pa; CHAMBERS]);
+    assert_eq!(*b.setpoints(), before);
+}
+
+/// Released, the watchdog starts afresh: no command for vent_timeout after the release
+/// vents as at start, not at once because the last command was before the stop.
+#[test]
+fn release_restarts_the_watchdog() {
+    let (mut b, p) = bridge();
+    let mut be = RecordingBackend::default();
+    let dt = 0.01;
+    b.command(&[1000.0; CYLINDERS], 0.0).unwrap();
+    b.update(dt, dt, &mut be);
+    b.emergency_stop();
+    let mut t = dt;
+    for _ in 0..200 {
+        t += dt;
+        b.update(t, dt, &mut be);
+    }
+    b.release(&[p.p0_pa; CHAMBERS]);
+    t += dt;
+    b.update(t, dt, &mut be);
+    assert_eq!(
+        b.mode(),
+        Mode::Active,
+        "1.9 s after the last command, yet active"
+    );
+    let released = t;
+    while t < released + p.hold_timeout_s - dt {
+        t += dt;
+        b.update(t, dt, &mut be);
+        assert_eq!(b.mode(), Mode::Active);
+    }
+    while t < released + p.vent_timeout_s + 2.0 * dt {
+        t += dt;
+        b.update(t, dt, &mut be);
+    }
+    assert_eq!(b.mode(), Mode::Venting);
+}

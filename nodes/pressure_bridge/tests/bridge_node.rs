@@ -438,6 +438,128 @@ fn real_time_starts_bumpless_then_holds_and_vents_to_p0_when_commands_stop() {
     no_own_errors(&log);
 }
 
+/// Lock-step with an emergency stop: `/emergency_stop` true turns the state to STOPPED while
+/// the set points for every complete stamp still come (the plant keeps advancing), ramping to
+/// P0 at the vent rate though commands go on; false restarts from the chamber pressures
+/// published after it, and the commands are followed again from there, rate-limited.
+#[test]
+fn lock_step_emergency_stop_vents_keeps_stepping_and_resumes_from_measured() {
+    let domain = test_domain(5);
+    let mut child = BridgeNode::start(domain, "estop", &["--lock-step"], &[]);
+    let node = fake_node(domain);
+    let fake = Fake::new(&node);
+    let estop: Publisher<'_, pneumarm_interfaces::std_msgs::Bool> = node
+        .publisher("/emergency_stop", qos::ros_default())
+        .unwrap();
+    let params = BridgeParams::shipped();
+    let p0 = params.p0_pa;
+    let dt = 0.01;
+    let dp = [100_000.0; CYLINDERS];
+    let stamp_of = |k: u32| time_from_secs(5.0 + dt * k as f64);
+    let mut k = 0;
+    // One lock-step round: pressures and commands for stamp k; the set points and state for
+    // it (None while the bridge has not started).
+    let round = |k: u32, pressures: &[f64; CHAMBERS], wait: Duration| {
+        let stamp = stamp_of(k);
+        fake.pressures
+            .publish(pressures_msg(&stamp, pressures))
+            .unwrap();
+        fake.command(&stamp, &dp);
+        let deadline = Instant::now() + wait;
+        let m = stamped(&fake.setpoints, &stamp, |m| &m.header.stamp, deadline)?;
+        let s = stamped(&fake.state, &stamp, |m| &m.header.stamp, deadline).expect("state");
+        Some((in_plant_order(&m), s))
+    };
+    let start = Instant::now();
+    let at_p0 = [p0; CHAMBERS];
+    while round(k, &at_p0, Duration::from_millis(300)).is_none() {
+        assert!(
+            start.elapsed() < WAIT,
+            "no set points:\n{}",
+            child.log_text()
+        );
+        k += 1;
+    }
+    // Commanded: P0 ∓ ΔPc within a few rate-limited steps.
+    let mut last = None;
+    for _ in 0..10 {
+        k += 1;
+        last = round(k, &at_p0, WAIT);
+    }
+    let (sp, s) = last.expect("set points");
+    assert_eq!(s.mode, BridgeState::ACTIVE);
+    assert_close(&sp, &from_delta_p(p0, &dp), "commanded");
+
+    // Stop: sent every round until the state says so; set points still come every round.
+    let mut stopped = Vec::new();
+    while stopped.len() < 60 {
+        estop
+            .publish(pneumarm_interfaces::std_msgs::Bool { data: true })
+            .unwrap();
+        k += 1;
+        let (sp, s) = round(k, &at_p0, WAIT)
+            .unwrap_or_else(|| panic!("no set points while stopping:\n{}", child.log_text()));
+        if s.mode == BridgeState::STOPPED {
+            stopped.push(sp);
+        } else {
+            assert!(stopped.is_empty(), "STOPPED did not latch: {s:?}");
+            assert!(k < 200, "never STOPPED:\n{}", child.log_text());
+        }
+    }
+    let step = params.vent_rate_pa_per_s * dt;
+    let mut prev = from_delta_p(p0, &dp);
+    for sp in &stopped {
+        for i in 0..CHAMBERS {
+            let moved = (prev[i] - p0).abs() - (sp[i] - p0).abs();
+            assert!(moved > 0.0 || (sp[i] - p0).abs() < 1e-6, "toward P0");
+            assert!(
+                moved <= step + 1e-6,
+                "at the vent rate: {moved} Pa in {dt} s"
+            );
+        }
+        prev = *sp;
+    }
+    assert!(
+        stopped[59].iter().all(|p| (p - p0).abs() < 1e-6),
+        "at P0 after 0.6 s stopped: {:?}",
+        stopped[59]
+    );
+
+    // Release, then measured pressures away from P0: the restart takes them.
+    let measured: [f64; CHAMBERS] = std::array::from_fn(|i| p0 + 500.0 * (i as f64 - 14.0));
+    let mut resumed = None;
+    for _ in 0..100 {
+        estop
+            .publish(pneumarm_interfaces::std_msgs::Bool { data: false })
+            .unwrap();
+        k += 1;
+        let (sp, s) = round(k, &measured, WAIT).expect("set points");
+        if s.mode == BridgeState::ACTIVE {
+            resumed = Some(sp);
+            break;
+        }
+        assert_eq!(s.mode, BridgeState::STOPPED);
+        assert_close(&sp, &at_p0, "still stopped");
+    }
+    let sp = resumed.unwrap_or_else(|| panic!("never released:\n{}", child.log_text()));
+    let target = from_delta_p(p0, &dp);
+    let rate_step = params.rate_limit_pa_per_s * dt;
+    for i in 0..CHAMBERS {
+        let want = measured[i] + (target[i] - measured[i]).clamp(-rate_step, rate_step);
+        assert!(
+            (sp[i] - want).abs() < 1e-6,
+            "chamber {i}: {} after the release, want {want} (from the measured {})",
+            sp[i],
+            measured[i]
+        );
+    }
+    let (status, log) = child.terminate();
+    eprintln!("pressure_bridge's log:\n{log}");
+    assert!(status.success(), "{status}: {log}");
+    assert!(log.contains("emergency stops 1"), "{log}");
+    no_own_errors(&log);
+}
+
 #[test]
 fn an_unknown_backend_or_bad_value_exits_2_naming_the_key() {
     let domain = test_domain(20);

@@ -157,12 +157,7 @@ fn joint_state(stamp: &Time, q: &[f64; 7], qd: &[f64; 7]) -> JointState {
     }
 }
 
-fn impedance_state(
-    stamp: &Time,
-    qm: &[f64; 7],
-    qmd: &[f64; 7],
-    ff: &[f64; 7],
-) -> ImpedanceState {
+fn impedance_state(stamp: &Time, qm: &[f64; 7], qmd: &[f64; 7], ff: &[f64; 7]) -> ImpedanceState {
     // Listed in reverse: the node picks by name.
     let names = Side::Left.joint_names();
     ImpedanceState {

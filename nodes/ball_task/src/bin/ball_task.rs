@@ -24,7 +24,7 @@ use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_model::ArmModel;
 use pneumarm_node::time::{secs_from_time, time_from_secs};
-use pneumarm_node::{Clock, Node, RosArgs, Shutdown, WaitSet};
+use pneumarm_node::{Clock, Node, ParamRules, RosArgs, Shutdown, WaitSet};
 use pneumarm_task::{BallTask, Phase, Side, TaskSample};
 
 /// The node's name unless `-r __node:=` says otherwise.
@@ -73,6 +73,10 @@ fn run() -> Result<(), Failure> {
     let node = pending.join().map_err(|e| (1, e.to_string()))?;
     let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
     let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
+    // `ros2 param list|get|describe`; nothing here changes online (docs/PARAMETERS.md).
+    let params = node
+        .serve_parameters(ParamRules::all_read_only(), |_| Ok(()))
+        .map_err(|e| (1, e.to_string()))?;
 
     log::info!(
         "{} on {}; {}; ball at [{:.3}, {:.3}, {:.3}] m, radius {} m",
@@ -121,6 +125,7 @@ fn run() -> Result<(), Failure> {
     );
     drop(shell);
     drop(clock);
+    drop(params);
     drop(node);
     result.map_err(|e| (1, e))
 }

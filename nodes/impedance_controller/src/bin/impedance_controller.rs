@@ -44,7 +44,7 @@ use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::ImpedanceState;
 use pneumarm_model::{ArmModel, JointVector};
 use pneumarm_node::time::secs_from_time;
-use pneumarm_node::{Clock, Node, RosArgs, Shutdown, WaitSet};
+use pneumarm_node::{Clock, Node, ParamRules, ParamServer, RosArgs, Shutdown, WaitSet};
 
 /// The node's name unless `-r __node:=` says otherwise.
 const NODE_NAME: &str = "impedance_controller";
@@ -101,6 +101,9 @@ fn run() -> Result<(), Failure> {
     let node = pending.join().map_err(|e| (1, e.to_string()))?;
     let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
     let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
+    let params = node
+        .serve_parameters(ParamRules::read_only(config::READ_ONLY_KEYS), config::load)
+        .map_err(|e| (1, e.to_string()))?;
 
     log::info!(
         "{} on {}; {:?} arm; {}",
@@ -133,6 +136,7 @@ fn run() -> Result<(), Failure> {
         cfg,
         controller,
         io,
+        params,
         last: None,
         counts: Counts::default(),
     };
@@ -167,6 +171,8 @@ struct Counts {
     damped_steps: u64,
     max_damping: f64,
     limit_held_steps: u64,
+    /// Parameter changes applied online.
+    parameter_changes: u64,
 }
 
 /// The three inputs.
@@ -248,12 +254,35 @@ struct Shell<'n> {
     impedance_axis: [bool; 6],
     controller: ImpedanceController,
     io: Io<'n>,
+    /// The parameter services; accepted changes are applied between two steps.
+    params: ParamServer<'n, Config>,
     /// The last state published after a step.
     last: Option<ImpedanceState>,
     counts: Counts,
 }
 
 impl Shell<'_> {
+    /// Applies the newest accepted parameter change, if any, between two steps: the
+    /// impedance model's state carries over (`ImpedanceController::set_params`), so θ_m does
+    /// not jump.
+    fn apply_parameter_changes(&mut self) {
+        let Some(change) = self.params.take_change() else {
+            return;
+        };
+        match self.controller.set_params(change.value.core.clone()) {
+            Ok(()) => {
+                self.impedance_axis = change.value.core.impedance_axis;
+                self.cfg = change.value;
+                self.counts.parameter_changes += 1;
+                log::info!("applied {}", change.names.join(", "));
+            }
+            Err(e) => log::error!(
+                "parameter change {} refused by the core: {e}",
+                change.names.join(", ")
+            ),
+        }
+    }
+
     fn reject(&mut self, input: Input, why: &str) {
         let n = match input {
             Input::Joints => &mut self.counts.rejected_joints,
@@ -313,7 +342,8 @@ impl Shell<'_> {
         log::info!(
             "stopping: steps {}, published {}, repeated {}, holds {}, rejected joint_states {} \
              wrench {} reference {}, out of order {}, dropped {}, pinv damped steps {} (max \
-             lambda^2 {:.3e}), limit holds {}, undecodable {}, unpublished {}",
+             lambda^2 {:.3e}), limit holds {}, undecodable {}, unpublished {}, parameter \
+             changes {}",
             c.steps,
             c.published,
             c.repeats,
@@ -328,6 +358,7 @@ impl Shell<'_> {
             c.limit_held_steps,
             self.io.decode_errors(),
             self.io.publish_failures(),
+            c.parameter_changes,
         );
     }
 
@@ -344,6 +375,7 @@ impl Shell<'_> {
         let mut last_done: Option<Stamp> = None;
         let mut warned_stall = false;
         while !shutdown.requested() {
+            self.apply_parameter_changes();
             self.buffer(&mut slots, last_done);
             // The complete stamps, oldest first (normally one).
             while let Some(t) = slots.iter().find(|(_, s)| s.complete()).map(|(t, _)| *t) {
@@ -446,6 +478,7 @@ impl Shell<'_> {
         let mut next_due: Option<f64> = None;
         let mut holding = false;
         while !shutdown.requested() {
+            self.apply_parameter_changes();
             self.take_latest(&mut joints, &mut wrench, &mut reference);
             let now_t = clock.now();
             let now = secs_from_time(&now_t);

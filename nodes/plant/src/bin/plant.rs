@@ -5,7 +5,8 @@
 //! `pressure_setpoints`, so that a controller and the plant run in lock-step.
 //!
 //! Publishes `joint_states`, `{left,right}_arm/wrench`, `chamber_pressures`, `ball/pose`,
-//! `/tf`, `/clock` (with `publish_clock`), `robot_description` (transient local); subscribes
+//! `/tf` (the moving joints and the ball), `/clock` (with `publish_clock`), and once, transient
+//! local, `robot_description` and `/tf_static` (the URDF's fixed joints); subscribes
 //! `pressure_setpoints`. Relative names follow `-r __ns:=`. See `--help`.
 
 #[path = "plant/config.rs"]
@@ -20,7 +21,8 @@ use std::time::{Duration, Instant};
 
 use config::{Config, Mode, OwnArgs};
 use io::Io;
-use pneumarm_node::{Node, RosArgs, Shutdown, WaitSet};
+use pneumarm_node::{Node, ParamRules, RosArgs, Shutdown, WaitSet};
+use pneumarm_plant::tf_tree::TfTree;
 use pneumarm_plant::{Plant, CHAMBERS};
 use setpoints::{check_age, SetpointMap};
 
@@ -76,8 +78,14 @@ fn run() -> Result<(), Failure> {
         .map_err(config_error)?;
     let cfg = config::load(pending.parameters()).map_err(config_error)?;
     let plant = Plant::new(cfg.plant.clone()).map_err(|e| (1, format!("plant: {e}")))?;
+    let tree = TfTree::from_urdf(pneumarm_description::URDF, &plant.joint_names())
+        .map_err(|e| (1, e.to_string()))?;
     let node = pending.join().map_err(|e| (1, e.to_string()))?;
-    let io = Io::new(&node, cfg.shell.publish_clock).map_err(|e| (1, e.to_string()))?;
+    let io = Io::new(&node, cfg.shell.publish_clock, tree).map_err(|e| (1, e.to_string()))?;
+    // `ros2 param list|get|describe`; nothing here changes online (docs/PARAMETERS.md).
+    let params = node
+        .serve_parameters(ParamRules::all_read_only(), |_| Ok(()))
+        .map_err(|e| (1, e.to_string()))?;
 
     log::info!(
         "{} on {}; {}, dt {} s, state every {} s{}",
@@ -107,6 +115,7 @@ fn run() -> Result<(), Failure> {
     shell.report();
     // The endpoints go first, then the node and its DDS context.
     drop(shell);
+    drop(params);
     drop(node);
     result.map_err(|e| (1, e))
 }
@@ -197,7 +206,8 @@ impl<'n> Shell<'n> {
     /// Steps of dt against the wall clock; the state every publish period.
     fn run_paced(&mut self, shutdown: &Shutdown, duration_s: Option<f64>) -> Result<(), String> {
         let dt = Duration::from_secs_f64(self.plant.dt_s());
-        self.io.publish_description(pneumarm_description::URDF);
+        self.io
+            .publish_description(pneumarm_description::URDF, self.plant.time_s());
         self.io.publish_state(&self.plant);
         let mut start = Instant::now();
         let mut steps: u32 = 0;
@@ -276,7 +286,8 @@ impl<'n> Shell<'n> {
         waitset
             .add(&mut self.io.setpoints)
             .map_err(|e| format!("wait set: {e}"))?;
-        self.io.publish_description(pneumarm_description::URDF);
+        self.io
+            .publish_description(pneumarm_description::URDF, self.plant.time_s());
         if let Some(n) = await_subscribers {
             self.await_subscribers(node, n, shutdown)?;
         }

@@ -20,6 +20,13 @@
 //! from within the core's hold_timeout_s) goes to the core when a new part came, and the core
 //! updates; when commands stop, its watchdog holds, then vents to P0. Bad commands (names and
 //! values of different lengths, unknown cylinders, NaN, out of range) are refused and counted.
+//!
+//! Emergency stop: `/emergency_stop` (std_msgs/Bool, reliable) true latches the core's stop
+//! (set points ramp to P0 as when venting, state STOPPED, commands ignored); false releases it
+//! with the next good `/chamber_pressures` as the new start, as at start-up (bumpless). A stop
+//! that comes before the bridge has started is applied as soon as it starts. In lock-step the
+//! bridge keeps publishing the ramp's set points for every complete stamp, so the plant goes
+//! on advancing and a stopped run still finishes.
 //! Exits on SIGINT/SIGTERM with a one-line report.
 
 #[path = "pressure_bridge/config.rs"]
@@ -33,10 +40,10 @@ use std::time::Duration;
 
 use config::{Backend, Config, Mode, OwnArgs};
 use io::{CylinderMap, DdsBackend, Io};
-use pneumarm_bridge::{PressureBridge, CHAMBERS, CYLINDERS};
+use pneumarm_bridge::{CommandError, PressureBridge, CHAMBERS, CYLINDERS};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_node::time::{secs_from_time, time_from_secs};
-use pneumarm_node::{Clock, Node, RosArgs, Shutdown, WaitSet};
+use pneumarm_node::{Clock, Node, ParamRules, RosArgs, Shutdown, WaitSet};
 
 /// The node's name unless `-r __node:=` says otherwise.
 const NODE_NAME: &str = "pressure_bridge";
@@ -84,6 +91,10 @@ fn run() -> Result<(), Failure> {
     let node = pending.join().map_err(|e| (1, e.to_string()))?;
     let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
     let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
+    // `ros2 param list|get|describe`; nothing here changes online (docs/PARAMETERS.md).
+    let params = node
+        .serve_parameters(ParamRules::all_read_only(), |_| Ok(()))
+        .map_err(|e| (1, e.to_string()))?;
     let backend = match cfg.backend {
         Backend::Dds => DdsBackend::new(&node).map_err(|e| (1, e.to_string()))?,
     };
@@ -118,6 +129,8 @@ fn run() -> Result<(), Failure> {
         chambers: io::chamber_names(),
         bridge: None,
         counts: Counts::default(),
+        stop_requested: false,
+        release_pending: false,
     };
     let result = match own.mode {
         Mode::LockStep => shell.run_lock_step(&shutdown),
@@ -126,6 +139,7 @@ fn run() -> Result<(), Failure> {
     shell.report();
     drop(shell);
     drop(clock);
+    drop(params);
     drop(node);
     result.map_err(|e| (1, e))
 }
@@ -157,23 +171,45 @@ struct Shell<'n> {
     chambers: Vec<String>,
     bridge: Option<PressureBridge>,
     counts: Counts,
+    /// The last `/emergency_stop` heard: true = stop.
+    stop_requested: bool,
+    /// Released while stopped: the next good chamber pressures restart the core.
+    release_pending: bool,
 }
 
 impl Shell<'_> {
     /// Takes the chamber pressures (the first good one starts the bridge) and every waiting
     /// command: the good ones' stamps and parts.
     fn take_inputs(&mut self) -> Vec<(Time, Vec<Part>)> {
+        while let Some(msg) = self.io.emergency_stop.take() {
+            self.emergency_stop(msg.data);
+        }
         while let Some(msg) = self.io.pressures.take() {
-            if self.bridge.is_some() {
+            let restart = self.release_pending && self.bridge.is_some();
+            if self.bridge.is_some() && !restart {
                 continue;
             }
             match io::initial_pressures(&self.chambers, &msg) {
                 Ok(p) => {
-                    log::info!(
-                        "initial set points from the chamber pressures stamped {:.6} s",
-                        secs_from_time(&msg.header.stamp)
-                    );
-                    self.bridge = Some(PressureBridge::new(self.cfg.bridge.clone(), &p));
+                    let stamp = secs_from_time(&msg.header.stamp);
+                    if let Some(bridge) = self.bridge.as_mut() {
+                        log::warn!(
+                            "emergency stop released: set points restart from the chamber \
+                             pressures stamped {stamp:.6} s"
+                        );
+                        bridge.release(&p);
+                        self.release_pending = false;
+                    } else {
+                        log::info!(
+                            "initial set points from the chamber pressures stamped {stamp:.6} s"
+                        );
+                        let mut bridge = PressureBridge::new(self.cfg.bridge.clone(), &p);
+                        if self.stop_requested {
+                            log::warn!("emergency stop on from the start");
+                            bridge.emergency_stop();
+                        }
+                        self.bridge = Some(bridge);
+                    }
                 }
                 Err(e) => {
                     self.counts.rejected_pressures += 1;
@@ -203,6 +239,25 @@ impl Shell<'_> {
         out
     }
 
+    /// One `/emergency_stop` message: true stops the core (latched), false asks for a release
+    /// from the next good chamber pressures.
+    fn emergency_stop(&mut self, stop: bool) {
+        self.stop_requested = stop;
+        let Some(bridge) = self.bridge.as_mut() else {
+            return;
+        };
+        if stop {
+            self.release_pending = false;
+            if !bridge.stopped() {
+                log::warn!("emergency stop: venting to P0, commands ignored until released");
+            }
+            bridge.emergency_stop();
+        } else if bridge.stopped() && !self.release_pending {
+            log::warn!("emergency stop release asked: waiting for the chamber pressures");
+            self.release_pending = true;
+        }
+    }
+
     /// Commands (if given) and updates the core at `t_s`, stamped `stamp`; publishes the
     /// state. Needs the bridge started.
     fn update(&mut self, command: Option<&[f64; CYLINDERS]>, stamp: &Time, t_s: f64, dt: f64) {
@@ -211,7 +266,7 @@ impl Shell<'_> {
         };
         if let Some(c) = command {
             if let Err(e) = bridge.command(c, t_s) {
-                if bridge.counters().rejected == 1 {
+                if bridge.counters().rejected == 1 && !matches!(e, CommandError::Stopped) {
                     log::warn!("refused a command: {e} (further ones are counted)");
                 }
             }
@@ -239,6 +294,7 @@ impl Shell<'_> {
             waitset.add(&mut self.io.pressures),
             waitset.add(&mut self.io.commands[0]),
             waitset.add(&mut self.io.commands[1]),
+            waitset.add(&mut self.io.emergency_stop),
         ] {
             r.map_err(|e| format!("wait set: {e}"))?;
         }
@@ -353,8 +409,9 @@ impl Shell<'_> {
             .unwrap_or_default();
         log::info!(
             "stopping: updates {}, commands accepted {}, refused {} (by the core {}, \
-             malformed {}), holds {}, vents {}, backend errors {}, stale stamps {}, \
-             rejected chamber pressures {}, undecodable {}, unpublished {}",
+             malformed {}), holds {}, vents {}, emergency stops {} (commands ignored {}), \
+             backend errors {}, stale stamps {}, rejected chamber pressures {}, undecodable {}, \
+             unpublished {}",
             self.counts.updates,
             core.accepted,
             core.rejected + self.counts.rejected_messages,
@@ -362,6 +419,8 @@ impl Shell<'_> {
             self.counts.rejected_messages,
             core.holds,
             core.vents,
+            core.stops,
+            core.ignored_while_stopped,
             core.backend_errors,
             self.counts.stale_stamps,
             self.counts.rejected_pressures,

@@ -38,7 +38,7 @@ use pneumarm_description::Side;
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::{PressureCommand, SacState};
 use pneumarm_node::time::secs_from_time;
-use pneumarm_node::{Clock, Node, RosArgs, Shutdown, WaitSet};
+use pneumarm_node::{Clock, Node, ParamRules, ParamServer, RosArgs, Shutdown, WaitSet};
 use pneumarm_sac::{Arm, ArmInput, ArmSac, SacInput};
 
 /// The node's name unless `-r __node:=` says otherwise.
@@ -88,6 +88,12 @@ fn run() -> Result<(), Failure> {
     let node = pending.join().map_err(|e| (1, e.to_string()))?;
     let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
     let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
+    let params = node
+        .serve_parameters(
+            ParamRules::read_only(&config::read_only_keys(cfg.arm)),
+            config::load,
+        )
+        .map_err(|e| (1, e.to_string()))?;
 
     let (published, subscribed) = io.topics();
     log::info!(
@@ -111,7 +117,7 @@ fn run() -> Result<(), Failure> {
         subscribed.join(" ")
     );
 
-    let mut shell = Shell::new(cfg, sac, io);
+    let mut shell = Shell::new(cfg, sac, io, params);
     let result = match own.mode {
         Mode::LockStep => shell.run_lock_step(&shutdown),
         Mode::RealTime => shell.run_real_time(&shutdown, &clock),
@@ -141,6 +147,8 @@ struct Counts {
     stale_stamps: u64,
     /// Real time: periods without a step (missing or stale input, no preset yet).
     skipped_periods: u64,
+    /// Parameter changes applied online.
+    parameter_changes: u64,
 }
 
 /// The three inputs, for "waiting" warnings.
@@ -153,6 +161,8 @@ struct Shell<'n> {
     cylinders: [String; 7],
     sac: ArmSac,
     io: Io<'n>,
+    /// The parameter services; accepted changes are applied between two steps.
+    params: ParamServer<'n, Config>,
     preset: bool,
     counts: Counts,
     started: Instant,
@@ -168,7 +178,7 @@ struct Shell<'n> {
 }
 
 impl<'n> Shell<'n> {
-    fn new(cfg: Config, sac: ArmSac, io: Io<'n>) -> Shell<'n> {
+    fn new(cfg: Config, sac: ArmSac, io: Io<'n>, params: ParamServer<'n, Config>) -> Shell<'n> {
         let side = match cfg.arm {
             Arm::Left => Side::Left,
             Arm::Right => Side::Right,
@@ -180,6 +190,7 @@ impl<'n> Shell<'n> {
             cfg,
             sac,
             io,
+            params,
             preset: false,
             counts: Counts::default(),
             started: Instant::now(),
@@ -189,6 +200,28 @@ impl<'n> Shell<'n> {
             targets: BTreeMap::new(),
             last_key: None,
             newest: [None, None],
+        }
+    }
+
+    /// Applies the newest accepted parameter change, if any: called between two steps, so a
+    /// step always runs with one parameter set. The SAC's gains change bumplessly
+    /// (`ArmSac::set_params`); the shell's timeouts take effect at once.
+    fn apply_parameter_changes(&mut self) {
+        let Some(change) = self.params.take_change() else {
+            return;
+        };
+        match self.sac.set_params(&change.value.sac) {
+            Ok(()) => {
+                self.cfg.sac = change.value.sac;
+                self.cfg.shell = change.value.shell;
+                self.counts.parameter_changes += 1;
+                log::info!("applied {}", change.names.join(", "));
+            }
+            // The service validated the same set: only a core check the loader lacks.
+            Err(e) => log::error!(
+                "parameter change {} refused by the core: {e}",
+                change.names.join(", ")
+            ),
         }
     }
 
@@ -353,6 +386,7 @@ impl<'n> Shell<'n> {
         let mut last_progress = Instant::now();
         let mut warned_unmatched = false;
         while !shutdown.requested() {
+            self.apply_parameter_changes();
             let (joints, targets) = self.take_inputs();
             for (samples, into) in [(joints, 0), (targets, 1)] {
                 for s in samples {
@@ -454,6 +488,7 @@ impl<'n> Shell<'n> {
         let mut last_step: Option<f64> = None;
         let mut skip_warned = false;
         while !shutdown.requested() {
+            self.apply_parameter_changes();
             let (joints, targets) = self.take_inputs();
             if let Some(s) = joints.into_iter().last() {
                 self.newest[0] = Some(s);
@@ -522,7 +557,7 @@ impl<'n> Shell<'n> {
         log::info!(
             "stopping: steps {}, rejected joint states {}, impedance states {}, chamber \
              pressures {}; stale stamps {}, skipped periods {}, core holds {}, undecodable {}, \
-             unpublished {}",
+             unpublished {}, parameter changes {}",
             c.steps,
             c.rejected_joint_states,
             c.rejected_impedance,
@@ -532,6 +567,7 @@ impl<'n> Shell<'n> {
             held,
             self.io.decode_errors(),
             self.io.publish_failures(),
+            c.parameter_changes,
         );
     }
 }

@@ -78,6 +78,11 @@ pub struct ShellParams {
 /// The top-level keys of [`ShellParams`].
 pub const SHELL_KEYS: &[&str] = &["input_timeout_s"];
 
+/// The parameters that cannot change while the node runs (the parameter services refuse
+/// them): the arm, the control period (the model's discretisation) and the input timeout
+/// (read once by the real-time loop).
+pub const READ_ONLY_KEYS: &[&str] = &["arm", "control_period_s", "input_timeout_s"];
+
 fn default_input_timeout() -> f64 {
     0.1
 }

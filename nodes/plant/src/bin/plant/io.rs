@@ -12,6 +12,7 @@ use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::{Header, String as RosString};
 use pneumarm_interfaces::tf2_msgs::TFMessage;
 use pneumarm_node::{qos, Node, NodeError, Publisher, Subscription};
+use pneumarm_plant::tf_tree::{JointTransform, TfTree};
 use pneumarm_plant::{Plant, Side};
 
 /// The frame of everything the plant reports that is not in a sensor's frame.
@@ -29,8 +30,10 @@ pub mod topics {
     pub const BALL_POSE: &str = "ball/pose";
     /// rosgraph_msgs/Clock.
     pub const CLOCK: &str = "/clock";
-    /// tf2_msgs/TFMessage.
+    /// tf2_msgs/TFMessage: the moving joints and the ball.
     pub const TF: &str = "/tf";
+    /// tf2_msgs/TFMessage: the fixed joints, once, transient local.
+    pub const TF_STATIC: &str = "/tf_static";
     /// std_msgs/String with the URDF, transient local.
     pub const ROBOT_DESCRIPTION: &str = "robot_description";
     /// pneumarm_msgs/ChamberPressures set points (subscribed).
@@ -45,6 +48,8 @@ pub struct Io<'n> {
     ball_pose: Publisher<'n, PoseStamped>,
     clock: Option<Publisher<'n, Clock>>,
     tf: Publisher<'n, TFMessage>,
+    tf_static: Publisher<'n, TFMessage>,
+    tree: TfTree,
     robot_description: Publisher<'n, RosString>,
     /// `/pressure_setpoints`.
     pub setpoints: Subscription<'n, ChamberPressures>,
@@ -54,7 +59,8 @@ impl<'n> Io<'n> {
     /// Creates every endpoint. Every publisher is reliable (it matches reliable and
     /// best-effort subscribers alike), but `/clock`, which is best effort as rclcpp's
     /// `ClockQoS`.
-    pub fn new(node: &'n Node, publish_clock: bool) -> Result<Io<'n>, NodeError> {
+    /// `tree` gives the frames of `/tf` and `/tf_static`.
+    pub fn new(node: &'n Node, publish_clock: bool, tree: TfTree) -> Result<Io<'n>, NodeError> {
         Ok(Io {
             joint_states: node.publisher(topics::JOINT_STATES, qos::ros_default())?,
             wrench: [
@@ -70,6 +76,10 @@ impl<'n> Io<'n> {
             },
             // tf2_ros's broadcaster QoS: reliable, volatile, keep last 100.
             tf: node.publisher(topics::TF, qos::reliable(100))?,
+            // tf2_ros's static broadcaster QoS (robot_state_publisher's too): reliable,
+            // transient local, keep last 1; a late subscriber asking transient local gets it.
+            tf_static: node.publisher(topics::TF_STATIC, qos::transient_local_latched())?,
+            tree,
             robot_description: node
                 .publisher(topics::ROBOT_DESCRIPTION, qos::transient_local_latched())?,
             setpoints: node.subscription(topics::PRESSURE_SETPOINTS, qos::reliable(10))?,
@@ -90,6 +100,7 @@ impl<'n> Io<'n> {
             self.chamber_pressures.topic(),
             self.ball_pose.topic(),
             self.tf.topic(),
+            self.tf_static.topic(),
             self.robot_description.topic(),
         ];
         if let Some(c) = &self.clock {
@@ -98,10 +109,21 @@ impl<'n> Io<'n> {
         t
     }
 
-    /// Publishes the URDF (once; late subscribers get it from DDS).
-    pub fn publish_description(&self, urdf: &str) {
+    /// Publishes the URDF and the fixed joints' transforms (once; late subscribers get them
+    /// from DDS), stamped `time_s` as robot_state_publisher stamps its static transforms with
+    /// the time it sends them.
+    pub fn publish_description(&self, urdf: &str, time_s: f64) {
         let _ = self.robot_description.publish(RosString {
             data: urdf.to_string(),
+        });
+        let stamp = pneumarm_node::time::time_from_secs(time_s);
+        let _ = self.tf_static.publish(TFMessage {
+            transforms: self
+                .tree
+                .static_transforms()
+                .iter()
+                .map(|t| joint_transform(t, &stamp))
+                .collect(),
         });
     }
 
@@ -124,7 +146,7 @@ impl<'n> Io<'n> {
             header: header(&stamp, BASE_FRAME),
             pose: pose(&plant.ball_pose()),
         });
-        let _ = self.tf.publish(tf(plant, &stamp));
+        let _ = self.tf.publish(tf(&self.tree, plant, &stamp));
     }
 
     /// Messages not published so far, over every publisher.
@@ -135,6 +157,7 @@ impl<'n> Io<'n> {
             + self.chamber_pressures.failures()
             + self.ball_pose.failures()
             + self.tf.failures()
+            + self.tf_static.failures()
             + self.robot_description.failures();
         if let Some(c) = &self.clock {
             n += c.failures();
@@ -211,16 +234,12 @@ pub fn chamber_pressures(plant: &Plant, stamp: &Time) -> ChamberPressures {
     }
 }
 
-fn transform(
-    parent: &str,
-    child: &str,
-    p: &IsometryMatrix3<f64>,
-    stamp: &Time,
-) -> TransformStamped {
+fn joint_transform(t: &JointTransform<'_>, stamp: &Time) -> TransformStamped {
+    let p: &IsometryMatrix3<f64> = &t.pose;
     let q = UnitQuaternion::from_rotation_matrix(&p.rotation);
     TransformStamped {
-        header: header(stamp, parent),
-        child_frame_id: child.to_string(),
+        header: header(stamp, t.parent),
+        child_frame_id: t.child.to_string(),
         transform: Transform {
             translation: vector3(&p.translation.vector),
             rotation: quaternion(&q),
@@ -228,12 +247,13 @@ fn transform(
     }
 }
 
-/// Every link frame of both arms and the ball, each from base_link.
-pub fn tf(plant: &Plant, stamp: &Time) -> TFMessage {
-    let mut transforms: Vec<TransformStamped> = plant
-        .link_poses()
-        .filter(|(name, _)| *name != BASE_FRAME)
-        .map(|(name, p)| transform(BASE_FRAME, name, &p, stamp))
+/// The moving joints' transforms, parent link → child link as robot_state_publisher sends
+/// them (the fixed ones are on `/tf_static`), and the ball from base_link.
+pub fn tf(tree: &TfTree, plant: &Plant, stamp: &Time) -> TFMessage {
+    let mut transforms: Vec<TransformStamped> = tree
+        .moving_transforms(&plant.joint_positions())
+        .iter()
+        .map(|t| joint_transform(t, stamp))
         .collect();
     let ball = plant.ball_pose();
     transforms.push(TransformStamped {

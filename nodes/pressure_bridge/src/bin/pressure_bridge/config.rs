@@ -27,9 +27,11 @@ Parameters of the node itself (besides the bridge's, see params/pressure_bridge.
   control_period_s     real time: the update period, s (default 0.01)
   use_sim_time         standard
 
-Topics: subscribes /left_arm/pressure_command, /right_arm/pressure_command and
+Topics: subscribes /left_arm/pressure_command, /right_arm/pressure_command,
 /chamber_pressures (the first one gives the initial set points: nothing is published
-before it); publishes /pressure_setpoints (backend dds) and pressure_bridge/state.
+before it) and /emergency_stop (std_msgs/Bool: true stops, latched: set points ramp to P0,
+commands are ignored; false releases, restarting from the measured pressures); publishes
+/pressure_setpoints (backend dds) and pressure_bridge/state.
 ";
 
 /// How the node is driven.

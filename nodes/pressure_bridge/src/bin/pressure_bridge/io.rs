@@ -7,7 +7,7 @@ use pneumarm_bridge::{BridgeCounters, Mode, ValveBackend, CHAMBERS, CYLINDERS};
 use pneumarm_description::Side;
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::{BridgeState, ChamberPressures, PressureCommand};
-use pneumarm_interfaces::std_msgs::Header;
+use pneumarm_interfaces::std_msgs::{Bool, Header};
 use pneumarm_node::time::time_from_secs;
 use pneumarm_node::{qos, Node, NodeError, Publisher, Subscription};
 
@@ -21,6 +21,9 @@ pub mod topics {
     pub const SETPOINTS: &str = "/pressure_setpoints";
     /// pneumarm_msgs/BridgeState (published).
     pub const STATE: &str = "pressure_bridge/state";
+    /// std_msgs/Bool, the emergency stop: true stops (latched), false releases (subscribed).
+    /// Absolute: one stop for the whole robot, wherever the bridge's namespace is.
+    pub const EMERGENCY_STOP: &str = "/emergency_stop";
 }
 
 /// Chamber names of both arms in plant order (`{side}_s{j}_p{k}`): cylinder c owns chambers
@@ -101,6 +104,8 @@ pub struct Io<'n> {
     pub commands: [Subscription<'n, PressureCommand>; 2],
     /// `/chamber_pressures`.
     pub pressures: Subscription<'n, ChamberPressures>,
+    /// `/emergency_stop`.
+    pub emergency_stop: Subscription<'n, Bool>,
     state: Publisher<'n, BridgeState>,
 }
 
@@ -113,6 +118,9 @@ impl<'n> Io<'n> {
                 node.subscription(topics::COMMAND[1], qos::ros_default())?,
             ],
             pressures: node.subscription(topics::CHAMBER_PRESSURES, qos::ros_default())?,
+            // Reliable, volatile, keep last 10: what `ros2 topic pub` offers by default. A
+            // reliable reader does not match a best-effort writer; a stop must not be lost.
+            emergency_stop: node.subscription(topics::EMERGENCY_STOP, qos::ros_default())?,
             state: node.publisher(topics::STATE, qos::ros_default())?,
         })
     }
@@ -125,6 +133,7 @@ impl<'n> Io<'n> {
                 self.commands[0].topic(),
                 self.commands[1].topic(),
                 self.pressures.topic(),
+                self.emergency_stop.topic(),
             ],
         )
     }
@@ -144,6 +153,7 @@ impl<'n> Io<'n> {
                 Mode::Active => BridgeState::ACTIVE,
                 Mode::Holding => BridgeState::HOLDING,
                 Mode::Venting => BridgeState::VENTING,
+                Mode::Stopped => BridgeState::STOPPED,
             },
             accepted: counters.accepted,
             rejected: counters.rejected + shell_rejected,
@@ -164,6 +174,7 @@ impl<'n> Io<'n> {
         self.commands[0].decode_errors()
             + self.commands[1].decode_errors()
             + self.pressures.decode_errors()
+            + self.emergency_stop.decode_errors()
     }
 }
 

@@ -81,6 +81,7 @@ pub const TOPICS: &[(&str, Kind, QosClass)] = &[
     ),
     ("/ball/pose", Kind::Pose, QosClass::Default),
     ("/tf", Kind::Tf, QosClass::Default),
+    ("/tf_static", Kind::Tf, QosClass::Latched),
     ("/robot_description", Kind::Description, QosClass::Latched),
     (
         "/left_arm/impedance_reference",

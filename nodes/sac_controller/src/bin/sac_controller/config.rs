@@ -35,6 +35,11 @@ Parameters of the node itself (besides the SAC's, see params/sac.yaml):
 
 Topics: subscribes /joint_states, impedance_state, /chamber_pressures (the first one presets
 the output bumplessly); publishes pressure_command, sac_state.
+
+Parameter services (ros2 param list/get/set/describe): gains change while running, checked as
+at start and applied bumplessly at the next period; arm, subsystems, control_period_s,
+reference_model and the other arm's gains are read-only. The service mapping follows
+RMW_IMPLEMENTATION (rmw_cyclonedds_cpp: Cyclone's; otherwise Fast DDS's).
 ";
 
 /// How the node is driven.
@@ -75,6 +80,23 @@ impl OwnArgs {
 
 /// The top-level keys of [`ShellParams`].
 pub const SHELL_KEYS: &[&str] = &["arm", "subsystems", "input_timeout_s", "input_wait_warn_s"];
+
+/// The parameters that cannot change while the node runs (the parameter services refuse
+/// them): which arm and subsystems it hosts, the control period, the reference model (its
+/// input u_r would step), and the other arm's gains (not used by this node).
+pub fn read_only_keys(arm: Arm) -> Vec<&'static str> {
+    let other = match arm {
+        Arm::Left => "right",
+        Arm::Right => "left",
+    };
+    vec![
+        "arm",
+        "subsystems",
+        "control_period_s",
+        "reference_model",
+        other,
+    ]
+}
 
 /// The parameters of the node itself; the rest are the SAC's.
 #[derive(Debug, Clone, Deserialize)]

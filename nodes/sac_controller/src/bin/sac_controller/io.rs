@@ -138,13 +138,16 @@ pub fn pick_joints(names: &[String; 7], js: &JointState) -> Result<([f64; 7], [f
     Ok((v[0], v[1]))
 }
 
+/// Per joint of one arm, chain order.
+pub type PerJoint = [f64; 7];
+
 /// θ_m, θ̇_m and the joint torque feedforward of the arm's joints (chain order) from an
 /// impedance state. An empty `joint_torque_feedforward` is none (zeros), e.g. a state
 /// published by hand without it.
 pub fn pick_targets(
     names: &[String; 7],
     s: &ImpedanceState,
-) -> Result<([f64; 7], [f64; 7], [f64; 7]), String> {
+) -> Result<(PerJoint, PerJoint, PerJoint), String> {
     let mut fields = vec![
         ("theta_m", s.theta_m.as_slice()),
         ("theta_m_dot", s.theta_m_dot.as_slice()),

@@ -1,0 +1,2 @@
+# A single boolean, e.g. /emergency_stop (true = stop).
+bool data

@@ -1,0 +1,465 @@
+//! The `pneumarm` tool against a live plant: the release `plant` binary started as a child
+//! process (localhost only, a domain and namespace of this test's own, stopped by its PID),
+//! and `pneumarm node list`, `topic list -t`, `topic echo`, `topic hz` and `topic pub` run
+//! on it as a user runs them; `bag info` on a bag written here with the recorder library.
+//! Exit statuses are checked too. Every wait is bounded.
+//!
+//! The plant must be built in release first (tests/run.sh does it):
+//! `cargo build --release --bins -p pneumarm_plant`.
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use pneumarm_interfaces::builtin_interfaces::Time;
+use pneumarm_interfaces::pneumarm_msgs::ChamberPressures;
+use pneumarm_interfaces::sensor_msgs::JointState;
+use pneumarm_interfaces::std_msgs::{Header, String as RosString};
+use pneumarm_recorder::{BagWriter, OfferedQos, WriterOptions};
+
+/// The longest any one command may take.
+const COMMAND_LIMIT: Duration = Duration::from_secs(30);
+
+fn repo_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Where the release node binaries are: `$PNEUMARM_BIN_DIR`, else `<target>/release`.
+fn bin_dir() -> PathBuf {
+    if let Ok(d) = std::env::var("PNEUMARM_BIN_DIR") {
+        return PathBuf::from(d);
+    }
+    let target = std::env::var("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| repo_root().join("target"));
+    let target = if target.is_absolute() {
+        target
+    } else {
+        repo_root().join(target)
+    };
+    target.join("release")
+}
+
+/// A domain of this test process's own (1..=100, as the other node tests, with another
+/// offset), so that tests running at the same time do not see each other.
+fn test_domain() -> u16 {
+    (1 + (std::process::id() + 61) % 100) as u16
+}
+
+/// The plant, killed if the test ends before it stopped it.
+struct Plant {
+    child: Child,
+    log: PathBuf,
+}
+
+impl Plant {
+    fn start(domain: u16, namespace: &str) -> Plant {
+        let exe = bin_dir().join("plant");
+        assert!(
+            exe.is_file(),
+            "{} is missing: build the nodes first (tests/run.sh does: cargo build --release \
+             --locked --bins -p pneumarm_plant ...)",
+            exe.display()
+        );
+        let log = std::env::temp_dir().join(format!(
+            "pneumarm_cli_test_plant_{}.log",
+            std::process::id()
+        ));
+        let child = Command::new(exe)
+            // --duration: an orphan stops by itself.
+            .args(["--duration", "120", "--ros-args", "-r"])
+            .arg(format!("__ns:={namespace}"))
+            .arg("--params-file")
+            .arg(repo_root().join("params/plant.yaml"))
+            // Set points stamped anywhere in the first 1000 s of simulated time are fresh,
+            // so that one typed on the command line (stamp 0) is taken.
+            .args(["-p", "setpoint_timeout_s:=1000.0"])
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env_remove("ROS_LOCALHOST_ONLY")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(&log).unwrap())
+            .spawn()
+            .unwrap();
+        Plant { child, log }
+    }
+
+    /// SIGTERM by PID, a bounded wait for the exit; its log.
+    fn terminate(&mut self) -> String {
+        let pid = self.child.id().to_string();
+        assert!(Command::new("kill")
+            .args(["-TERM", &pid])
+            .status()
+            .unwrap()
+            .success());
+        let start = Instant::now();
+        loop {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                let log = std::fs::read_to_string(&self.log).unwrap_or_default();
+                assert!(status.success(), "plant exited with {status}:\n{log}");
+                return log;
+            }
+            assert!(
+                start.elapsed() < Duration::from_secs(10),
+                "plant did not stop on SIGTERM"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+impl Drop for Plant {
+    fn drop(&mut self) {
+        if self.child.try_wait().ok().flatten().is_none() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+        let _ = std::fs::remove_file(&self.log);
+    }
+}
+
+/// What one run of the tool gave.
+struct Run {
+    code: i32,
+    stdout: String,
+    stderr: String,
+}
+
+/// Runs `pneumarm ARGS` on `domain`, localhost only, killing it after [`COMMAND_LIMIT`].
+fn pneumarm(domain: u16, args: &[&str]) -> Run {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pneumarm"))
+        .args(args)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .env_remove("ROS_LOCALHOST_ONLY")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > COMMAND_LIMIT {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "pneumarm {args:?} did not finish within {COMMAND_LIMIT:?}:\n{}\n{}",
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let out = child.wait_with_output().unwrap();
+    Run {
+        code: out.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// Runs and asserts exit status 0.
+fn ok(domain: u16, args: &[&str]) -> String {
+    let r = pneumarm(domain, args);
+    assert_eq!(
+        r.code, 0,
+        "pneumarm {args:?} exited {}:\n{}\n{}",
+        r.code, r.stdout, r.stderr
+    );
+    r.stdout
+}
+
+/// The messages of `topic echo` output: YAML documents each followed by `---`.
+fn echoed<T: serde::de::DeserializeOwned>(stdout: &str) -> Vec<T> {
+    stdout
+        .split("---\n")
+        .filter(|d| !d.trim().is_empty())
+        .map(|d| serde_yaml::from_str(d).unwrap_or_else(|e| panic!("not a message: {e}\n{d}")))
+        .collect()
+}
+
+fn count(log: &str, what: &str) -> u64 {
+    let line = log
+        .lines()
+        .find(|l| l.contains("stopping at t ="))
+        .unwrap_or_else(|| panic!("no final report in the plant's log:\n{log}"));
+    let rest = &line[line
+        .find(what)
+        .unwrap_or_else(|| panic!("no {what:?} in {line}"))
+        + what.len()..];
+    rest.trim_start()
+        .split(|c: char| !c.is_ascii_digit())
+        .next()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no count after {what:?} in {line}"))
+}
+
+#[test]
+fn the_tool_lists_echoes_measures_and_publishes_on_a_live_plant() {
+    let domain = test_domain();
+    let ns = format!("/cli_test_{}", std::process::id());
+    let mut plant = Plant::start(domain, &ns);
+    let js_topic = format!("{ns}/joint_states");
+
+    // echo first: it waits (up to its spin time) for the plant to be discovered.
+    let started = Instant::now();
+    let out = ok(
+        domain,
+        &["topic", "echo", &js_topic, "--once", "--spin-time", "20"],
+    );
+    let msgs: Vec<JointState> = echoed(&out);
+    assert_eq!(msgs.len(), 1, "{out}");
+    assert_eq!(msgs[0].name.len(), 14, "{out}");
+    assert_eq!(msgs[0].position.len(), 14, "{out}");
+    assert!(out.starts_with("header:\n  stamp:\n    sec: "), "{out}");
+    assert!(out.contains("\nname:\n- left_shoulder_rot\n"), "{out}");
+    eprintln!("first echo after {:.2} s", started.elapsed().as_secs_f64());
+
+    // The same topic by its relative name in the plant's namespace (--ros-args), twice.
+    let out = ok(
+        domain,
+        &[
+            "topic",
+            "echo",
+            "joint_states",
+            "-n",
+            "2",
+            "--ros-args",
+            "-r",
+            &format!("__ns:={ns}"),
+        ],
+    );
+    let two: Vec<JointState> = echoed(&out);
+    assert_eq!(two.len(), 2, "{out}");
+
+    let nodes = ok(domain, &["node", "list", "--spin-time", "1.5"]);
+    assert!(nodes.lines().any(|l| l == format!("{ns}/plant")), "{nodes}");
+    assert!(
+        !nodes.contains("_pneumarm_cli_"),
+        "the tool's own node is hidden:\n{nodes}"
+    );
+
+    let topics = ok(domain, &["topic", "list", "-t", "--spin-time", "1.5"]);
+    for line in [
+        format!("{ns}/joint_states [sensor_msgs/msg/JointState]"),
+        format!("{ns}/chamber_pressures [pneumarm_msgs/msg/ChamberPressures]"),
+        format!("{ns}/pressure_setpoints [pneumarm_msgs/msg/ChamberPressures]"),
+        format!("{ns}/robot_description [std_msgs/msg/String]"),
+    ] {
+        assert!(
+            topics.lines().any(|l| l == line),
+            "no {line:?} in\n{topics}"
+        );
+    }
+    let names = ok(domain, &["topic", "list", "--spin-time", "1.0"]);
+    assert!(names.lines().any(|l| l == js_topic), "{names}");
+    let mut sorted: Vec<&str> = names.lines().collect();
+    sorted.sort();
+    assert_eq!(names.lines().collect::<Vec<_>>(), sorted);
+
+    // The latched URDF, to a late subscriber: echo picks transient local from the publisher.
+    let out = ok(
+        domain,
+        &[
+            "topic",
+            "echo",
+            &format!("{ns}/robot_description"),
+            "--once",
+            "--timeout",
+            "10",
+        ],
+    );
+    let urdf: Vec<RosString> = echoed(&out);
+    assert!(
+        urdf[0].data.starts_with("<?xml") || urdf[0].data.contains("<robot"),
+        "{out}"
+    );
+    assert!(
+        urdf[0].data.ends_with("..."),
+        "cut after 128 characters: {out}"
+    );
+    assert_eq!(urdf[0].data.chars().count(), 131, "{out}");
+
+    // The plant publishes its state every 10 ms of wall time.
+    let out = ok(domain, &["topic", "hz", &js_topic, "--duration", "3"]);
+    let rate: f64 = out
+        .lines()
+        .filter_map(|l| l.strip_prefix("average rate: "))
+        .next_back()
+        .unwrap_or_else(|| panic!("no rate in\n{out}"))
+        .parse()
+        .unwrap();
+    assert!((80.0..120.0).contains(&rate), "rate {rate} Hz:\n{out}");
+    assert!(
+        out.contains("\tmin: ") && out.contains(" window: "),
+        "{out}"
+    );
+
+    // Set points from the command line: the measured pressures with one chamber raised by
+    // 0.5 bar. The plant takes them and that chamber's pressure follows.
+    let p_topic = format!("{ns}/chamber_pressures");
+    let measured: Vec<ChamberPressures> =
+        echoed(&ok(domain, &["topic", "echo", &p_topic, "--once"]));
+    let measured = &measured[0];
+    assert_eq!(measured.name.len(), 28);
+    let k = 3;
+    let target = measured.pressure_pa[k] + 0.5e5;
+    let mut pressures = measured.pressure_pa.clone();
+    pressures[k] = target;
+    let setpoint = ChamberPressures {
+        header: Header {
+            stamp: Time { sec: 0, nanosec: 0 },
+            frame_id: String::new(),
+        },
+        name: measured.name.clone(),
+        pressure_pa: pressures,
+    };
+    // As a user types it: flow YAML with the fields (the stamp left at its default).
+    let yaml = format!(
+        "{{name: [{}], pressure_pa: [{}]}}",
+        setpoint.name.join(", "),
+        setpoint
+            .pressure_pa
+            .iter()
+            .map(|p| p.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let out = ok(
+        domain,
+        &[
+            "topic",
+            "pub",
+            &format!("{ns}/pressure_setpoints"),
+            "pneumarm_msgs/msg/ChamberPressures",
+            &yaml,
+            "-t",
+            "3",
+            "-r",
+            "10",
+        ],
+    );
+    assert!(
+        out.contains("publishing #3: pneumarm_msgs/msg/ChamberPressures"),
+        "{out}"
+    );
+    std::thread::sleep(Duration::from_millis(500));
+    let after: Vec<ChamberPressures> = echoed(&ok(domain, &["topic", "echo", &p_topic, "--once"]));
+    let reached = after[0].pressure_pa[k];
+    assert!(
+        (reached - target).abs() < 0.1e5,
+        "{}: {} Pa before, set point {target} Pa, {reached} Pa after",
+        measured.name[k],
+        measured.pressure_pa[k]
+    );
+
+    // Failures: an unknown topic is a runtime failure (1), bad usage is 2.
+    let r = pneumarm(
+        domain,
+        &[
+            "topic",
+            "echo",
+            &format!("{ns}/nothing_here"),
+            "--spin-time",
+            "0.5",
+        ],
+    );
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(r.stderr.contains("nothing_here"), "{}", r.stderr);
+    let r = pneumarm(domain, &["topic", "hz"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("missing TOPIC") && r.stderr.contains("usage: pneumarm topic hz"));
+    let r = pneumarm(domain, &["topic", "pub", "/x", "nope_msgs/msg/Nope", "{}"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    let r = pneumarm(
+        domain,
+        &["topic", "pub", "/x", "std_msgs/msg/Bool", "{dat: true}"],
+    );
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("no field `dat`"), "{}", r.stderr);
+
+    let log = plant.terminate();
+    assert!(count(&log, "accepted") >= 1, "{log}");
+    eprintln!("whole test {:.1} s", started.elapsed().as_secs_f64());
+}
+
+#[test]
+fn bag_info_and_help_need_no_dds() {
+    let dir =
+        PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cli_bag_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut bag = BagWriter::create(&dir, WriterOptions::default()).unwrap();
+    let chatter = bag
+        .add_topic_of::<RosString>("/chatter", &[OfferedQos::ros_default()])
+        .unwrap();
+    let joints = bag
+        .add_topic_of::<JointState>("/joint_states", &[OfferedQos::ros_default()])
+        .unwrap();
+    let t0: u64 = 1_700_000_000_000_000_000;
+    for i in 0..3u64 {
+        let m = RosString {
+            data: format!("hello {i}"),
+        };
+        bag.write(chatter, t0 + i * 500_000_000, t0, &m).unwrap();
+    }
+    for i in 0..2u64 {
+        bag.write(
+            joints,
+            t0 + 250_000_000 + i * 1_000_000_000,
+            t0,
+            &JointState::default(),
+        )
+        .unwrap();
+    }
+    bag.finish().unwrap();
+
+    let out = ok(0, &["bag", "info", dir.to_str().unwrap()]);
+    let line = |key: &str| {
+        out.lines()
+            .find(|l| l.starts_with(key))
+            .unwrap_or_else(|| panic!("no {key:?} in\n{out}"))
+            .to_string()
+    };
+    assert_eq!(line("Messages:"), "Messages:          5");
+    assert_eq!(line("Duration:"), "Duration:          1.250000000s");
+    assert!(
+        line("Start:").contains("Nov 14 2023 22:13:20.000000000"),
+        "{out}"
+    );
+    assert!(line("Files:").ends_with(".mcap"), "{out}");
+    assert!(out.contains("Topic: /chatter      | Type: std_msgs/msg/String | Count: 3 | Serialization Format: cdr"), "{out}");
+    assert!(out.contains("Topic: /joint_states | Type: sensor_msgs/msg/JointState | Count: 2 | Serialization Format: cdr"), "{out}");
+
+    let r = pneumarm(0, &["bag", "info", &dir.join("nope").to_string_lossy()]);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(r.stderr.contains("nope"), "{}", r.stderr);
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    let help = ok(0, &["--help"]);
+    for cmd in [
+        "node list",
+        "topic list",
+        "topic echo",
+        "topic hz",
+        "topic pub",
+        "bag info",
+        "param",
+    ] {
+        assert!(help.contains(cmd), "{cmd} not in\n{help}");
+    }
+    for sub in [
+        &["node", "list", "--help"][..],
+        &["topic", "echo", "-h"],
+        &["topic", "hz", "--help"],
+        &["topic", "pub", "--help"],
+        &["topic", "list", "--help"],
+        &["bag", "info", "--help"],
+        &["param", "get", "--help"],
+    ] {
+        let text = ok(0, sub);
+        assert!(text.starts_with("usage: pneumarm "), "{sub:?}: {text}");
+    }
+    let r = pneumarm(0, &[]);
+    assert_eq!(r.code, 2);
+}

@@ -1,0 +1,532 @@
+//! The suite as ROS 2 tools see it (issue 6), with Eclipse Cyclone DDS, the DDS under
+//! rmw_cyclonedds_cpp, standing in for the `ros2` commands (tests/python/ros2_peer.py): the
+//! plant and the pressure bridge run as separate processes (release binaries, real time, the
+//! bridge on the plant's /clock, LOCALHOST discovery), and the peer lists the nodes and topics, echoes the suite's topics with
+//! types written from the `.msg` definitions, measures the joint-state rate, and stops the
+//! bridge with `/emergency_stop`.
+//!
+//! And that LOCALHOST keeps every packet on loopback: in a private network namespace with a
+//! second interface, a node and a peer with LOCALHOST put nothing on that interface, while
+//! the same run with SUBNET does (so the capture is shown able to see a leak).
+//!
+//! The node binaries must be built in release first (tests/run.sh does it):
+//! `cargo build --release --locked --bins -p pneumarm_plant -p pneumarm_bridge`.
+
+mod support;
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use pneumarm_bridge::BridgeParams;
+use serde_json::Value;
+
+/// One test at a time: the rate measurement wants the two cores to itself.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn bin(name: &str) -> PathBuf {
+    let dir = if let Ok(d) = std::env::var("PNEUMARM_BIN_DIR") {
+        PathBuf::from(d)
+    } else {
+        let target = std::env::var("CARGO_TARGET_DIR")
+            .map(PathBuf::from)
+            .unwrap_or_else(|_| support::repo_path("target"));
+        let target = if target.is_absolute() {
+            target
+        } else {
+            support::repo_root().join(target)
+        };
+        target.join("release")
+    };
+    let exe = dir.join(name);
+    assert!(
+        exe.is_file(),
+        "{} is missing: build the nodes first (tests/run.sh does: cargo build --release --locked \
+         --bins -p pneumarm_plant -p pneumarm_bridge ...)",
+        exe.display()
+    );
+    exe
+}
+
+/// A domain of this test process's own within 1..=100 (below the ephemeral ports), offset
+/// from the node tests' choice.
+fn test_domain() -> u16 {
+    (1 + (std::process::id() + 60) % 100) as u16
+}
+
+/// A node binary running as its own process; stopped with SIGINT (then SIGKILL) on drop.
+struct NodeProcess {
+    child: Child,
+    log: PathBuf,
+}
+
+impl NodeProcess {
+    fn start(name: &str, exe: &Path, args: &[&str], domain: u16, dir: &Path) -> Self {
+        let log = dir.join(format!("{name}.log"));
+        let child = Command::new(exe)
+            .args(args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env_remove("ROS_LOCALHOST_ONLY")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(&log).expect("node log"))
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {}: {e}", exe.display()));
+        NodeProcess { child, log }
+    }
+
+    /// SIGINT, then the exit status and the log (SIGKILL after 5 s).
+    fn stop(&mut self) -> (Option<i32>, String) {
+        if self.child.try_wait().ok().flatten().is_none() {
+            let _ = Command::new("kill")
+                .args(["-INT", &self.child.id().to_string()])
+                .status();
+            let start = Instant::now();
+            while self.child.try_wait().ok().flatten().is_none()
+                && start.elapsed() < Duration::from_secs(5)
+            {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        }
+        let status = match self.child.try_wait() {
+            Ok(Some(s)) => s.code(),
+            _ => {
+                let _ = self.child.kill();
+                let _ = self.child.wait();
+                None
+            }
+        };
+        (
+            status,
+            std::fs::read_to_string(&self.log).unwrap_or_default(),
+        )
+    }
+}
+
+impl Drop for NodeProcess {
+    fn drop(&mut self) {
+        if self.child.try_wait().ok().flatten().is_none() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+/// Runs `cmd`, killing it after `limit`; its stdout, or a panic with both outputs.
+fn run_bounded(mut cmd: Command, what: &str, limit: Duration) -> String {
+    let out_path = support::scratch_dir(&format!("interop-{what}")).join("out");
+    let err_path = out_path.with_extension("err");
+    let mut child = cmd
+        .stdin(Stdio::null())
+        .stdout(std::fs::File::create(&out_path).unwrap())
+        .stderr(std::fs::File::create(&err_path).unwrap())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot run {what}: {e}"));
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break Some(s);
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let stdout = std::fs::read_to_string(&out_path).unwrap_or_default();
+    let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
+    match status {
+        Some(s) if s.success() => stdout,
+        Some(s) => panic!("{what} failed ({s}):\n--- stdout\n{stdout}\n--- stderr\n{stderr}"),
+        None => panic!("{what} did not finish within {limit:?}:\n{stdout}\n{stderr}"),
+    }
+}
+
+fn f64s(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|x| x.as_f64().unwrap_or(f64::NAN))
+        .collect()
+}
+
+fn strs(v: &Value) -> Vec<String> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|x| x.as_str().unwrap_or_default().to_string())
+        .collect()
+}
+
+/// The topics and types `ros2 topic list -t` must show for the plant and the bridge.
+const EXPECTED_TOPICS: &[(&str, &str)] = &[
+    ("/joint_states", "sensor_msgs/msg/JointState"),
+    ("/left_arm/wrench", "geometry_msgs/msg/WrenchStamped"),
+    ("/right_arm/wrench", "geometry_msgs/msg/WrenchStamped"),
+    ("/chamber_pressures", "pneumarm_msgs/msg/ChamberPressures"),
+    ("/ball/pose", "geometry_msgs/msg/PoseStamped"),
+    ("/tf", "tf2_msgs/msg/TFMessage"),
+    ("/tf_static", "tf2_msgs/msg/TFMessage"),
+    ("/robot_description", "std_msgs/msg/String"),
+    ("/clock", "rosgraph_msgs/msg/Clock"),
+    ("/pressure_setpoints", "pneumarm_msgs/msg/ChamberPressures"),
+    ("/pressure_bridge/state", "pneumarm_msgs/msg/BridgeState"),
+    (
+        "/left_arm/pressure_command",
+        "pneumarm_msgs/msg/PressureCommand",
+    ),
+    (
+        "/right_arm/pressure_command",
+        "pneumarm_msgs/msg/PressureCommand",
+    ),
+    ("/emergency_stop", "std_msgs/msg/Bool"),
+];
+
+#[test]
+fn ros2_tools_on_cyclone_dds_see_and_drive_the_suite() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    support::require_python_modules(&["cyclonedds"]);
+    let (plant_exe, bridge_exe) = (bin("plant"), bin("pressure_bridge"));
+    let dir = support::scratch_dir("ros2-interop");
+    let domain = test_domain();
+    let start = Instant::now();
+    // --duration: an orphan stops by itself.
+    let mut plant = NodeProcess::start(
+        "plant",
+        &plant_exe,
+        &[
+            "--duration",
+            "90",
+            "--ros-args",
+            "-p",
+            "use_sim_time:=false",
+        ],
+        domain,
+        &dir,
+    );
+    let mut bridge = NodeProcess::start(
+        "pressure_bridge",
+        &bridge_exe,
+        // On the plant's /clock, as the launcher runs the controllers: the plant takes only
+        // set points stamped with its own time.
+        &["--ros-args", "-p", "use_sim_time:=true"],
+        domain,
+        &dir,
+    );
+
+    let mut peer = Command::new(support::python());
+    peer.arg(support::repo_path("tests/python/ros2_peer.py"))
+        .args([
+            "--domain",
+            &domain.to_string(),
+            "check",
+            "--hz-seconds",
+            "2",
+        ])
+        .args([
+            "--expect-node",
+            "/plant",
+            "--expect-node",
+            "/pressure_bridge",
+        ])
+        .env_remove("CYCLONEDDS_URI");
+    let stdout = run_bounded(peer, "ros2_peer.py check", Duration::from_secs(90));
+    let (bridge_exit, bridge_log) = bridge.stop();
+    let (plant_exit, plant_log) = plant.stop();
+    println!("wall time {:.1} s", start.elapsed().as_secs_f64());
+    let r: Value = serde_json::from_str(stdout.trim()).unwrap_or_else(|e| {
+        panic!("the peer's report does not parse ({e}):\n{stdout}");
+    });
+    println!(
+        "peer: discovery {:.2} s, total {:.2} s",
+        r["discovery_s"].as_f64().unwrap_or(f64::NAN),
+        r["total_s"].as_f64().unwrap_or(f64::NAN)
+    );
+
+    // ros2 node list
+    let nodes = strs(&r["nodes"]);
+    println!("$ ros2 node list\n{}", nodes.join("\n"));
+    for n in ["/plant", "/pressure_bridge"] {
+        assert!(nodes.iter().any(|m| m == n), "{n} not in {nodes:?}");
+    }
+
+    // ros2 topic list -t
+    let topics: BTreeMap<String, Vec<String>> =
+        serde_json::from_value(r["topics"].clone()).expect("topics");
+    println!("$ ros2 topic list -t");
+    for (name, types) in &topics {
+        println!("{name} [{}]", types.join(", "));
+    }
+    for (name, ty) in EXPECTED_TOPICS {
+        assert_eq!(
+            topics.get(*name).map(Vec::as_slice),
+            Some(&[ty.to_string()][..]),
+            "{name} in ros2 topic list -t: {topics:?}"
+        );
+    }
+
+    // Latched topics are offered reliable and transient local (what late subscribers need).
+    for t in ["/tf_static", "/robot_description"] {
+        let offered = r["qos_offered"][t].as_array().cloned().unwrap_or_default();
+        assert_eq!(offered.len(), 1, "{t}: {offered:?}");
+        let q = &offered[0];
+        assert_eq!(q["reliability"], "Reliable", "{t}: {q}");
+        assert_eq!(q["durability"], "TransientLocal", "{t}: {q}");
+    }
+
+    let echo = &r["echo"];
+    // /joint_states: the 14 joints of docs/TOPICS.md, in order, finite.
+    let js = &echo["/joint_states"];
+    let expected: Vec<String> = pneumarm_description::Side::BOTH
+        .iter()
+        .flat_map(|s| s.joint_names())
+        .collect();
+    assert_eq!(strs(&js["name"]), expected, "{js}");
+    for field in ["position", "velocity", "effort"] {
+        let v = f64s(&js[field]);
+        assert_eq!(v.len(), 14, "{field}: {v:?}");
+        assert!(
+            v.iter().all(|x| x.is_finite() && x.abs() < 1e3),
+            "{field}: {v:?}"
+        );
+    }
+    assert!(f64s(&js["position"]).iter().any(|x| *x != 0.0), "{js}");
+
+    // Wrenches in their sensor frames (the right one echoed best effort).
+    for side in ["left", "right"] {
+        let w = &echo[&format!("/{side}_arm/wrench")];
+        assert_eq!(w["header"]["frame_id"], format!("{side}_ft_sensor"), "{w}");
+        let f: Vec<f64> = f64s(&w["force"])
+            .into_iter()
+            .chain(f64s(&w["torque"]))
+            .collect();
+        assert!(
+            f.len() == 6 && f.iter().all(|x| x.is_finite() && x.abs() < 1e4),
+            "{w}"
+        );
+    }
+
+    // /chamber_pressures: 28 chambers, absolute pressures between vacuum and 10 bar.
+    let cp = &echo["/chamber_pressures"];
+    let names = strs(&cp["name"]);
+    assert_eq!(names.len(), 28);
+    assert_eq!(
+        (names[0].as_str(), names[27].as_str()),
+        ("left_s1_p1", "right_s4_p4")
+    );
+    assert!(f64s(&cp["pressure_pa"])
+        .iter()
+        .all(|p| p.is_finite() && *p > 5e4 && *p < 1e6));
+
+    // /tf and /tf_static: every frame chained to base_link, one parent each.
+    let tf = echo["/tf"]["transforms"].as_array().expect("/tf").clone();
+    let statics = echo["/tf_static"]["transforms"]
+        .as_array()
+        .expect("/tf_static (latched, subscribed late)")
+        .clone();
+    assert_eq!((tf.len(), statics.len()), (15, 6), "{tf:?}\n{statics:?}");
+    let mut parent: HashMap<String, String> = HashMap::new();
+    for t in tf.iter().chain(&statics) {
+        let q = f64s(&t["rotation"]);
+        let norm = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+        assert!((norm - 1.0).abs() < 1e-9, "{t}");
+        assert!(f64s(&t["translation"]).iter().all(|x| x.is_finite()));
+        let child = t["child_frame_id"].as_str().unwrap().to_string();
+        let prev = parent.insert(
+            child.clone(),
+            t["header"]["frame_id"].as_str().unwrap().into(),
+        );
+        assert!(prev.is_none(), "{child} has two parents");
+    }
+    for child in parent.keys() {
+        let mut at = child.as_str();
+        for _ in 0..20 {
+            if at == "base_link" {
+                break;
+            }
+            at = parent
+                .get(at)
+                .unwrap_or_else(|| panic!("{child}: {at} has no TF parent"));
+        }
+        assert_eq!(at, "base_link", "{child} does not chain to base_link");
+    }
+    assert!(statics.iter().all(
+        |t| t["child_frame_id"].as_str().unwrap().ends_with("ft_sensor")
+            || t["child_frame_id"].as_str().unwrap().ends_with("_tool")
+            || t["child_frame_id"].as_str().unwrap().ends_with("_pad")
+    ));
+
+    // /robot_description, latched: a URDF with the 14 moving joints, the shipped one.
+    let urdf = echo["/robot_description"]["data"]
+        .as_str()
+        .expect("/robot_description (latched, subscribed late)");
+    let robot = urdf_rs::read_from_string(urdf).expect("the URDF parses");
+    let moving = robot
+        .joints
+        .iter()
+        .filter(|j| !matches!(j.joint_type, urdf_rs::JointType::Fixed))
+        .count();
+    assert_eq!(moving, 14);
+    assert_eq!(urdf, pneumarm_description::URDF);
+
+    // ros2 topic hz /joint_states: the plant's 10 ms period, reliable and best effort alike.
+    for (what, h) in [
+        ("reliable", &r["hz_reliable"]),
+        ("best effort", &r["hz_best_effort"]),
+    ] {
+        let rate = h["rate_hz"].as_f64().unwrap_or(f64::NAN);
+        let stamps = h["stamp_rate_hz"].as_f64().unwrap_or(f64::NAN);
+        println!(
+            "$ ros2 topic hz /joint_states ({what}): average rate {rate:.3}, min {:.4} s, max \
+             {:.4} s, std dev {:.5} s, {} samples; from the stamps {stamps:.3}",
+            h["min_s"].as_f64().unwrap_or(f64::NAN),
+            h["max_s"].as_f64().unwrap_or(f64::NAN),
+            h["std_dev_s"].as_f64().unwrap_or(f64::NAN),
+            h["samples"]
+        );
+        assert!((rate - 100.0).abs() < 10.0, "{what}: {rate} Hz: {h}");
+        assert!(
+            (stamps - 100.0).abs() < 1.0,
+            "{what}: stamps at {stamps} Hz: {h}"
+        );
+    }
+
+    // ros2 topic pub /emergency_stop: the bridge stops, ramps to P0, ignores commands, and
+    // follows them again after the release.
+    let p = BridgeParams::shipped();
+    let e = &r["emergency_stop"];
+    let mode = |s: &Value| s["state"]["mode"].as_u64().unwrap_or(99);
+    let setpoints = |s: &Value| f64s(&s["state"]["setpoints_pa"]);
+    let following = &e["following"];
+    assert_eq!(
+        mode(following),
+        0,
+        "never followed the peer's commands: {e}"
+    );
+    let sp = setpoints(following);
+    assert!((sp[1] - sp[0] - 2.0 * 100_000.0).abs() < 1.0, "{sp:?}");
+    let first_stopped = &e["first_stopped"];
+    assert_eq!(
+        mode(first_stopped),
+        3,
+        "no STOPPED state after /emergency_stop true: {e}"
+    );
+    assert_eq!(e["modes_while_stopped"], serde_json::json!([3]), "{e}");
+    let ramp = e["stopped_max_rate_pa_per_s"].as_f64().unwrap();
+    assert!(
+        ramp > 0.5 * p.vent_rate_pa_per_s && ramp < 1.05 * p.vent_rate_pa_per_s,
+        "stopped set points moved at {ramp} Pa/s, not the vent rate {}",
+        p.vent_rate_pa_per_s
+    );
+    let last = setpoints(&e["last_stopped"]);
+    assert!(
+        last.iter().all(|v| (v - p.p0_pa).abs() < 1.0),
+        "after 1 s stopped, not at P0 though commands went on: {last:?}"
+    );
+    let resumed = &e["first_active_after_release"];
+    assert_eq!(
+        mode(resumed),
+        0,
+        "not ACTIVE after /emergency_stop false: {e}"
+    );
+    // Bumpless: the first set points after the release are the measured pressures moved by
+    // at most one or two rate-limited steps.
+    let measured = f64s(&resumed["measured_pa"]);
+    let jump = setpoints(resumed)
+        .iter()
+        .zip(&measured)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        jump <= 2.0 * p.rate_limit_pa_per_s * 0.01 + 1e3,
+        "{jump} Pa from the measured pressures"
+    );
+    let again = setpoints(&e["following_again"]);
+    assert!((again[1] - again[0] - 2.0 * 100_000.0).abs() < 1.0, "{e}");
+    println!(
+        "emergency stop: STOPPED {:.3} s after the first true ({} writes), ramp {ramp:.0} Pa/s, \
+         ACTIVE again {:.3} s after the release",
+        first_stopped["t"].as_f64().unwrap() - following["t"].as_f64().unwrap(),
+        e["stop_writes"],
+        resumed["t"].as_f64().unwrap() - e["last_stopped"]["t"].as_f64().unwrap(),
+    );
+
+    // Both nodes stop cleanly; the bridge counted one stop and the commands it ignored.
+    assert_eq!(bridge_exit, Some(0), "bridge:\n{bridge_log}");
+    assert_eq!(plant_exit, Some(0), "plant:\n{plant_log}");
+    let report = bridge_log
+        .lines()
+        .find(|l| l.contains("stopping: updates"))
+        .unwrap_or_else(|| panic!("no final report:\n{bridge_log}"));
+    assert!(
+        report.contains("emergency stops 1 (commands ignored "),
+        "{report}"
+    );
+    assert!(!report.contains("commands ignored 0)"), "{report}");
+}
+
+/// One run of tests/python/loopback_only.py in a new network namespace.
+fn capture_run(range: &str, plant: &Path) -> Value {
+    let mut cmd = Command::new("unshare");
+    cmd.args(["--net", "--"])
+        .arg(support::python())
+        .arg(support::repo_path("tests/python/loopback_only.py"))
+        .args(["--range", range, "--seconds", "3", "--domain", "7", "--"])
+        .arg(plant)
+        .args(["--duration", "30"])
+        .env_remove("CYCLONEDDS_URI");
+    let out = run_bounded(
+        cmd,
+        &format!("loopback_only {range}"),
+        Duration::from_secs(60),
+    );
+    serde_json::from_str(out.trim()).unwrap_or_else(|e| panic!("{range}: bad report ({e}): {out}"))
+}
+
+#[test]
+fn localhost_discovery_keeps_every_packet_on_loopback() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    support::require_python_modules(&["cyclonedds"]);
+    support::require_tool("ip", "install iproute2");
+    let unshare = support::require_tool("unshare", "install util-linux");
+    let plant = bin("plant");
+    let probe = Command::new(&unshare)
+        .args(["--net", "--", "true"])
+        .output()
+        .expect("run unshare");
+    assert!(
+        probe.status.success(),
+        "this test needs a private network namespace (`unshare --net`, i.e. root or \
+         CAP_SYS_ADMIN), which failed here: {}",
+        String::from_utf8_lossy(&probe.stderr)
+    );
+
+    let local = capture_run("LOCALHOST", &plant);
+    println!("LOCALHOST: {local}");
+    let subnet = capture_run("SUBNET", &plant);
+    println!("SUBNET: {subnet}");
+    for r in [&local, &subnet] {
+        assert!(
+            strs(&r["nodes_seen"]).iter().any(|n| n == "/plant"),
+            "the peer did not discover the plant: {r}"
+        );
+        assert_eq!(r["node_exit"], 0, "{r}");
+    }
+    assert!(
+        local["loopback"]["frames"].as_u64().unwrap() > 0,
+        "no traffic on loopback at all: {local}"
+    );
+    assert_eq!(
+        local["interface"]["frames"], 0,
+        "LOCALHOST put packets on the other interface: {local}"
+    );
+    assert!(
+        subnet["interface"]["frames"].as_u64().unwrap() > 0,
+        "the control run with SUBNET showed nothing on the other interface, so the capture \
+         proves nothing: {subnet}"
+    );
+}
