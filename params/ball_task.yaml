@@ -54,8 +54,10 @@
     # Not in the paper: the ball's weight fed forward to the joints while it is carried
     # (ImpedanceReference.load_wrench, +z at each hand; with F* the impedance controller turns
     # it into joint torques J^T (F* + load) that SAC adds to its pressure commands, see
-    # params/sac.yaml joint_torque_feedforward_gain). Taken on from the start of the lift,
-    # given off from the start of LOWER's hold, when the ball is back on its pins.
+    # params/sac.yaml joint_torque_feedforward_gain). Taken on in the last ramp_s of GRASP's
+    # hold (at most grasp.hold_s), the ball still on its pins, so that the lift starts with the
+    # joints already holding the weight; given off from the start of LOWER's hold, the ball
+    # back on its pins.
     load_feedforward:
       share: 0.5                # of the ball's weight per hand (0: none)
       ramp_s: 2.0

@@ -22,6 +22,11 @@
 # (ChannelMap::paper); the loader rejects an H that fails Conditions 1, 2, 3 or 4(i).
 /**:
   ros__parameters:
+    # The node's own (sac_controller; `arm` has no default and is given per process, e.g.
+    # -p arm:=left): which subsystems this process runs, and its real-time input checks.
+    subsystems: [1, 2, 3, 4]
+    input_timeout_s: 0.05              # real time: inputs stamped older than this are stale
+    input_wait_warn_s: 3.0             # warn once if an input is missing this long after start
     control_period_s: 0.01             # the paper's sampling time
     # |dPc| per twin cylinder: P0 - atmosphere = 3.92e5 Pa (params/plant.yaml), so that
     # P1 = P0 - dPc never goes below the atmosphere (the supply leaves the same margin above).
@@ -40,6 +45,17 @@
     # holding the squeeze, drift 4-5 cm and drag the ball off its stand (DERIVATION.md 9.4).
     # 0 = the paper's structure, 1 = the nominal R~^-1 in full.
     joint_torque_feedforward_gain: 1.0
+    # Coulomb friction compensation (not in the paper), off: each twin cylinder would get
+    # gain * F_s/(A r) * tanh(phi_m_dot / velocity) of its sprocket's target rate, and each
+    # output joint of a 2-DOF actuator gain * F_o * tanh(theta_m_dot / velocity) through R~^-1,
+    # with F_s, F_o the nominal Coulomb friction below, added with the torque feedforward,
+    # outside the adaptive law. On the simulated plant it did not lower the tracking errors of
+    # the ball task (DERIVATION.md 9.5: with 0.8 on s1-s3, max |e| 23 mm against 22 mm
+    # without; on the wrist it set the joint swinging), so the paper's structure stays; it is
+    # here for a robot whose friction has been identified. Per subsystem, 0..2.
+    friction_compensation:
+      gain: {s1: 0.0, s2: 0.0, s3: 0.0, s4: 0.0}
+      velocity_rad_per_s: 0.01
 
     # Reference model, eq. (18), on every channel: dx_r/dt = a_r x_r + b_r u_r, y_r = x_r,
     # u_r = (-a_r theta_m + dtheta_m/dt)/b_r = 2 theta_m + dtheta_m/dt (the paper prints
@@ -73,15 +89,21 @@
     #              (m_11 from 0.02 to 4.6 kg m^2); Condition 3 holds for every positive M~.
     #   viscous    V = c1 + c2 + c_out (c_out = 0 at the shoulder)
     #   torque     A r = 2 A1 r: sprocket torque per Pa of dPc
+    #   coulomb    the Coulomb friction at each sprocket and at each output joint, as
+    #              identified on the arm (here params/plant.yaml's), for the compensation
     nominal_plant:
       s1: {inertia_kg_m2: [2.6403], viscous_nm_s_per_rad: [8.0],
-           twin_cylinder_torque_per_pa_nm_per_pa: 2.5447e-4}
+           twin_cylinder_torque_per_pa_nm_per_pa: 2.5447e-4,
+           sprocket_coulomb_nm: 1.5, output_coulomb_nm: 0.0}
       s2: {inertia_kg_m2: [2.8413, 0.5220], viscous_nm_s_per_rad: [14.0, 14.0],
-           twin_cylinder_torque_per_pa_nm_per_pa: 2.5133e-4}
+           twin_cylinder_torque_per_pa_nm_per_pa: 2.5133e-4,
+           sprocket_coulomb_nm: 1.2, output_coulomb_nm: 0.5}
       s3: {inertia_kg_m2: [0.5149, 0.01540], viscous_nm_s_per_rad: [7.0, 7.0],
-           twin_cylinder_torque_per_pa_nm_per_pa: 8.0425e-5}
+           twin_cylinder_torque_per_pa_nm_per_pa: 8.0425e-5,
+           sprocket_coulomb_nm: 0.6, output_coulomb_nm: 0.3}
       s4: {inertia_kg_m2: [0.02338, 0.001740], viscous_nm_s_per_rad: [2.5, 2.5],
-           twin_cylinder_torque_per_pa_nm_per_pa: 2.5133e-5}
+           twin_cylinder_torque_per_pa_nm_per_pa: 2.5133e-5,
+           sprocket_coulomb_nm: 0.25, output_coulomb_nm: 0.1}
 
     # The paper's Section 5 b, per arm and subsystem. Gamma_P = 0.1 I everywhere.
     left:

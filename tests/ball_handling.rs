@@ -1,9 +1,11 @@
 //! The paper's ball-handling experiment end to end: `pneumarm_launch` starts every node as a
 //! separate process talking over DDS (localhost only), the plant in lock-step, and the bag it
-//! records is read with outside readers and compared with a second lock-step run; the ball is
-//! gripped and lifted. The paper's figures are printed from the report's summary; which of
-//! them hold is the report's `paper_comparison` (not yet all: the release knocks the ball off
-//! its stand).
+//! records is read with outside readers and compared with a second lock-step run. From the
+//! report's summary it asserts the criteria: the ball is never dropped, the grip along
+//! y stays within the paper's 60–100 N while the ball is carried, every component of the
+//! hands' position error e = y − y_m stays within ±30 mm then, and the ball ends within 2 cm
+//! of its start. A shortened task run in real time (each node on its own timer) must hold the
+//! ball too.
 //!
 //! The node binaries must be built in release first (tests/run.sh does it):
 //! `cargo build --release --locked --bins -p pneumarm_plant -p pneumarm_task -p pneumarm_impedance
@@ -94,6 +96,52 @@ fn print_paper_comparison(s: &Value) {
     }
 }
 
+/// The criteria on a run's summary; `max_error_mm` is the bound on each component of
+/// e = y − y_m (x, y, z, both arms) while carrying. Prints the figures it checks.
+fn assert_ball_handled(s: &Value, max_error_mm: f64) {
+    let ball = &s["ball"];
+    println!(
+        "ball: {}; final error {:.1} mm",
+        ball["verdict"], ball["final_error_norm_mm"]
+    );
+    assert_eq!(ball["dropped"], Value::Bool(false), "{ball}");
+    let final_mm = ball["final_error_norm_mm"]
+        .as_f64()
+        .expect("a final ball position");
+    assert!(
+        final_mm <= 20.0,
+        "the ball ends {final_mm} mm from its start"
+    );
+    let window = &s["carrying"];
+    println!(
+        "carrying {:.1}–{:.1} s",
+        window["start_s"].as_f64().expect("a carrying window"),
+        window["end_s"].as_f64().expect("a carrying window")
+    );
+    for arm in ["left", "right"] {
+        let g = &s["grip_force_n"][arm];
+        let (lo, hi) = (g["min"].as_f64().unwrap(), g["max"].as_f64().unwrap());
+        println!(
+            "{arm} grip along y while carrying: min {lo:.1} mean {:.1} max {hi:.1} N",
+            g["mean"].as_f64().unwrap()
+        );
+        assert!(lo >= 60.0 && hi <= 100.0, "{arm} grip {lo}–{hi} N");
+        let e = &s["tracking_error"][arm]["carrying"];
+        for axis in ["x_mm", "y_mm", "z_mm"] {
+            let (max, rms) = (
+                e[axis]["max_abs"].as_f64().unwrap(),
+                e[axis]["rms"].as_f64().unwrap(),
+            );
+            println!(
+                "{arm} e_{}: max |e| {max:.1} mm, RMS {rms:.1} mm",
+                &axis[..1]
+            );
+            assert!(max <= max_error_mm, "{arm} {axis}: max |e| {max} mm");
+        }
+    }
+    println!("deadline: {}", s["deadline"]);
+}
+
 /// The ball's highest point above its start while the task is in LIFT, from the bag.
 fn ball_rise_during_lift(bag: &Path) -> f64 {
     use pneumarm_interfaces::geometry_msgs::PoseStamped;
@@ -136,7 +184,7 @@ fn messages(bag: &Path) -> BTreeMap<String, Vec<(u64, Vec<u8>)>> {
 }
 
 #[test]
-fn lock_step_experiment_over_dds_lifts_the_ball_records_readably_and_repeats_exactly() {
+fn lock_step_experiment_over_dds_handles_the_ball_records_readably_and_repeats_exactly() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
     support::require_python_modules(&["mcap", "mcap_ros2", "rosbags"]);
     let a = launch("ball_handling_a", 71, &[]);
@@ -147,6 +195,7 @@ fn lock_step_experiment_over_dds_lifts_the_ball_records_readably_and_repeats_exa
     );
     let s = summary(&a);
     print_paper_comparison(&s);
+    assert_ball_handled(&s, 30.0);
     let rise = ball_rise_during_lift(&a.dir.join("bag"));
     println!("the ball rose {:.0} mm during LIFT", rise * 1e3);
     assert!(rise > 0.10, "the ball was not lifted: {rise} m");
@@ -212,6 +261,31 @@ fn lock_step_experiment_over_dds_lifts_the_ball_records_readably_and_repeats_exa
         "second run: identical up to the stop; {:.1} s wall",
         b.wall_s
     );
+}
+
+/// The shortened task (grasp, one lift, put down, release) in real time: every node on its own
+/// 10 ms timer, the plant paced by the wall clock, as on the robot. The ball is held and put
+/// back as in lock-step; the error bound is the same.
+#[test]
+fn real_time_short_experiment_holds_the_ball() {
+    let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
+    let r = launch(
+        "ball_handling_rt",
+        73,
+        &[
+            "--real-time",
+            "--task-params",
+            "params/ball_task_short.yaml",
+        ],
+    );
+    println!("{}", r.stdout);
+    println!("real-time short run: {:.1} s wall", r.wall_s);
+    let s = summary(&r);
+    print_paper_comparison(&s);
+    assert_ball_handled(&s, 30.0);
+    let rise = ball_rise_during_lift(&r.dir.join("bag"));
+    println!("the ball rose {:.0} mm during LIFT", rise * 1e3);
+    assert!(rise > 0.06, "the ball was not lifted: {rise} m");
 }
 
 /// The node PIDs the launcher reported on stderr ("started NAME (pid N)").

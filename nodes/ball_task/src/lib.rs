@@ -198,8 +198,10 @@ pub struct BallTask {
     duration_s: f64,
 }
 
-/// The load feedforward's timeline, 0..1: taken on over `ramp_s` from the start of the first
-/// LIFT (the ball leaves its stand in the first part of the lift), given off over `ramp_s`
+/// The load feedforward's timeline, 0..1: taken on over `ramp_s` ending at the start of the
+/// first LIFT (the ball still on its pins, so the hands hold their place while the joints'
+/// torque for the weight is built; the lift then starts with it, not against the joints'
+/// static friction), within GRASP's hold after its force ramp; given off over `ramp_s`
 /// from `given_off_t0` (the ball back on its pins: the start of LOWER's hold). Minimum-jerk
 /// ramps, like F*. Empty without a lift.
 fn load_schedule(
@@ -210,13 +212,15 @@ fn load_schedule(
     let Some(lift) = phases.iter().find(|s| s.phase == Phase::Lift) else {
         return Vec::new();
     };
-    let (on, off) = (lift.t0, given_off_t0.max(lift.t0 + p.ramp_s));
+    // TaskParams checks that GRASP's hold (after its force ramp) is at least ramp_s long.
+    let on = lift.t0 - p.ramp_s;
+    let off = given_off_t0.max(lift.t0);
     // Each ramp holds its end values outside its span (RampSegment::at clamps), and `find`
     // picks the first segment before it starts.
     vec![
         RampSegment {
             t0: on,
-            t1: on + p.ramp_s,
+            t1: lift.t0,
             from: 0.0,
             to: 1.0,
         },

@@ -104,8 +104,8 @@ pub struct LoadFeedforward {
     /// The share of the ball's weight each hand is expected to carry, 0..=1 (0: none; 0.5:
     /// half each).
     pub share: f64,
-    /// Taking the load on at the lift's start and giving it off once the ball is back on its
-    /// stand, s.
+    /// Taking the load on in the last `ramp_s` of GRASP's hold (ending as the lift starts)
+    /// and giving it off once the ball is back on its stand, s; at most `grasp.hold_s`.
     pub ramp_s: f64,
 }
 
@@ -268,10 +268,11 @@ impl TaskParams {
             "must be in [0, 1]",
         )?;
         check(
-            moving(p.load_feedforward.ramp_s),
+            moving(p.load_feedforward.ramp_s) && p.load_feedforward.ramp_s <= p.grasp.hold_s,
             "load_feedforward.ramp_s",
             p.load_feedforward.ramp_s,
-            "must be in (0, 600] s",
+            "must be in (0, 600] s and not longer than grasp.hold_s (the load is taken on \
+             in GRASP's hold, before the lift)",
         )?;
         let l = &p.lift;
         check(

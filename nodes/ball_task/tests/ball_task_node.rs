@@ -333,7 +333,8 @@ fn short_params_file(dir: &Path) -> PathBuf {
         .replace("move_s: 8.0", "move_s: 0.3")
         .replace("close_s: 6.0", "close_s: 0.3")
         .replace("force_ramp_s: 5.0", "force_ramp_s: 0.3")
-        .replace("hold_s: 3.0", "hold_s: 0.0")
+        .replace("hold_s: 3.0", "hold_s: 0.3")
+        .replace("ramp_s: 2.0", "ramp_s: 0.3")
         .replace("heights_m: [0.12, 0.04, 0.12]", "heights_m: [0.1]")
         .replace("move_s: [10.0, 8.0, 8.0]", "move_s: [0.3]")
         .replace("hold_s: [4.0, 3.0, 5.0]", "hold_s: [0.0]")
@@ -357,7 +358,7 @@ fn real_time_follows_the_simulated_clock_from_the_first_joint_state_and_exits_af
     let params = TaskParams::from_yaml(&std::fs::read_to_string(&short).unwrap()).unwrap();
     let task = expected_task(params);
     assert!(
-        (task.duration_s() - 2.4).abs() < 1e-9,
+        (task.duration_s() - 2.7).abs() < 1e-9,
         "{}",
         task.duration_s()
     );

@@ -542,6 +542,7 @@ fn both_arms_reach_every_waypoint_and_follow_the_whole_path_within_limits() {
 /// `ramp_s` more; in between it is a minimum-jerk ramp, continuous like F*.
 #[test]
 fn load_feedforward_carries_half_the_ball_from_the_lift_until_it_is_set_down() {
+    // Taken on in the last ramp_s of GRASP's hold, full from the lift's start.
     let task = shipped_task();
     let p = TaskParams::shipped();
     let weight = 3.7 * 9.80665;
@@ -556,9 +557,9 @@ fn load_feedforward_carries_half_the_ball_from_the_lift_until_it_is_set_down() {
             let l = s.hand(side).load_wrench;
             assert!(l.iter().enumerate().all(|(i, v)| i == 2 || *v == 0.0));
             let z = l[2];
-            if t < lift.t0 || t > set_down + ramp + 1e-9 {
+            if t < lift.t0 - ramp || t > set_down + ramp + 1e-9 {
                 assert_eq!(z, 0.0, "t = {t}");
-            } else if t >= lift.t0 + ramp && t <= set_down {
+            } else if t >= lift.t0 && t <= set_down {
                 assert!((z - 0.5 * weight).abs() < 1e-9, "t = {t}: {z}");
             } else {
                 assert!((0.0..=0.5 * weight + 1e-9).contains(&z), "t = {t}: {z}");
@@ -567,8 +568,17 @@ fn load_feedforward_carries_half_the_ball_from_the_lift_until_it_is_set_down() {
         let z = s.left.load_wrench[2];
         if let Some(prev) = last {
             // Minimum jerk over ramp_s: the steepest slope is 1.875 · (W/2) / ramp_s.
-            assert!((z - prev).abs() <= 1.875 * 0.5 * weight / ramp * 0.01 + 1e-9, "t = {t}");
+            assert!(
+                (z - prev).abs() <= 1.875 * 0.5 * weight / ramp * 0.01 + 1e-9,
+                "t = {t}"
+            );
         }
         last = Some(z);
     }
+    // The ramp lies in GRASP's hold, after the grip is full.
+    let grasp = task.phase_span(Phase::Grasp).unwrap();
+    assert!(lift.t0 - ramp >= grasp.t0 + p.grasp.close_s + p.grasp.force_ramp_s - 1e-9);
+    let mut long = TaskParams::shipped();
+    long.load_feedforward.ramp_s = long.grasp.hold_s + 0.5;
+    assert!(long.validated().is_err());
 }

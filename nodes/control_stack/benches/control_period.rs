@@ -68,6 +68,7 @@ fn record() -> (Vec<Sample>, [f64; 28]) {
                 twist,
                 accel: Vector6::zeros(),
                 force_ref: None,
+                load_wrench: Vector6::zeros(),
             }
         });
         let m = measure(&plant);

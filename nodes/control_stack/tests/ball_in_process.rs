@@ -34,7 +34,9 @@ fn measure(plant: &Plant) -> Measurement {
 }
 
 /// From the lift to the release the ball is carried: both pads touch it throughout, the grip
-/// stays within the paper's 60–100 N, it rises more than 10 cm and comes back onto its stand.
+/// stays within the paper's 60–100 N, each hand's position error e = y − y_m stays within the
+/// paper's ±30 mm on x, y and z, the ball rises more than 10 cm, comes back onto its stand and
+/// is still there, within 2 cm of its start, at the end.
 #[test]
 fn the_hands_carry_the_ball_up_and_down_and_put_it_back() {
     let pp = PlantParams::shipped();
@@ -50,6 +52,7 @@ fn the_hands_carry_the_ball_up_and_down_and_put_it_back() {
     let release = task.phase_span(Phase::Release).expect("a release");
     let (mut grip_min, mut grip_max) = (f64::INFINITY, f64::NEG_INFINITY);
     let (mut max_rise, mut lost_contact, mut max_e) = (0.0f64, 0usize, 0.0f64);
+    let (mut sq, mut carried) = ([[0.0f64; 3]; 2], 0usize);
     let mut at_release = None;
     for _ in 0..(task.duration_s() / stack.period_s()) as usize {
         let t = plant.time_s();
@@ -75,11 +78,14 @@ fn the_hands_carry_the_ball_up_and_down_and_put_it_back() {
             let c = plant.ball_contacts();
             lost_contact += usize::from(!(c.left_pad && c.right_pad));
             max_rise = max_rise.max(ball.z - start.z);
-            for o in &o {
+            for (a, o) in o.iter().enumerate() {
                 for i in 0..3 {
-                    max_e = max_e.max((o.y[i] - o.y_m[i]).abs());
+                    let e = o.y[i] - o.y_m[i];
+                    max_e = max_e.max(e.abs());
+                    sq[a][i] += e * e;
                 }
             }
+            carried += 1;
         }
         if at_release.is_none() && t >= release.t0 {
             at_release = Some(ball);
@@ -98,11 +104,22 @@ fn the_hands_carry_the_ball_up_and_down_and_put_it_back() {
         back.norm() * 1e3,
         end.norm() * 1e3
     );
+    let rms = sq.map(|a| a.map(|v| (v / carried.max(1) as f64).sqrt() * 1e3));
+    println!(
+        "RMS e while carrying, mm: left x {:.1} y {:.1} z {:.1}; right x {:.1} y {:.1} z {:.1}",
+        rms[0][0], rms[0][1], rms[0][2], rms[1][0], rms[1][1], rms[1][2]
+    );
     assert_eq!(lost_contact, 0);
+    assert!(max_e <= 0.030, "max |e| {max_e} m");
     assert!(
         grip_min >= 60.0 && grip_max <= 100.0,
         "{grip_min} {grip_max}"
     );
     assert!(max_rise > 0.10, "{max_rise}");
     assert!(back.norm() < 0.02, "{back}");
+    assert!(end.norm() < 0.02, "{end}");
+    assert!(
+        plant.ball_contacts().stand,
+        "the ball is not on its stand at the end"
+    );
 }

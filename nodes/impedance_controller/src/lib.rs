@@ -337,7 +337,11 @@ impl ImpedanceController {
         let (pose_m, jac) = self.model.tool_pose_and_jacobian(&self.theta_m);
         let joint_torque_feedforward = if finite {
             let pushed = TaskVector::from_fn(|i, _| {
-                let f = if p.impedance_axis[i] { force_ref[i] } else { 0.0 };
+                let f = if p.impedance_axis[i] {
+                    force_ref[i]
+                } else {
+                    0.0
+                };
                 f + reference.load_wrench[i]
             });
             let gravity = if p.gravity_feedforward {

@@ -376,8 +376,7 @@ fn torque_feedforward_is_the_virtual_work_of_f_star_and_the_load() {
         let jac = model.jacobian(&theta_m);
         let axes = ImpedanceParams::shipped(ArmName::Left).impedance_axis;
         assert!(!axes[0], "the left hand's x is a '*' axis");
-        let pushed =
-            TaskVector::from_fn(|i, _| if axes[i] { force_ref[i] } else { 0.0 } + load[i]);
+        let pushed = TaskVector::from_fn(|i, _| if axes[i] { force_ref[i] } else { 0.0 } + load[i]);
         for k in 0..7 {
             let dq = JointVector::from_fn(|i, _| if i == k { 1.0 } else { 0.0 });
             let work = pushed.dot(&(jac * dq));
@@ -398,4 +397,62 @@ fn torque_feedforward_is_the_virtual_work_of_f_star_and_the_load() {
     let mut fresh = with_gravity(false);
     let o = fresh.step(&quiet, &w, &q, 0.01);
     assert!(o.joint_torque_feedforward.iter().all(|v| *v == 0.0));
+}
+
+/// Changing M, D and K while the model is in motion (mid-way through a force step's response)
+/// is bumpless: the model's error state carries over, so θ_m and y_e change over the period of
+/// the switch by no more than the largest per-period change before it. The new impedance acts
+/// afterwards: the error settles to ΔF/K_new, not ΔF/K. A bad set is refused whole.
+#[test]
+fn impedance_changes_while_running_are_bumpless() {
+    let (mut c, model, side) = controller(ArmName::Right);
+    let q = ik(&model, &beside_ball(side, 0.7, 0.4));
+    let start = model.tool_pose(&q);
+    let p = c.params().clone();
+    let reading = SensorWrench::default(); // F = 0 against F* = 90 N on y: a force step
+    let r = Reference {
+        pose: start,
+        twist: TaskVector::zeros(),
+        accel: TaskVector::zeros(),
+        force_ref: None,
+        load_wrench: TaskVector::zeros(),
+    };
+    let dt = p.control_period_s;
+    let mut theta_m = Vec::new();
+    let mut y_e = Vec::new();
+    let switch = 100;
+    let mut new = p.clone();
+    new.stiffness[1] *= 2.0;
+    new.damping[1] *= 1.5;
+    new.mass[1] *= 0.5;
+    for n in 0..4000 {
+        if n == switch {
+            c.set_params(new.clone()).unwrap();
+        }
+        let out = c.step(&r, &reading, &q, dt);
+        theta_m.push(out.theta_m);
+        y_e.push(out.y_e[1]);
+    }
+    let change = |v: &[f64], k: usize| (v[k] - v[k - 1]).abs();
+    let theta_change = |k: usize| (theta_m[k] - theta_m[k - 1]).amax();
+    let normal_y = (2..switch).map(|k| change(&y_e, k)).fold(0.0, f64::max);
+    let normal_th = (2..switch).map(theta_change).fold(0.0, f64::max);
+    let (at_y, at_th) = (change(&y_e, switch), theta_change(switch));
+    println!(
+        "over the switch: |Δy_e| {at_y:.3e} m (before ≤ {normal_y:.3e}), |Δθ_m| {at_th:.3e} rad \
+         (before ≤ {normal_th:.3e})"
+    );
+    assert!(at_y <= normal_y, "{at_y} vs {normal_y}");
+    assert!(at_th <= 1.2 * normal_th, "{at_th} vs {normal_th}");
+    let e_new = p.force_ref[1] / new.stiffness[1];
+    let settled = *y_e.last().unwrap();
+    assert!(
+        (settled - e_new).abs() < 1e-3 * e_new.abs(),
+        "{settled} vs {e_new}"
+    );
+    let before = c.params().clone();
+    let mut bad = new;
+    bad.mass[1] = -1.0;
+    assert!(c.set_params(bad).is_err());
+    assert_eq!(c.params(), &before);
 }

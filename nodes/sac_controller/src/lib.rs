@@ -39,6 +39,7 @@
 //!     theta_dot: Vector2::zeros(),
 //!     theta_m: Vector2::new(0.10, 0.0),
 //!     theta_m_dot: Vector2::zeros(),
+//!     torque_feedforward: Vector2::zeros(),
 //! };
 //! let out = elbow.step(&input, 0.01);
 //! assert!(out.delta_p_pa.iter().all(|p| p.abs() <= 392_000.0));
@@ -203,6 +204,9 @@ pub struct SacSubsystem<const M: usize, const Z: usize> {
     /// g·R̃⁻¹ of the nominal plant: ΔPc (Pa) per N·m of joint torque feedforward.
     torque_to_pa: SMatrix<f64, M, M>,
     started: bool,
+    /// A preset is waiting for the next start, which subtracts that step's feedforward from
+    /// it so that the first output is still the preset value.
+    preset_pending: bool,
     x_r: SVector<f64, M>,
     u_r_prev: SVector<f64, M>,
     k_i: SMatrix<f64, M, Z>,
@@ -230,6 +234,29 @@ fn torque_to_pa<const M: usize, const Z: usize>(p: &SubsystemParams<M, Z>) -> SM
     r.try_inverse().unwrap_or_else(SMatrix::zeros) * p.torque_feedforward_gain
 }
 
+/// The Coulomb friction compensation, ΔPc per twin cylinder, Pa, for target joint rates θ̇_m
+/// (our order): each sprocket gets g·F_s/(A·r)·tanh(φ̇_m/v) with φ̇_m = R̃ᵀθ̇_m/(A·r) its
+/// target rate (θ̇ at the shoulder; θ̇_b ∓ θ̇_r for the two sprockets of a differential), and
+/// each output joint of a 2-DOF actuator g·F_o·tanh(θ̇_m/v) through R̃⁻¹. Zero at rest.
+fn friction_compensation_pa<const M: usize, const Z: usize>(
+    p: &SubsystemParams<M, Z>,
+    theta_m_dot: &SVector<f64, M>,
+) -> SVector<f64, M> {
+    let g = p.friction_compensation_gain;
+    if g == 0.0 {
+        return SVector::zeros();
+    }
+    let n = &p.nominal;
+    let ar = n.twin_cylinder_torque_per_pa_nm_per_pa;
+    let v = p.friction_compensation_velocity_rad_per_s;
+    let r = model::r_tilde::<M>(ar);
+    let sprocket_rate = r.transpose() * theta_m_dot / ar;
+    let at_sprockets = sprocket_rate.map(|w| g * n.sprocket_coulomb_nm / ar * (w / v).tanh());
+    let output_torque = theta_m_dot.map(|w| g * n.output_coulomb_nm * (w / v).tanh());
+    let at_outputs = r.try_inverse().unwrap_or_else(SMatrix::zeros) * output_torque;
+    at_sprockets + at_outputs
+}
+
 fn excess<const M: usize>(u: &SVector<f64, M>, max: f64) -> f64 {
     u.iter().map(|v| (v.abs() - max).max(0.0)).sum()
 }
@@ -245,6 +272,7 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
             torque_to_pa: torque_to_pa(&params),
             p: params,
             started: false,
+            preset_pending: false,
             x_r: SVector::zeros(),
             u_r_prev: SVector::zeros(),
             k_i: params.initial_gain,
@@ -265,6 +293,7 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
     /// the reference model restarted from the next measurement, output zero. Counters stay.
     pub fn reset(&mut self) {
         self.started = false;
+        self.preset_pending = false;
         self.x_r = SVector::zeros();
         self.u_r_prev = SVector::zeros();
         self.k_i = self.p.initial_gain;
@@ -282,7 +311,8 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
     /// controller takes over an arm that is holding itself: a bumpless transfer. At a start
     /// e = 0 and K(0) has no x_r, u_r entries, so the output is the integral's alone. Limited
     /// to ±`delta_p_max_pa` like the integral itself; false (nothing changes) if the value is
-    /// not finite or H's K_H is singular.
+    /// not finite or H's K_H is singular. The first step's torque feedforward is taken out of
+    /// the integral at that step, so the first output is still `delta_p_pa`.
     pub fn preset_output(&mut self, delta_p_pa: &SVector<f64, M>) -> bool {
         if !delta_p_pa.iter().all(|v| v.is_finite()) {
             return false;
@@ -300,6 +330,7 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
             return false;
         }
         self.w = w;
+        self.preset_pending = true;
         true
     }
 
@@ -338,6 +369,60 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
         let old = self.p.adaptation.gamma_p;
         self.k_i += SMatrix::<f64, M, Z>::from_fn(|r, c| ez[(r, c)] * (new.gamma_p[c] - old[c]));
         self.p = p;
+        self.nominal_coeffs = StepCoeffs::new(&self.p, self.p.control_period_s);
+        Ok(())
+    }
+
+    /// Replaces every parameter online without a jump in the output (bumpless), validated as
+    /// at start (Conditions 1–4(i) included); rejected (nothing changes) if invalid.
+    ///
+    /// - Γ_P: K_I absorbs the change of K_P at the last (e, z), as [`Self::set_adaptation`].
+    /// - Γ_I, σ, the leak target, i of D(s), K(0), ΔPc_max, τ_f: they change rates, the limit
+    ///   or the filter from the next period on; no state moves (a lower ΔPc_max clamps at
+    ///   once, as a limit must).
+    /// - H(s) (K_H, D_H): the integral w is re-preset so that the compensated output at the
+    ///   last state is unchanged, K_H'(u_SAC + w') + D_H' ṡ = K_H s + D_H ṡ, and the filter's
+    ///   last input moves with it, so the next difference sees no step; the same re-preset
+    ///   that [`Self::preset_output`] does for a take-over.
+    /// - Before the first step: K_I is K(0)' and the preset output (if any) is kept.
+    ///
+    /// The control period and the reference model (a_r, b_r, hold) are not meant to change
+    /// while running (u_r = (−a_r y_m + ẏ_m)/b_r would step): the node keeps them read-only.
+    pub fn set_params(&mut self, new: SubsystemParams<M, Z>) -> Result<(), ParamError> {
+        new.validate()?;
+        let old_to_pa = self.integral_to_pa;
+        let new_to_pa = new.map.input * new.compensator.k * KGF_PER_CM2_PA;
+        let Some(new_inv_k) = new.compensator.k.try_inverse() else {
+            // validate() checks Condition 4(i), which needs K_H regular.
+            return Err(ParamError::Invalid {
+                key: "compensator.k".to_string(),
+                value: format!("{:?}", new.compensator.k.transpose().as_slice()),
+                reason: "K_H must be regular".to_string(),
+            });
+        };
+        if !self.started {
+            // At rest: keep a preset output (w in Pa terms), take the new K(0).
+            if let Some(inv) = new_to_pa.try_inverse() {
+                self.w = inv * (old_to_pa * self.w);
+            }
+            self.k_i = new.initial_gain;
+        } else {
+            let ez = self.last_e * self.last_z.transpose();
+            let (old_g, new_g) = (self.p.adaptation.gamma_p, new.adaptation.gamma_p);
+            self.k_i += SMatrix::<f64, M, Z>::from_fn(|r, c| ez[(r, c)] * (new_g[c] - old_g[c]));
+            let (k, d) = (self.p.compensator.k, self.p.compensator.d_s);
+            let (k2, d2) = (new.compensator.k, new.compensator.d_s);
+            if k != k2 || d != d2 {
+                let u_sac = self.last.u_sac;
+                let w = new_inv_k * (k * self.s_prev + (d - d2) * self.ds) - u_sac;
+                if w.iter().all(|v| v.is_finite()) {
+                    self.w = w;
+                    self.s_prev = u_sac + w;
+                }
+            }
+        }
+        self.p = new;
+        self.integral_to_pa = new_to_pa;
         self.nominal_coeffs = StepCoeffs::new(&self.p, self.p.control_period_s);
         Ok(())
     }
@@ -415,7 +500,15 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
         let u_sac = (k_p + k_i) * z;
         // D(s) on y_r − y = −e: the same as θ_m − θ once the model's start has decayed, but
         // smoothed by the model, so a step in θ_m or a start away from it does not wind it up.
-        let w_try = self.w + (-e).component_mul(&a.integrator_gain) * c.h;
+        let feedforward_pa = self.torque_to_pa * input.torque_feedforward
+            + friction_compensation_pa(p, &input.theta_m_dot);
+        let mut w_prev = self.w;
+        if restart && self.preset_pending {
+            if let Some(inv) = self.integral_to_pa.try_inverse() {
+                w_prev -= inv * feedforward_pa;
+            }
+        }
+        let w_try = w_prev + (-e).component_mul(&a.integrator_gain) * c.h;
         let (s_prev, ds_prev) = if restart {
             (None, SVector::zeros())
         } else {
@@ -423,7 +516,6 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
         };
         let (k_h, d_h) = (p.compensator.k, p.compensator.d_s);
         let (c_old, c_new) = c.deriv;
-        let feedforward_pa = self.torque_to_pa * input.torque_feedforward;
         let compose = |w: &SVector<f64, M>| {
             let s = u_sac + w;
             let ds = match s_prev {
@@ -437,8 +529,8 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
         let mut w = w_try;
         let mut frozen = false;
         let over_try = excess(&compose(&w_try).2, max);
-        if over_try > 0.0 && over_try > excess(&compose(&self.w).2, max) {
-            w = self.w;
+        if over_try > 0.0 && over_try > excess(&compose(&w_prev).2, max) {
+            w = w_prev;
             frozen = true;
         }
         let level = (self.integral_to_pa * w).amax();
@@ -465,6 +557,7 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
         self.counters.integrator_frozen_steps += u64::from(frozen);
         self.counters.integrator_clamped_steps += u64::from(clamped);
         self.started = true;
+        self.preset_pending = false;
         self.x_r = x_r;
         self.u_r_prev = u_r;
         self.k_i = k_i;
@@ -604,6 +697,20 @@ impl ArmSac {
             ));
         }
         ok
+    }
+
+    /// Replaces all four subsystems' parameters online, bumplessly (see
+    /// [`SacSubsystem::set_params`]); all are checked before any changes.
+    pub fn set_params(&mut self, params: &ArmParams) -> Result<(), ParamError> {
+        params.s1.validate()?;
+        for p in &params.s2_to_s4 {
+            p.validate()?;
+        }
+        self.s1.set_params(params.s1)?;
+        for (a, p) in self.actuators.iter_mut().zip(params.s2_to_s4) {
+            a.set_params(p)?;
+        }
+        Ok(())
     }
 
     /// The four subsystems' counters, j = 1..4.

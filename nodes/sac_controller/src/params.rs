@@ -144,6 +144,11 @@ pub struct NominalPlant<const M: usize> {
     pub viscous_nm_s_per_rad: SVector<f64, M>,
     /// A·r = 2·A1·r: sprocket torque per Pa of ΔPc of one twin cylinder, N·m/Pa, > 0.
     pub twin_cylinder_torque_per_pa_nm_per_pa: f64,
+    /// Coulomb friction at each sprocket (the seals of its twin cylinder), N·m, ≥ 0.
+    pub sprocket_coulomb_nm: f64,
+    /// Coulomb friction at each output joint of a 2-DOF actuator (the differential's
+    /// mesh), N·m, ≥ 0; 0 at the shoulder.
+    pub output_coulomb_nm: f64,
 }
 
 /// Signed permutations between our coordinates and the SAC's channel coordinates:
@@ -221,6 +226,12 @@ pub struct SubsystemParams<const M: usize, const Z: usize> {
     /// Scale of the joint torque feedforward (0 = the paper's structure, 1 = the nominal
     /// R̃⁻¹ in full), dimensionless, in [0, 2].
     pub torque_feedforward_gain: f64,
+    /// Scale of the Coulomb friction compensation (0 = none, 1 = the nominal plant's Coulomb
+    /// friction in full), dimensionless, in [0, 2].
+    pub friction_compensation_gain: f64,
+    /// The compensation's sign is tanh(φ̇_m / this) of the target sprocket (and joint) rate,
+    /// rad/s, > 0: smooth through zero, so a joint at rest gets none.
+    pub friction_compensation_velocity_rad_per_s: f64,
     /// Our coordinates ↔ the SAC's channels.
     pub map: ChannelMap<M>,
 }
@@ -308,6 +319,23 @@ impl<const M: usize, const Z: usize> SubsystemParams<M, Z> {
             g,
             "must be in [0, 2] (0: none, 1: the nominal plant's R̃⁻¹)",
         )?;
+        let g = self.friction_compensation_gain;
+        check(
+            g.is_finite() && (0.0..=2.0).contains(&g),
+            &kc(&format!(
+                "friction_compensation.gain.{}",
+                at.nominal.rsplit('.').next().unwrap_or_default()
+            )),
+            g,
+            "must be in [0, 2] (0: none, 1: the nominal Coulomb friction in full)",
+        )?;
+        let v = self.friction_compensation_velocity_rad_per_s;
+        check(
+            v.is_finite() && v > 0.0 && v <= 10.0,
+            &kc("friction_compensation.velocity_rad_per_s"),
+            v,
+            "must be in (0, 10] rad/s",
+        )?;
         let tf = self.derivative_filter_time_constant_s;
         check(
             tf.is_finite() && (0.0..=1.0).contains(&tf),
@@ -393,6 +421,17 @@ impl<const M: usize, const Z: usize> SubsystemParams<M, Z> {
             n.twin_cylinder_torque_per_pa_nm_per_pa,
             "must be positive",
         )?;
+        for (key, v) in [
+            ("sprocket_coulomb_nm", n.sprocket_coulomb_nm),
+            ("output_coulomb_nm", n.output_coulomb_nm),
+        ] {
+            check(
+                v.is_finite() && (0.0..=1.0e3).contains(&v),
+                &kn(key),
+                v,
+                "must be in [0, 1000] N·m",
+            )?;
+        }
         check(
             self.map.is_signed_permutation(),
             &kg("(channel map)"),
@@ -481,10 +520,22 @@ struct RawNode {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawParams {
+    // The node's own keys (nodes/sac_controller/src/bin): read there, allowed here so that
+    // params/sac.yaml lists every parameter of the node.
+    #[serde(default)]
+    #[allow(dead_code)]
+    subsystems: Option<Vec<i64>>,
+    #[serde(default)]
+    #[allow(dead_code)]
+    input_timeout_s: Option<f64>,
+    #[serde(default)]
+    #[allow(dead_code)]
+    input_wait_warn_s: Option<f64>,
     control_period_s: f64,
     delta_p_max_pa: f64,
     derivative_filter_time_constant_s: f64,
     joint_torque_feedforward_gain: f64,
+    friction_compensation: RawFriction,
     reference_model: RawReference,
     sigma_leak_target: LeakTarget,
     compensator: PerSubsystem<RawCompensator>,
@@ -523,6 +574,15 @@ struct RawNominal {
     inertia_kg_m2: Vec<f64>,
     viscous_nm_s_per_rad: Vec<f64>,
     twin_cylinder_torque_per_pa_nm_per_pa: f64,
+    sprocket_coulomb_nm: f64,
+    output_coulomb_nm: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFriction {
+    gain: PerSubsystem<f64>,
+    velocity_rad_per_s: f64,
 }
 
 #[derive(Deserialize)]
@@ -570,11 +630,13 @@ struct Common {
     delta_p_max_pa: f64,
     derivative_filter_time_constant_s: f64,
     torque_feedforward_gain: f64,
+    friction_velocity_rad_per_s: f64,
     reference: ReferenceModel,
 }
 
 fn subsystem<const M: usize, const Z: usize>(
     common: &Common,
+    friction_gain: f64,
     comp: (&str, &RawCompensator),
     nominal: (&str, &RawNominal),
     gains: (&str, &RawGains),
@@ -588,6 +650,8 @@ fn subsystem<const M: usize, const Z: usize>(
         delta_p_max_pa: common.delta_p_max_pa,
         derivative_filter_time_constant_s: common.derivative_filter_time_constant_s,
         torque_feedforward_gain: common.torque_feedforward_gain,
+        friction_compensation_gain: friction_gain,
+        friction_compensation_velocity_rad_per_s: common.friction_velocity_rad_per_s,
         reference: common.reference,
         adaptation: Adaptation {
             sigma_per_s: g.sigma_per_s,
@@ -620,6 +684,8 @@ fn subsystem<const M: usize, const Z: usize>(
                 &n.viscous_nm_s_per_rad,
             )?,
             twin_cylinder_torque_per_pa_nm_per_pa: n.twin_cylinder_torque_per_pa_nm_per_pa,
+            sprocket_coulomb_nm: n.sprocket_coulomb_nm,
+            output_coulomb_nm: n.output_coulomb_nm,
         },
         map,
     };
@@ -645,6 +711,7 @@ impl SacConfig {
             delta_p_max_pa: p.delta_p_max_pa,
             derivative_filter_time_constant_s: p.derivative_filter_time_constant_s,
             torque_feedforward_gain: p.joint_torque_feedforward_gain,
+            friction_velocity_rad_per_s: p.friction_compensation.velocity_rad_per_s,
             reference: ReferenceModel {
                 a_r_per_s: p.reference_model.a_r_per_s,
                 b_r: p.reference_model.b_r,
@@ -653,21 +720,24 @@ impl SacConfig {
         };
         let arm = |arm: Arm, g: &PerSubsystem<RawGains>| -> Result<ArmParams, ParamError> {
             let a = arm.key();
+            let fg = &p.friction_compensation.gain;
             let s1 = subsystem::<1, 3>(
                 &common,
+                fg.s1,
                 ("compensator.s1", &p.compensator.s1),
                 ("nominal_plant.s1", &p.nominal_plant.s1),
                 (&format!("{a}.s1"), &g.s1),
                 ChannelMap::identity(),
             )?;
             let pick = |j: usize| -> Result<SubsystemParams<2, 6>, ParamError> {
-                let (c, n, gg) = match j {
-                    2 => (&p.compensator.s2, &p.nominal_plant.s2, &g.s2),
-                    3 => (&p.compensator.s3, &p.nominal_plant.s3, &g.s3),
-                    _ => (&p.compensator.s4, &p.nominal_plant.s4, &g.s4),
+                let (c, n, gg, f) = match j {
+                    2 => (&p.compensator.s2, &p.nominal_plant.s2, &g.s2, fg.s2),
+                    3 => (&p.compensator.s3, &p.nominal_plant.s3, &g.s3, fg.s3),
+                    _ => (&p.compensator.s4, &p.nominal_plant.s4, &g.s4, fg.s4),
                 };
                 subsystem::<2, 6>(
                     &common,
+                    f,
                     (&format!("compensator.s{j}"), c),
                     (&format!("nominal_plant.s{j}"), n),
                     (&format!("{a}.s{j}"), gg),

@@ -177,6 +177,96 @@ fn gain_changes_are_bumpless() {
     assert_eq!(changed, before);
 }
 
+/// Replacing every online-changeable parameter while running (`set_params`: H(s)'s K_H ×2 and
+/// D_H ×1.5, Γ_P ×10, Γ_I ×0.5, σ, i ×2, ΔPc_max, τ_f) does not jump the output: the command's
+/// change over the period of the switch is within the largest per-period change of the half
+/// second before it, and far below the jump a naive switch of K_H alone would give. The new
+/// gains do act afterwards; a change out of range is refused whole.
+#[test]
+fn parameter_changes_while_running_are_bumpless() {
+    // Without the friction compensation, whose sign switches as the sine's rate crosses zero.
+    let mut p = elbow();
+    p.friction_compensation_gain = 0.0;
+    let mut sac = SacSubsystem::new(p).unwrap();
+    let mut plant = Plant::nominal(&p);
+    let w = 0.5 * std::f64::consts::PI;
+    let target = |t: f64| {
+        (
+            Vector2::new(0.4 * (w * t).sin(), 0.2 * (w * t).cos()),
+            Vector2::new(0.4 * w * (w * t).cos(), -0.2 * w * (w * t).sin()),
+        )
+    };
+    run(&mut sac, &mut plant, &target, &no_disturbance, 3.0);
+    let mut new = p;
+    new.compensator.k *= 2.0;
+    new.compensator.d_s *= 1.5;
+    new.adaptation.gamma_p *= 10.0;
+    new.adaptation.gamma_i *= 0.5;
+    new.adaptation.sigma_per_s = 0.05;
+    new.adaptation.integrator_gain *= 2.0;
+    new.delta_p_max_pa = 380_000.0;
+    new.derivative_filter_time_constant_s = 0.008;
+    let mut unchanged = sac.clone();
+    let mut plant_unchanged = plant.clone();
+    let (period, substeps) = (0.01, 100);
+    let (switch, steps) = (50, 150);
+    let mut outputs = Vec::new();
+    let mut naive_pa = 0.0;
+    for k in 0..steps {
+        let t = 3.0 + k as f64 * period;
+        if k == switch {
+            let last = *sac.last_output();
+            let s = last.u_sac + last.u_integral;
+            naive_pa =
+                (p.map.input * ((new.compensator.k - p.compensator.k) * s)).amax() * KGF_PER_CM2_PA;
+            sac.set_params(new).unwrap();
+            assert_eq!(sac.params(), &new);
+        }
+        let (th_m, th_m_dot) = target(t);
+        let o = sac.step(
+            &SacInput {
+                theta: plant.theta,
+                theta_dot: plant.omega,
+                theta_m: th_m,
+                theta_m_dot: th_m_dot,
+                torque_feedforward: Vector2::zeros(),
+            },
+            period,
+        );
+        plant.advance(t, period, substeps, &o.delta_p_pa, &no_disturbance);
+        outputs.push(o.delta_p_pa);
+        let u = unchanged.step(
+            &SacInput {
+                theta: plant_unchanged.theta,
+                theta_dot: plant_unchanged.omega,
+                theta_m: th_m,
+                theta_m_dot: th_m_dot,
+                torque_feedforward: Vector2::zeros(),
+            },
+            period,
+        );
+        plant_unchanged.advance(t, period, substeps, &u.delta_p_pa, &no_disturbance);
+    }
+    let change = |k: usize| (outputs[k] - outputs[k - 1]).amax();
+    let normal = (1..switch).map(change).fold(0.0, f64::max);
+    let at_switch = change(switch);
+    println!(
+        "ΔPc change over the switch {at_switch:.1} Pa; largest per-period change before it \
+         {normal:.1} Pa; a naive K_H switch would jump {naive_pa:.1} Pa"
+    );
+    assert!(at_switch <= 1.2 * normal, "{at_switch} vs {normal}");
+    assert!(at_switch < 0.1 * naive_pa, "{at_switch} vs {naive_pa}");
+    // The new parameters act: the two runs part.
+    let parted = (outputs[steps - 1] - unchanged.last_output().delta_p_pa).amax();
+    assert!(parted > 10.0, "{parted}");
+    // Out of range: refused, nothing changes.
+    let before = sac.clone();
+    let mut bad = new;
+    bad.compensator.d_s *= -1.0; // breaks Condition 3
+    assert!(sac.set_params(bad).is_err());
+    assert_eq!(sac, before);
+}
+
 /// With the first-order hold the discrete reference model is exact for a ramp: y_r = θ_m at
 /// every sample (to rounding) once started on θ_m. The zero-order hold lags by about half a
 /// period times the rate (here 5 ms × 0.5 rad/s = 2.5 mrad).
@@ -379,7 +469,11 @@ fn torque_feedforward_adds_the_nominal_inverse_of_r_tilde_outside_the_law() {
     let ar = p.nominal.twin_cylinder_torque_per_pa_nm_per_pa;
     for k in 0..50 {
         let t = k as f64 * 0.01;
-        let base = input([0.1 + 0.02 * t, -0.05], [0.12 + 0.03 * t, -0.04], [0.03, 0.0]);
+        let base = input(
+            [0.1 + 0.02 * t, -0.05],
+            [0.12 + 0.03 * t, -0.04],
+            [0.03, 0.0],
+        );
         let a = plain.step(&base, 0.01);
         let b = fed.step(
             &SacInput {
@@ -390,7 +484,10 @@ fn torque_feedforward_adds_the_nominal_inverse_of_r_tilde_outside_the_law() {
         );
         assert!(!a.saturated && !b.saturated);
         let added = b.delta_p_pa - a.delta_p_pa;
-        assert!((added - b.feedforward_pa).amax() < 1e-9, "step {k}");
+        assert!(
+            (added - (b.feedforward_pa - a.feedforward_pa)).amax() < 1e-9,
+            "step {k}"
+        );
         let back = Vector2::new(ar * (added[0] + added[1]), ar * (added[1] - added[0]));
         assert!((back - tau).amax() < 1e-6, "step {k}: {back:?}");
         assert_eq!(a.gain_i, b.gain_i, "step {k}");
@@ -413,4 +510,92 @@ fn torque_feedforward_adds_the_nominal_inverse_of_r_tilde_outside_the_law() {
     let mut bad = p;
     bad.torque_feedforward_gain = 2.5;
     assert!(SacMimo::new(bad).is_err());
+
+    // A bumpless take-over stays bumpless with a feedforward: the first output after a preset
+    // is the preset, the feedforward being taken out of the integral at that step.
+    let held = Vector2::new(40_000.0, -15_000.0);
+    let mut taken = SacMimo::new(p).unwrap();
+    assert!(taken.preset_output(&held));
+    let at_rest = input([0.1, -0.05], [0.1, -0.05], [0.0, 0.0]);
+    let first = taken.step(
+        &SacInput {
+            torque_feedforward: tau,
+            ..at_rest
+        },
+        0.01,
+    );
+    assert!((first.feedforward_pa).amax() > 1_000.0);
+    assert!(
+        (first.delta_p_pa - held).amax() < 1.0,
+        "{:?}",
+        first.delta_p_pa
+    );
+}
+
+/// The Coulomb friction compensation: at the shoulder g·F_s/(A·r)·tanh(θ̇_m/v); on a 2-DOF
+/// actuator each cylinder follows its own sprocket's target rate φ̇ = θ̇_b ∓ θ̇_r, plus the
+/// output joints' friction through R̃⁻¹. None at rest, none with gain 0, and it is outside
+/// the adaptive law (the gains and the integral are those of the plain law). Shipped off.
+#[test]
+fn coulomb_compensation_follows_the_sprockets_target_rates() {
+    let cfg = SacConfig::shipped();
+    let arm = cfg.arm(Arm::Left);
+    assert_eq!(
+        arm.s2_to_s4[1].friction_compensation_gain, 0.0,
+        "shipped off"
+    );
+    let mut p = arm.s2_to_s4[1];
+    p.friction_compensation_gain = 0.8;
+    let (g, v) = (
+        p.friction_compensation_gain,
+        p.friction_compensation_velocity_rad_per_s,
+    );
+    let n = p.nominal;
+    let ar = n.twin_cylinder_torque_per_pa_nm_per_pa;
+    let mut off = p;
+    off.friction_compensation_gain = 0.0;
+    let (wb, wr) = (0.03, -0.01);
+    let base = input([0.1, -0.05], [0.1, -0.05], [wb, wr]);
+    let a = SacMimo::new(off).unwrap().step(&base, 0.01);
+    let b = SacMimo::new(p).unwrap().step(&base, 0.01);
+    let added = b.delta_p_pa - a.delta_p_pa;
+    assert!((added - b.feedforward_pa).amax() < 1e-9);
+    assert_eq!(a.gain_i, b.gain_i);
+    assert_eq!(a.u_integral, b.u_integral);
+    // In joint torque, τ = R̃ ΔPc: both sprockets' friction (R̃ of their shares) plus the
+    // output joints' own.
+    let tau = Vector2::new(ar * (added[0] + added[1]), ar * (added[1] - added[0]));
+    let tanh = |w: f64| (w / v).tanh();
+    let (s1, s2) = (wb - wr, wb + wr);
+    let want = Vector2::new(
+        g * n.sprocket_coulomb_nm * (tanh(s1) + tanh(s2)) + g * n.output_coulomb_nm * tanh(wb),
+        g * n.sprocket_coulomb_nm * (tanh(s2) - tanh(s1)) + g * n.output_coulomb_nm * tanh(wr),
+    );
+    assert!((tau - want).amax() < 1e-9, "{tau:?} vs {want:?}");
+    // Each cylinder pushes along its own sprocket's rate.
+    assert!(added[0] > 0.0 && added[1] > 0.0, "{added:?}");
+    // At rest: nothing.
+    let rest = SacMimo::new(p)
+        .unwrap()
+        .step(&input([0.1, -0.05], [0.1, -0.05], [0.0, 0.0]), 0.01);
+    assert_eq!(rest.feedforward_pa, Vector2::zeros());
+    // The shoulder: one sprocket, no output friction.
+    let mut s1p = arm.s1;
+    s1p.friction_compensation_gain = 0.8;
+    let w = 0.004;
+    let o = SacSubsystem::<1, 3>::new(s1p).unwrap().step(
+        &SacInput {
+            theta: nalgebra::Vector1::new(0.2),
+            theta_dot: nalgebra::Vector1::zeros(),
+            theta_m: nalgebra::Vector1::new(0.2),
+            theta_m_dot: nalgebra::Vector1::new(w),
+            torque_feedforward: nalgebra::Vector1::zeros(),
+        },
+        0.01,
+    );
+    let n1 = s1p.nominal;
+    let want1 = s1p.friction_compensation_gain * n1.sprocket_coulomb_nm
+        / n1.twin_cylinder_torque_per_pa_nm_per_pa
+        * (w / s1p.friction_compensation_velocity_rad_per_s).tanh();
+    assert!((o.feedforward_pa[0] - want1).abs() < 1e-6, "{o:?}");
 }

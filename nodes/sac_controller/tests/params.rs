@@ -155,6 +155,18 @@ fn nominal_plant_matches_the_urdf_and_the_plant_parameters() {
                     "s{j} A r"
                 );
             }
+            let n = if j == 1 {
+                a.s1.nominal.sprocket_coulomb_nm
+            } else {
+                a.s2_to_s4[j - 2].nominal.sprocket_coulomb_nm
+            };
+            let out = if j == 1 {
+                a.s1.nominal.output_coulomb_nm
+            } else {
+                a.s2_to_s4[j - 2].nominal.output_coulomb_nm
+            };
+            assert_eq!(n, f(act, "coulomb_nm"), "s{j} sprocket Coulomb");
+            assert_eq!(out, f(act, "output_coulomb_nm"), "s{j} output Coulomb");
         }
         if side == Side::Left {
             let lim = *model.limits();

@@ -11,6 +11,19 @@ use pneumarm_sac::{Arm, LeakTarget, SacConfig, SacSubsystem, SubsystemParams};
 use std::f64::consts::PI;
 use support::{no_disturbance, run, Plant};
 
+/// The shipped parameters without the Coulomb friction compensation: the linear plant here
+/// has no Coulomb friction, and these scenarios are about the paper's law.
+fn frictionless() -> SacConfig {
+    let mut cfg = SacConfig::shipped();
+    for arm in [&mut cfg.left, &mut cfg.right] {
+        arm.s1.friction_compensation_gain = 0.0;
+        for a in &mut arm.s2_to_s4 {
+            a.friction_compensation_gain = 0.0;
+        }
+    }
+    cfg
+}
+
 /// Smooth targets for a 2-DOF actuator: bend 0.3 + 0.3 sin(πt/2), roll −0.2 + 0.2 sin(0.35πt).
 fn smooth_target(t: f64) -> (SVector<f64, 2>, SVector<f64, 2>) {
     let w = 0.5 * PI;
@@ -21,7 +34,7 @@ fn smooth_target(t: f64) -> (SVector<f64, 2>, SVector<f64, 2>) {
 }
 
 fn actuators() -> Vec<(String, SubsystemParams<2, 6>)> {
-    let cfg = SacConfig::shipped();
+    let cfg = frictionless();
     let mut v = Vec::new();
     for arm in Arm::BOTH {
         for (k, p) in cfg.arm(arm).s2_to_s4.iter().enumerate() {
@@ -77,7 +90,7 @@ fn output_follows_reference_model_for_smooth_targets() {
 /// into saturation.
 #[test]
 fn sigma_modification_keeps_gains_bounded_under_bounded_disturbance() {
-    let cfg = SacConfig::shipped();
+    let cfg = frictionless();
     for (k, p) in cfg.left.s2_to_s4.iter().enumerate() {
         let mut norms = Vec::new();
         for sigma_on in [true, false] {
@@ -127,7 +140,7 @@ fn sigma_modification_keeps_gains_bounded_under_bounded_disturbance() {
 /// `paper_leak_to_zero_leaves_an_unstable_integral_loop_at_rest`.
 #[test]
 fn integrator_removes_steady_error_of_constant_friction_torque() {
-    let cfg = SacConfig::shipped();
+    let cfg = frictionless();
     let mut cases: Vec<(String, SubsystemParams<2, 6>)> = Vec::new();
     for (k, p) in cfg.left.s2_to_s4.iter().enumerate() {
         let mut q = *p;
@@ -191,7 +204,7 @@ fn integrator_removes_steady_error_of_constant_friction_torque() {
 /// as the default in params/sac.yaml; see DERIVATION.md.)
 #[test]
 fn paper_leak_to_zero_leaves_an_unstable_integral_loop_at_rest() {
-    let p = SacConfig::shipped().left.s2_to_s4[0];
+    let p = frictionless().left.s2_to_s4[0];
     let step = |t: f64| {
         if t < 0.005 {
             (Vector2::new(0.3, -0.2), Vector2::zeros())
@@ -229,7 +242,7 @@ fn paper_leak_to_zero_leaves_an_unstable_integral_loop_at_rest() {
 /// target to 0.02 rad.
 #[test]
 fn paper_shoulder_compensator_is_too_weak_for_the_nominal_shoulder() {
-    let p = SacConfig::shipped().left.s1;
+    let p = frictionless().left.s1;
     let w = 0.5 * PI;
     let target = |t: f64| {
         (

@@ -13,6 +13,7 @@ pub type Disturbance<'a, const M: usize> =
 
 /// The plant: the nominal model of the parameters (our joint order), plus an optional
 /// first-order lag of the pressure (Assumption 1 relaxed).
+#[derive(Clone)]
 pub struct Plant<const M: usize> {
     pub inertia: SVector<f64, M>,
     pub viscous: SVector<f64, M>,
