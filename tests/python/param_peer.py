@@ -301,9 +301,13 @@ class Peer:
             if time.monotonic() > deadline:
                 raise NoAnswer(f"{node}/{service}: no server found within {self.timeout} s")
             time.sleep(0.02)
+        # The server's reply writer may not have matched our reader yet when the first request
+        # arrives (a service's two topics match independently), and the reply is then lost:
+        # resend the same request each second. A set that is resent and applied again sets
+        # the same value, which the node takes as no change.
+        self.sequence += 1
+        seq = self.sequence
         while True:
-            self.sequence += 1
-            seq = self.sequence
             writer.write(req_t(client_id=client_id, sequence_number=seq, **fields))
             resend = time.monotonic() + 1.0
             while time.monotonic() < min(resend, deadline):

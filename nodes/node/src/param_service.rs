@@ -476,8 +476,16 @@ impl<T> ParamTable<T> {
         self.params = params;
     }
 
+    /// Whether `value` is what `name` already holds: such a set succeeds and changes
+    /// nothing (no change, no event), so a client that resends a request it had no answer to
+    /// does not apply it twice.
+    fn unchanged(&self, name: &str, value: &ParameterValue) -> bool {
+        self.values.get(name) == Some(value)
+    }
+
     /// `set_parameters`: each parameter on its own, in order; one result each, and the
-    /// accepted change if any was accepted (the validator's value after the last).
+    /// accepted change if any was accepted (the validator's value after the last). A value
+    /// equal to the current one succeeds without a change.
     pub fn set(
         &mut self,
         request: Vec<raw::Parameter>,
@@ -485,9 +493,15 @@ impl<T> ParamTable<T> {
         let mut results = Vec::new();
         let mut accepted: Option<Change<T>> = None;
         for p in request {
-            let outcome = self
-                .admissible(&p.name, p.value.into())
-                .and_then(|v| self.propose(&[(p.name.clone(), v)]));
+            let admitted = self.admissible(&p.name, p.value.into());
+            if matches!(&admitted, Ok(v) if self.unchanged(&p.name, v)) {
+                results.push(raw::SetParametersResult {
+                    successful: true,
+                    reason: String::new(),
+                });
+                continue;
+            }
+            let outcome = admitted.and_then(|v| self.propose(&[(p.name.clone(), v)]));
             results.push(match outcome {
                 Ok((params, typed)) => {
                     self.commit(params.clone());
@@ -512,7 +526,8 @@ impl<T> ParamTable<T> {
         (results, accepted)
     }
 
-    /// `set_parameters_atomically`: all of them or none.
+    /// `set_parameters_atomically`: all of them or none; values equal to the current ones
+    /// change nothing.
     pub fn set_atomically(
         &mut self,
         request: Vec<raw::Parameter>,
@@ -520,6 +535,7 @@ impl<T> ParamTable<T> {
         let mut changes = Vec::new();
         for p in request {
             match self.admissible(&p.name, p.value.into()) {
+                Ok(v) if self.unchanged(&p.name, &v) => {}
                 Ok(v) => changes.push((p.name, v)),
                 Err(reason) => {
                     return (
@@ -531,6 +547,15 @@ impl<T> ParamTable<T> {
                     )
                 }
             }
+        }
+        if changes.is_empty() {
+            return (
+                raw::SetParametersResult {
+                    successful: true,
+                    reason: String::new(),
+                },
+                None,
+            );
         }
         match self.propose(&changes) {
             Ok((params, typed)) => {

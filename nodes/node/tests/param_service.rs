@@ -184,6 +184,26 @@ fn a_set_is_checked_like_a_start_up_value() {
     assert!(ParamRules::read_only(&[]).is_read_only("use_sim_time"));
 }
 
+/// Setting the value a parameter already holds succeeds and changes nothing: a client that
+/// resends a request it had no answer to does not apply (or announce) it twice.
+#[test]
+fn a_set_of_the_current_value_is_no_change() {
+    let mut t = table();
+    let (results, change) = t.set(vec![set_one("gain", ParameterValue::Double(2.0))]);
+    assert!(results[0].successful && change.is_some());
+    let (results, change) = t.set(vec![set_one("gain", ParameterValue::Double(2.0))]);
+    assert!(results[0].successful, "{}", results[0].reason);
+    assert!(change.is_none());
+    // Given as an integer, the declared double is the same value.
+    let (results, change) = t.set(vec![set_one("gain", ParameterValue::Integer(2))]);
+    assert!(results[0].successful && change.is_none());
+    let (r, change) = t.set_atomically(vec![set_one("gain", ParameterValue::Double(2.0))]);
+    assert!(r.successful && change.is_none());
+    // Out of range stays refused, also when repeated.
+    let (results, _) = t.set(vec![set_one("gain", ParameterValue::Double(20.0))]);
+    assert!(!results[0].successful);
+}
+
 #[test]
 fn an_atomic_set_is_all_or_nothing() {
     let mut t = table();
