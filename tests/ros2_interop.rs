@@ -5,12 +5,16 @@
 //! types written from the `.msg` definitions, measures the joint-state rate, and stops the
 //! bridge with `/emergency_stop`.
 //!
+//! And, with the whole launch running (pneumarm_launch, real time, the short task), that a peer
+//! joining late lists every node.
+//!
 //! And that LOCALHOST keeps every packet on loopback: in a private network namespace with a
 //! second interface, a node and a peer with LOCALHOST put nothing on that interface, while
 //! the same run with SUBNET does (so the capture is shown able to see a leak).
 //!
 //! The node binaries must be built in release first (tests/run.sh does it):
-//! `cargo build --release --locked --bins -p pneumarm_plant -p pneumarm_bridge`.
+//! `cargo build --release --locked --bins -p pneumarm_plant -p pneumarm_bridge` (and, for the
+//! whole launch, the bins of every node package, as tests/run.sh builds them).
 
 mod support;
 
@@ -529,4 +533,98 @@ fn localhost_discovery_keeps_every_packet_on_loopback() {
         "the control run with SUBNET showed nothing on the other interface, so the capture \
          proves nothing: {subnet}"
     );
+}
+
+/// `ros2 node list` with the whole suite running: a Cyclone DDS peer that joins after the
+/// graph has formed lists every node of the launch. (The transient-local sample that
+/// ros2-client writes when a node starts does not always reach a late Cyclone reader; the
+/// nodes re-announce themselves each second, `pneumarm_node::DISCOVERY_REFRESH`.)
+#[test]
+fn a_late_cyclone_peer_lists_every_node_of_the_running_suite() {
+    let _one = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
+    support::require_python_modules(&["cyclonedds"]);
+    let domain = 1 + (test_domain() + 37) % 100;
+    let dir = support::scratch_dir("interop_suite");
+    let run_dir = dir.join("run");
+    let _ = std::fs::remove_dir_all(&run_dir);
+    let log = dir.join("launch.err");
+    let mut launch = Command::new(bin("pneumarm_launch"))
+        .args([
+            "--real-time",
+            "--no-report",
+            "--domain",
+            &domain.to_string(),
+        ])
+        .args(["--task-params", "params/ball_task_short.yaml", "--run-dir"])
+        .arg(&run_dir)
+        .current_dir(support::repo_root())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .env_remove("ROS_LOCALHOST_ONLY")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&log).unwrap())
+        .spawn()
+        .expect("start pneumarm_launch");
+    let start = Instant::now();
+    while !std::fs::read_to_string(&log)
+        .unwrap_or_default()
+        .contains("graph formed")
+    {
+        assert!(
+            start.elapsed() < Duration::from_secs(60) && launch.try_wait().unwrap().is_none(),
+            "the launch did not form its graph:\n{}",
+            std::fs::read_to_string(&log).unwrap_or_default()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let formed = Instant::now();
+    // Join late: the nodes' own announcements are long written.
+    std::thread::sleep(Duration::from_secs(2));
+    let nodes = [
+        "/ball_task",
+        "/left_arm/impedance_controller",
+        "/left_arm/sac_controller",
+        "/plant",
+        "/pneumarm_launch",
+        "/pressure_bridge",
+        "/recorder",
+        "/right_arm/impedance_controller",
+        "/right_arm/sac_controller",
+    ];
+    let mut peer = Command::new(support::python());
+    peer.arg(support::repo_path("tests/python/ros2_peer.py"))
+        .args([
+            "--domain",
+            &domain.to_string(),
+            "node-list",
+            "--timeout",
+            "10",
+        ])
+        .env_remove("CYCLONEDDS_URI");
+    for n in nodes {
+        peer.args(["--expect", n]);
+    }
+    let joined = Instant::now();
+    let listed = run_bounded(peer, "ros2_peer.py node-list", Duration::from_secs(60));
+    println!(
+        "$ ros2 node list   (the whole suite, the peer joining {:.1} s after the graph formed; \
+         {:.1} s)\n{listed}",
+        joined.duration_since(formed).as_secs_f64(),
+        joined.elapsed().as_secs_f64()
+    );
+    let _ = Command::new("kill")
+        .args(["-INT", &launch.id().to_string()])
+        .status();
+    let stopped = Instant::now();
+    while launch.try_wait().unwrap().is_none() && stopped.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let exited = launch.try_wait().unwrap().is_some();
+    if !exited {
+        let _ = launch.kill();
+        let _ = launch.wait();
+    }
+    assert!(exited, "the launch did not stop within 30 s of SIGINT");
+    let got: Vec<&str> = listed.lines().collect();
+    assert_eq!(got, nodes, "{listed}");
 }

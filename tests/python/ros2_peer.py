@@ -788,7 +788,10 @@ def main(argv=None) -> int:
     c = sub.add_parser("check", help="everything tests/ros2_interop.rs asserts, as JSON")
     c.add_argument("--hz-seconds", type=float, default=2.0)
     c.add_argument("--expect-node", action="append", default=[])
-    sub.add_parser("node-list")
+    nl = sub.add_parser("node-list")
+    nl.add_argument("--expect", action="append", default=[],
+                    help="wait (up to --timeout) until this node is seen; repeatable")
+    nl.add_argument("--timeout", type=float, default=3.0)
     sub.add_parser("topic-list")
     e = sub.add_parser("echo")
     e.add_argument("topic")
@@ -814,7 +817,7 @@ def main(argv=None) -> int:
         return 0
     peer = Peer(args.domain, config)
     if args.cmd == "node-list":
-        print("\n".join(peer.node_list(timeout_s=3.0)))
+        print("\n".join(peer.node_list(expect=set(args.expect), timeout_s=args.timeout)))
     elif args.cmd == "topic-list":
         for name, types in peer.topic_list(timeout_s=3.0).items():
             print(f"{name} [{', '.join(types)}]")

@@ -157,7 +157,10 @@ impl PendingNode {
         let inner = context
             .new_node(node_name, options)
             .map_err(|e| NodeError::Dds(format!("cannot create node {identity}: {e}")))?;
+        let refresh = DiscoveryRefresh::start(&context)
+            .map_err(|e| NodeError::Dds(format!("ros_discovery_info refresh: {e}")))?;
         Ok(Node {
+            _refresh: refresh,
             inner: Mutex::new(inner),
             context,
             resolver: Resolver::new(identity, &args),
@@ -171,7 +174,9 @@ impl PendingNode {
 
 /// A ROS 2 node on DDS.
 pub struct Node {
-    // Drop order is field order: the ros2-client node goes before its context.
+    // Drop order is field order: the refresh thread stops first, the ros2-client node goes
+    // before its context.
+    _refresh: DiscoveryRefresh,
     inner: Mutex<ros2_client::Node>,
     context: ros2_client::Context,
     resolver: Resolver,
@@ -179,6 +184,76 @@ pub struct Node {
     params: Parameters,
     use_sim_time: bool,
     dds: DdsConfig,
+}
+
+/// Re-announces this participant's nodes on `ros_discovery_info` every
+/// [`DISCOVERY_REFRESH`], from a second writer of the participant (the same QoS as
+/// ros2-client's own: reliable, transient local, keep last 1).
+///
+/// ROS 2 tools rely on the transient-local sample ros2-client writes when a node or one of
+/// its endpoints is created. A Cyclone DDS reader (what `ros2 node list` uses with
+/// rmw_cyclonedds) that joins later does not always get that sample from RustDDS: with the
+/// whole suite running, a late Cyclone peer heard 6 to 8 of the 9 participants and never the
+/// others, although it had matched all nine writers, while a peer started before the suite
+/// heard all nine. Live samples do arrive, so a periodic re-announcement makes a late reader
+/// see every node within one period. The sample is the context's current
+/// ParticipantEntitiesInfo, exactly what ros2-client publishes.
+struct DiscoveryRefresh {
+    stop: Option<std::sync::mpsc::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+/// How often [`DiscoveryRefresh`] re-announces the nodes.
+pub const DISCOVERY_REFRESH: std::time::Duration = std::time::Duration::from_secs(1);
+
+impl DiscoveryRefresh {
+    fn start(context: &ros2_client::Context) -> Result<DiscoveryRefresh, String> {
+        use ros2_client::builtin_topics::ros_discovery;
+        use ros2_client::dds::rustdds::TopicKind;
+        let dp = context.domain_participant();
+        let topic = dp
+            .create_topic(
+                ros_discovery::TOPIC_NAME.to_string(),
+                ros_discovery::TYPE_NAME.to_string(),
+                &ros_discovery::QOS_PUB,
+                TopicKind::NoKey,
+            )
+            .map_err(|e| e.to_string())?;
+        let writer = dp
+            .create_publisher(&ros_discovery::QOS_PUB)
+            .map_err(|e| e.to_string())?
+            .create_datawriter_no_key_cdr::<ros2_client::entities_info::ParticipantEntitiesInfo>(
+                &topic, None,
+            )
+            .map_err(|e| e.to_string())?;
+        let context = context.clone();
+        let (stop, stopped) = std::sync::mpsc::channel::<()>();
+        let thread = std::thread::Builder::new()
+            .name("ros_discovery_refresh".to_string())
+            .spawn(move || {
+                while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
+                    stopped.recv_timeout(DISCOVERY_REFRESH)
+                {
+                    if let Err(e) = writer.write(context.participant_entities_info(), None) {
+                        log::debug!("ros_discovery_info refresh not written: {e}");
+                    }
+                }
+            })
+            .map_err(|e| e.to_string())?;
+        Ok(DiscoveryRefresh {
+            stop: Some(stop),
+            thread: Some(thread),
+        })
+    }
+}
+
+impl Drop for DiscoveryRefresh {
+    fn drop(&mut self) {
+        drop(self.stop.take());
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
 }
 
 impl Node {
