@@ -150,6 +150,14 @@ pub struct ImpedanceController {
     upper: JointVector,
 }
 
+/// The joint limits less `margin`, lower and upper: where θ_m is held.
+fn joint_bounds(model: &ArmModel, margin: f64) -> (JointVector, JointVector) {
+    (
+        JointVector::from_fn(|i, _| model.limits()[i].lower + margin),
+        JointVector::from_fn(|i, _| model.limits()[i].upper - margin),
+    )
+}
+
 impl ImpedanceController {
     /// A controller for the arm of `model` (its tool frame is the hand, its `{side}_ft_sensor`
     /// frame the wrist sensor).
@@ -160,9 +168,7 @@ impl ImpedanceController {
     ) -> Result<Self, ImpedanceError> {
         let params = params.validated()?;
         let sensor = model.frame_id(sensor_frame)?;
-        let margin = params.joint_limit_margin_rad;
-        let lower = JointVector::from_fn(|i, _| model.limits()[i].lower + margin);
-        let upper = JointVector::from_fn(|i, _| model.limits()[i].upper - margin);
+        let (lower, upper) = joint_bounds(&model, params.joint_limit_margin_rad);
         let dt = params.control_period_s;
         let steps = Self::axis_steps(&params, dt);
         Ok(ImpedanceController {
@@ -239,9 +245,7 @@ impl ImpedanceController {
                 self.error[i] = Vector2::zeros();
             }
         }
-        let margin = params.joint_limit_margin_rad;
-        self.lower = JointVector::from_fn(|i, _| self.model.limits()[i].lower + margin);
-        self.upper = JointVector::from_fn(|i, _| self.model.limits()[i].upper - margin);
+        (self.lower, self.upper) = joint_bounds(&self.model, params.joint_limit_margin_rad);
         self.params = params;
         Ok(())
     }

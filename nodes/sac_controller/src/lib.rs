@@ -423,6 +423,7 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
         }
         self.p = new;
         self.integral_to_pa = new_to_pa;
+        self.torque_to_pa = torque_to_pa(&self.p);
         self.nominal_coeffs = StepCoeffs::new(&self.p, self.p.control_period_s);
         Ok(())
     }

@@ -510,6 +510,24 @@ fn torque_feedforward_adds_the_nominal_inverse_of_r_tilde_outside_the_law() {
     let mut bad = p;
     bad.torque_feedforward_gain = 2.5;
     assert!(SacMimo::new(bad).is_err());
+    // Online: a new gain (and nominal plant) takes effect at the next step.
+    let mut fed_on = SacMimo::new(p).unwrap();
+    fed_on.step(
+        &SacInput {
+            torque_feedforward: tau,
+            ..base
+        },
+        0.01,
+    );
+    fed_on.set_params(off).unwrap();
+    let after = fed_on.step(
+        &SacInput {
+            torque_feedforward: tau,
+            ..base
+        },
+        0.01,
+    );
+    assert_eq!(after.feedforward_pa, Vector2::zeros());
 
     // A bumpless take-over stays bumpless with a feedforward: the first output after a preset
     // is the preset, the feedforward being taken out of the integral at that step.
