@@ -1,10 +1,12 @@
 //! pneumarm_interfaces against rosbags, an independent Python implementation of ROS 2 CDR and
 //! of the standard message definitions (its ROS 2 Humble type store).
 //!
-//! Every generated type's samples (as JSON and as our CDR bytes), FIELDS and SCHEMA go to
-//! `tests/python/rosbags_crosscheck.py`, which rebuilds each sample with rosbags' classes,
+//! Every generated type's samples (as JSON and as our CDR bytes), FIELDS, SCHEMA and TYPE_HASH
+//! go to `tests/python/rosbags_crosscheck.py`, which rebuilds each sample with rosbags' classes,
 //! serializes it and compares the bytes with ours, decodes our bytes and compares the values,
-//! and checks our copies of the standard .msg files against the store. See the script.
+//! checks our copies of the standard .msg files against the store, and compares our RIHS01
+//! type hashes with rosbags' `hash_rihs01` (its ROS 2 Jazzy store, with `pneumarm_msgs`
+//! registered from the .msg files). See the script.
 
 mod support;
 
@@ -56,6 +58,7 @@ fn rosbags_encodes_and_decodes_like_us() {
                 "type_name": t.type_name,
                 "definition": t.definition,
                 "schema": t.schema,
+                "type_hash": t.type_hash,
                 "fields": fields,
                 "samples": samples,
             })
@@ -86,6 +89,7 @@ fn rosbags_encodes_and_decodes_like_us() {
         count_after(&stdout, "rosbags crosscheck:"),
         all_types().len()
     );
+    assert_eq!(count_after(&stdout, "type hashes:"), all_types().len());
     let ok = stdout.lines().filter(|l| l.starts_with("ok   ")).count();
     assert_eq!(ok, all_types().len(), "{stdout}");
     assert!(!stdout.contains("FAIL"), "{stdout}");

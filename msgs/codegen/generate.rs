@@ -11,6 +11,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 use super::parse::{ArrayKind, BaseType, FieldType, MessageDef, ParseError, Primitive, Value};
+use super::type_hash::{type_description, type_hash};
 
 /// The largest fixed array that serde derives (de)serialization and `Default` for.
 const SERDE_ARRAY_LIMIT: usize = 32;
@@ -89,6 +90,8 @@ pub fn generate(messages: &[MessageDef], rt: &str) -> Result<String, ParseError>
              name: {name:?},\n        dds_type_name: {dds:?},\n        \
              definition: <{path} as {rt}::RosMessage>::DEFINITION,\n        \
              schema: <{path} as {rt}::RosMessage>::SCHEMA,\n        \
+             type_description: <{path} as {rt}::RosMessage>::TYPE_DESCRIPTION,\n        \
+             type_hash: <{path} as {rt}::RosMessage>::TYPE_HASH,\n        \
              fields: <{path} as {rt}::RosMessage>::FIELDS,\n        \
              sample_json: {rt}::__private::sample_json::<{path}>,\n        \
              sample_cdr: {rt}::__private::sample_cdr::<{path}>,\n        \
@@ -612,6 +615,18 @@ fn generate_message(
         out,
         "        const SCHEMA: &'static str = {:?};",
         schema(index, &key)
+    )
+    .unwrap();
+    let description = type_description(index, &key);
+    writeln!(
+        out,
+        "        const TYPE_DESCRIPTION: &'static str = {description:?};"
+    )
+    .unwrap();
+    writeln!(
+        out,
+        "        const TYPE_HASH: &'static str = {:?};",
+        type_hash(&description)
     )
     .unwrap();
     writeln!(out, "        const FIELDS: &'static [{rt}::Field] = &[").unwrap();

@@ -2,3 +2,5 @@
 
 pub mod generate;
 pub mod parse;
+pub mod sha256;
+pub mod type_hash;

@@ -10,10 +10,11 @@
 //!
 //! Each message is a plain struct (`pneumarm_interfaces::geometry_msgs::Pose`) with its
 //! fields in `.msg` order, `Serialize`/`Deserialize` for serde, and an implementation of
-//! [`RosMessage`], which carries the ROS type names, the `.msg` definition and the full
-//! ros2msg schema (as MCAP and rosbag2 store it). [`to_cdr`] and [`from_cdr`] encode and
-//! decode the CDR bytes that ROS 2 puts on the wire and into bags, encapsulation header
-//! included.
+//! [`RosMessage`], which carries the ROS type names, the `.msg` definition, the full
+//! ros2msg schema (as MCAP and rosbag2 store it) and the RIHS01 type hash of REP 2011 (as
+//! Jazzy computes it, with the type description it is the hash of). [`to_cdr`] and
+//! [`from_cdr`] encode and decode the CDR bytes that ROS 2 puts on the wire and into bags,
+//! encapsulation header included.
 //!
 //! [`all_types`] lists every generated type with function pointers to make a
 //! deterministic sample and to convert between CDR and JSON, for tools and tests;
@@ -28,6 +29,10 @@
 //! assert_eq!(bytes.len(), 4 + 3 * 8);
 //! assert_eq!(from_cdr::<Vector3>(&bytes).unwrap(), v);
 //! assert_eq!(Vector3::type_name(), "geometry_msgs/msg/Vector3");
+//! assert_eq!(
+//!     Vector3::TYPE_HASH,
+//!     "RIHS01_cc12fe83e4c02719f1ce8070bfd14aecd40f75a96696a67a2a1f37f7dbb0765d"
+//! );
 //! ```
 #![warn(missing_docs)]
 
@@ -84,6 +89,15 @@ pub trait RosMessage:
     /// nested type once (depth-first in order of first use), each after a newline, a line of
     /// 80 `=`, and a line `MSG: pkg/Type`.
     const SCHEMA: &'static str;
+    /// The type description that the type hash is computed from (REP 2011, as rosidl writes
+    /// it for hashing): canonical JSON of the type and of every type it refers to, directly or
+    /// through others, sorted by name; per field its name, type id, capacity, string capacity
+    /// and nested type name; no default values, constants or comments.
+    const TYPE_DESCRIPTION: &'static str;
+    /// The RIHS01 type hash, `RIHS01_` and the hex SHA-256 of [`Self::TYPE_DESCRIPTION`]: what
+    /// a Jazzy endpoint announces for the type and what rosbag2 stores as the topic's
+    /// `type_description_hash`.
+    const TYPE_HASH: &'static str;
     /// The fields in `.msg` order.
     const FIELDS: &'static [Field];
 

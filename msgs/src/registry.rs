@@ -19,6 +19,10 @@ pub struct TypeInfo {
     pub definition: &'static str,
     /// [`RosMessage::SCHEMA`].
     pub schema: &'static str,
+    /// [`RosMessage::TYPE_DESCRIPTION`].
+    pub type_description: &'static str,
+    /// [`RosMessage::TYPE_HASH`], e.g. `"RIHS01_d501954e..."`.
+    pub type_hash: &'static str,
     /// [`RosMessage::FIELDS`].
     pub fields: &'static [Field],
     /// The deterministic sample for a seed ([`Sample`] from [`SampleSource::new`]), as JSON.

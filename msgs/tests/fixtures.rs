@@ -217,3 +217,67 @@ fn nested_fixture_schema() {
     assert!(Bounded::SCHEMA.ends_with("MSG: fixture_msgs/Inner\nstring<=5 label\nuint8 flag"));
     assert_eq!(Bounded::SCHEMA.matches("MSG: ").count(), 1);
 }
+
+/// The type hashes of the fixtures: rosbags' `hash_rihs01` of the same `.msg` files (for
+/// `Covariance` with `char ch` written `uint8 ch`: rosidl makes a `.msg` `char` an IDL
+/// `uint8`, rosbags keeps it a char, type id 13). They exercise what the real types do not:
+/// bounded strings (in sequences too), bounded sequences of nested types, long fixed arrays,
+/// every primitive, an empty message, default values (not hashed).
+#[test]
+fn fixture_type_hashes() {
+    let want = [
+        (
+            "fixture_msgs/msg/Bounded",
+            "RIHS01_bd2d7a8665bfc47effcc7fc23686814f32560f05f134de93f28085868be76e43",
+        ),
+        (
+            "fixture_msgs/msg/Covariance",
+            "RIHS01_3f75fa5349d66766c6631c2238ac740881a6893938099b0da85062d4829d9f4a",
+        ),
+        (
+            "fixture_msgs/msg/Defaults",
+            "RIHS01_301d812085dc1aec95fe89bab09baef89a7fb2eb73fdbf107c36b07790e4011b",
+        ),
+        (
+            "fixture_msgs/msg/Empty",
+            "RIHS01_0f793b0fa3a49c20b82a895e3ab83893ba8705bc26f0a99e2bd3c057a127387b",
+        ),
+        (
+            "fixture_msgs/msg/Inner",
+            "RIHS01_dbec423da17bdb98b65ca2aa6f8e1ab54d873e1e108863b9f96f22c09f3f9cdb",
+        ),
+        (
+            "fixture_msgs/msg/Keywords",
+            "RIHS01_7556b02bc847850c98d91a8bf2d575de984ecfc8b1748a882c87531ef9596d88",
+        ),
+    ];
+    assert_eq!(ALL_TYPES.len(), want.len());
+    for (t, (name, hash)) in ALL_TYPES.iter().zip(want) {
+        assert_eq!(t.type_name, name);
+        assert_eq!(t.type_hash, hash, "{name}");
+    }
+    assert_eq!(Bounded::TYPE_HASH, want[0].1);
+    // The ids and capacities of the bounded forms, and Inner as a referenced type.
+    for part in [
+        r#"{"name": "code", "type": {"type_id": 21, "capacity": 0, "string_capacity": 4, "nested_type_name": ""}}"#,
+        r#"{"name": "tags", "type": {"type_id": 117, "capacity": 2, "string_capacity": 3, "nested_type_name": ""}}"#,
+        r#"{"name": "values", "type": {"type_id": 100, "capacity": 3, "string_capacity": 0, "nested_type_name": ""}}"#,
+        r#"{"name": "inners", "type": {"type_id": 97, "capacity": 2, "string_capacity": 0, "nested_type_name": "fixture_msgs/msg/Inner"}}"#,
+        r#""referenced_type_descriptions": [{"type_name": "fixture_msgs/msg/Inner", "fields": ["#,
+    ] {
+        assert!(Bounded::TYPE_DESCRIPTION.contains(part), "{part}");
+    }
+    for part in [
+        r#"{"name": "covariance", "type": {"type_id": 59, "capacity": 36,"#,
+        r#"{"name": "by", "type": {"type_id": 16,"#,
+        r#"{"name": "ch", "type": {"type_id": 3,"#,
+        r#"{"name": "raw", "type": {"type_id": 64, "capacity": 40,"#,
+    ] {
+        assert!(Covariance::TYPE_DESCRIPTION.contains(part), "{part}");
+    }
+    assert!(Empty::TYPE_DESCRIPTION
+        .contains(r#"[{"name": "structure_needs_at_least_one_member", "type": {"type_id": 3,"#));
+    assert!(!Defaults::TYPE_DESCRIPTION.contains("default"));
+    assert!(Keywords::TYPE_DESCRIPTION.contains(r#"{"name": "type", "type": {"type_id": 3,"#));
+    assert!(Inner::TYPE_DESCRIPTION.ends_with(r#""referenced_type_descriptions": []}"#));
+}

@@ -8,8 +8,11 @@ Usage:
       AnyReader (from the bag directory, types built from the ros2msg schemas in the file),
       and compares each with EXPECTED_JSON (written by the Rust test: per topic its type and
       messages with log time, publish time and value as JSON). Also checks the file's
-      profile, encodings and QoS metadata against metadata.yaml, and that the types rosbags
-      built from the bag equal MSGS_DIR/pneumarm_msgs/msg/*.msg. Exits 1 on any mismatch.
+      profile, encodings, QoS and type hash metadata against metadata.yaml, that the types
+      rosbags built from the bag equal MSGS_DIR/pneumarm_msgs/msg/*.msg, that every topic's
+      type_description_hash in metadata.yaml is rosbags' RIHS01 hash of its type (the
+      ROS2_JAZZY store for the standard types, the .msg files for pneumarm_msgs), and that
+      AnyReader opens the bag without a warning. Exits 1 on any mismatch.
   recorder_bags.py stream MCAP_FILE
       Reads a possibly truncated MCAP file with mcap's streaming (non-seeking) reader, record
       by record, until the data ends or the file breaks off; decodes every message with
@@ -25,6 +28,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+import warnings
 from pathlib import Path
 
 SEPARATOR = '=' * 80
@@ -97,6 +101,10 @@ def check_mcap(bag: Path, expected: dict) -> int:
         t['topic_metadata']['name']: t['topic_metadata']['offered_qos_profiles']
         for t in meta['topics_with_message_count']
     }
+    hash_by_topic = {
+        t['topic_metadata']['name']: t['topic_metadata']['type_description_hash']
+        for t in meta['topics_with_message_count']
+    }
     count_by_topic = {t['topic_metadata']['name']: t['message_count'] for t in meta['topics_with_message_count']}
     with mcap_file(bag).open('rb') as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
@@ -114,6 +122,9 @@ def check_mcap(bag: Path, expected: dict) -> int:
                 raise Mismatch(f'{channel.topic}: message encoding {channel.message_encoding!r}')
             if channel.metadata.get('offered_qos_profiles') != qos_by_topic.get(channel.topic):
                 raise Mismatch(f'{channel.topic}: channel QoS differs from metadata.yaml')
+            # Jazzy's rosbag2_storage_mcap stores the type hash as channel metadata too.
+            if channel.metadata.get('topic_type_hash') != hash_by_topic.get(channel.topic):
+                raise Mismatch(f'{channel.topic}: channel topic_type_hash differs from metadata.yaml')
         got: dict[str, list] = {}
         for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=False):
             got.setdefault(channel.topic, []).append((schema.name, message, decoded))
@@ -147,12 +158,54 @@ def read_msg_dir(package: str, directory: Path) -> dict:
     return types
 
 
+def check_hashes(bag: Path, msgs_dir: Path) -> int:
+    """Every topic's type_description_hash against rosbags' hash_rihs01 of its type."""
+    from rosbags.typesys import Stores, get_typestore
+    from ruamel.yaml import YAML
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    store.register(read_msg_dir('pneumarm_msgs', msgs_dir / 'pneumarm_msgs' / 'msg'))
+    meta = YAML(typ='safe').load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    count = 0
+    for t in meta['topics_with_message_count']:
+        topic = t['topic_metadata']
+        want = store.hash_rihs01(topic['type'])
+        if topic['type_description_hash'] != want:
+            raise Mismatch(
+                f'metadata.yaml {topic["name"]}: type_description_hash '
+                f'{topic["type_description_hash"]!r}, rosbags has {want} for {topic["type"]}'
+            )
+        count += 1
+        print(f'ok   hash {topic["name"]}: {topic["type"]} {want}')
+    return count
+
+
 def check_rosbags(bag: Path, expected: dict, msgs_dir: Path) -> int:
+    from rosbags.highlevel import AnyReaderError
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter('always')
+        try:
+            total = read_with_rosbags(bag, expected, msgs_dir)
+        except AnyReaderError as exc:
+            # Among others: a digest that is not the hash of the type built from the schema.
+            raise Mismatch(f'rosbags: {exc}') from None
+    if caught:
+        raise Mismatch(f'rosbags warned: {[str(w.message) for w in caught]}')
+    return total
+
+
+def read_with_rosbags(bag: Path, expected: dict, msgs_dir: Path) -> int:
     from rosbags.highlevel import AnyReader
 
     own = read_msg_dir('pneumarm_msgs', msgs_dir / 'pneumarm_msgs' / 'msg')
     got: dict[str, list] = {}
+    # Opening compares each connection's digest (metadata.yaml's type_description_hash) with
+    # the RIHS01 hash of the type it builds from the bag's schema, and refuses a mismatch.
     with AnyReader([bag]) as reader:
+        for c in reader.connections:
+            if not c.digest.startswith('RIHS01_'):
+                raise Mismatch(f'rosbags {c.topic}: digest {c.digest!r}, not a RIHS01 hash')
         # AnyReader built its type store from the ros2msg schemas stored in the bag.
         store = reader.typestore
         for name, (consts, fields) in own.items():
@@ -249,11 +302,13 @@ def main() -> int:
         bag, expected, msgs_dir = Path(sys.argv[2]), json.loads(Path(sys.argv[3]).read_text()), Path(sys.argv[4])
         try:
             n_mcap = check_mcap(bag, expected)
+            n_hashes = check_hashes(bag, msgs_dir)
             n_rosbags = check_rosbags(bag, expected, msgs_dir)
         except Mismatch as exc:
             print(f'FAIL {exc}')
             return 1
         print(f'mcap: {n_mcap} messages decoded and equal')
+        print(f'type hashes: {n_hashes} topics equal rosbags RIHS01')
         print(f'rosbags: {n_rosbags} messages decoded and equal')
         return 0
     if len(sys.argv) == 3 and sys.argv[1] == 'stream':

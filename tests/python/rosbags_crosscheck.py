@@ -4,8 +4,8 @@
 Usage: rosbags_crosscheck.py SAMPLES_JSON MSGS_DIR
 
 SAMPLES_JSON is written by tests/msgs_rosbags.rs: for every generated message type its
-type name, FIELDS, SCHEMA and a few deterministic samples, each as JSON and as the CDR bytes
-that the Rust crate encodes. MSGS_DIR is the crate's directory (msgs/ of the repository).
+type name, FIELDS, SCHEMA, TYPE_HASH and a few deterministic samples, each as JSON and as the
+CDR bytes that the Rust crate encodes. MSGS_DIR is the crate's directory (msgs/ of the repository).
 
 Checks, with rosbags as the outside reference:
   1. Our copies of the standard .msg files (MSGS_DIR/ros/<pkg>/msg/*.msg), parsed by rosbags'
@@ -17,6 +17,9 @@ Checks, with rosbags as the outside reference:
   4. For every sample: the message built from our JSON with rosbags' classes serializes
      (serialize_cdr, little endian) to exactly our bytes, and deserialize_cdr of our bytes
      gives back our JSON values.
+  5. For every type: our TYPE_HASH (RIHS01, REP 2011) equals rosbags' hash_rihs01 of the type
+     in its ROS 2 Jazzy store (standard types) or registered from the .msg files there
+     (pneumarm_msgs).
 
 Prints one line per type and a summary; exits 1 on any mismatch.
 """
@@ -253,11 +256,16 @@ def check_schema(store, typename: str, schema: str, definition: str) -> None:
         raise Mismatch(f'SCHEMA repeats a nested type: {names}')
 
 
-def check_type(store, entry: dict) -> str:
+def check_type(store, jazzy, entry: dict) -> str:
     """Checks one type; returns a short summary or raises Mismatch."""
     typename = entry['type_name']
     if typename not in store.fielddefs:
         raise Mismatch('not known to the type store')
+    if typename not in jazzy.fielddefs:
+        raise Mismatch('not known to the ROS2_JAZZY type store')
+    want_hash = jazzy.hash_rihs01(typename)
+    if entry['type_hash'] != want_hash:
+        raise Mismatch(f'TYPE_HASH {entry["type_hash"]} != rosbags ROS2_JAZZY {want_hash}')
     want_fields = [(n, canonical(d)) for n, d in store.fielddefs[typename][1]]
     got_fields = [(f['name'], f['ros_type']) for f in entry['fields']]
     if got_fields != want_fields:
@@ -280,7 +288,10 @@ def check_type(store, entry: dict) -> str:
         decoded = store.deserialize_cdr(ours, typename)
         compare(store, typename, decoded, sample['json'], f'seed {sample["seed"]}')
         total += len(ours)
-    return f'{len(entry["samples"])} samples, {total} bytes, {len(got_fields)} fields'
+    return (
+        f'{len(entry["samples"])} samples, {total} bytes, {len(got_fields)} fields, '
+        f'hash {want_hash[:15]}...'
+    )
 
 
 def main() -> int:
@@ -302,11 +313,15 @@ def main() -> int:
     own = read_msg_dir('pneumarm_msgs', msgs_dir / 'pneumarm_msgs' / 'msg')
     store.register(own)
     print(f'pneumarm_msgs: registered {len(own)} types from the .msg files')
+    # Type hashes follow Jazzy (the suite's distribution); Humble has none.
+    jazzy = get_typestore(Stores.ROS2_JAZZY)
+    jazzy.register(own)
 
     ok = 0
+    hashes = 0
     for entry in data['types']:
         try:
-            summary = check_type(store, entry)
+            summary = check_type(store, jazzy, entry)
         except Mismatch as exc:
             failed += 1
             print(f'FAIL {entry["type_name"]}: {exc}')
@@ -316,7 +331,12 @@ def main() -> int:
         else:
             ok += 1
             print(f'ok   {entry["type_name"]}: {summary}')
+        if entry['type_name'] in jazzy.fielddefs and entry['type_hash'] == jazzy.hash_rihs01(
+            entry['type_name']
+        ):
+            hashes += 1
     types = len(data['types'])
+    print(f'type hashes: {hashes} equal rosbags ROS2_JAZZY hash_rihs01')
     print(f'rosbags crosscheck: {types} types checked, {ok} ok, {types - ok} failed')
     return 1 if failed else 0
 

@@ -3,9 +3,13 @@
 //! - [`BagWriter`] writes a bag directory: `metadata.yaml` (rosbag2 version 8, which Humble
 //!   and Jazzy read) and one `.mcap` file with profile `ros2`, `ros2msg` schemas named
 //!   `pkg/msg/Type` (the full [`RosMessage::SCHEMA`](pneumarm_interfaces::RosMessage::SCHEMA)
-//!   text), `cdr` channels whose `offered_qos_profiles` metadata is the same string as in
-//!   `metadata.yaml`, and small zstd chunks written out whole (see [`BagWriter`] for what a
-//!   killed writer leaves).
+//!   text), `cdr` channels whose `offered_qos_profiles` and `topic_type_hash` metadata are the
+//!   same strings as the topic's `offered_qos_profiles` and `type_description_hash` in
+//!   `metadata.yaml` (the type hash is the RIHS01 hash of REP 2011,
+//!   [`RosMessage::TYPE_HASH`](pneumarm_interfaces::RosMessage::TYPE_HASH), as Jazzy's
+//!   recorder stores it), and small zstd chunks written out whole, each with its messages in
+//!   log-time order (see [`BagWriter`] for why they are sorted and for what a killed writer
+//!   leaves).
 //! - [`Bag`] opens a bag directory or a bare `.mcap` and gives every message per topic, raw
 //!   or decoded ([`Bag::decode`]); [`bag_info`] gives what `ros2 bag info` prints;
 //!   [`recover`] completes a killed recorder's bag so that every reader opens it.

@@ -90,7 +90,9 @@ pub struct TopicMetadata {
     /// The publishers' QoS as a YAML string with integer enums (version 8 spelling).
     #[serde(default)]
     pub offered_qos_profiles: String,
-    /// The RIHS01 type hash; empty (not computed), which readers accept as unknown.
+    /// The RIHS01 type hash of the topic's type (REP 2011), e.g. `RIHS01_a13ee3a3...` for
+    /// `sensor_msgs/msg/JointState`: what Jazzy's recorder stores. Empty means unknown (bags
+    /// of older recorders), which readers accept.
     #[serde(default)]
     pub type_description_hash: String,
 }

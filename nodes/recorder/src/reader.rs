@@ -22,6 +22,9 @@ pub struct TopicInfo {
     pub schema: String,
     /// The channel's `offered_qos_profiles` metadata (a YAML string).
     pub offered_qos_profiles: String,
+    /// The channel's `topic_type_hash` metadata (the RIHS01 type hash), else the topic's
+    /// `type_description_hash` in `metadata.yaml`, else `""`.
+    pub type_hash: String,
     /// The channel's message encoding (`cdr`).
     pub message_encoding: String,
     /// Messages read back on it.
@@ -69,6 +72,8 @@ pub struct Bag {
     messages: Vec<BagMessage>,
     truncation: Option<String>,
     chunk_compression: Vec<String>,
+    /// Index in `messages` of the first message of each chunk read.
+    chunk_starts: Vec<usize>,
 }
 
 impl Bag {
@@ -115,6 +120,7 @@ impl Bag {
             messages: Vec::new(),
             truncation: None,
             chunk_compression: Vec::new(),
+            chunk_starts: Vec::new(),
         };
         for file in files {
             let bytes = std::fs::read(&file).map_err(|e| BagError::io(&file, e))?;
@@ -156,6 +162,7 @@ impl Bag {
                     }
                     let chunk = mcap::read::ChunkReader::new(header, &data)
                         .map_err(|e| format!("bad chunk: {e}"))?;
+                    self.chunk_starts.push(self.messages.len());
                     for inner in chunk {
                         let inner = inner.map_err(|e| format!("bad chunk: {e}"))?;
                         self.take_record(inner, &mut schemas, &mut channels)?;
@@ -194,6 +201,13 @@ impl Bag {
                     return Ok(());
                 }
                 let (type_name, schema) = schemas.get(&ch.schema_id).cloned().unwrap_or_default();
+                let type_hash = ch
+                    .metadata
+                    .get("topic_type_hash")
+                    .filter(|h| !h.is_empty())
+                    .cloned()
+                    .or_else(|| self.metadata_type_hash(&ch.topic, &type_name))
+                    .unwrap_or_default();
                 let info = TopicInfo {
                     name: ch.topic,
                     type_name,
@@ -203,6 +217,7 @@ impl Bag {
                         .get("offered_qos_profiles")
                         .cloned()
                         .unwrap_or_default(),
+                    type_hash,
                     message_encoding: ch.message_encoding,
                     message_count: 0,
                 };
@@ -241,6 +256,19 @@ impl Bag {
         Ok(())
     }
 
+    /// The `type_description_hash` of topic `name` of type `type_name` in `metadata.yaml`.
+    fn metadata_type_hash(&self, name: &str, type_name: &str) -> Option<String> {
+        self.metadata
+            .as_ref()?
+            .rosbag2_bagfile_information
+            .topics_with_message_count
+            .iter()
+            .map(|t| &t.topic_metadata)
+            .find(|t| t.name == name && t.type_name == type_name)
+            .map(|t| t.type_description_hash.clone())
+            .filter(|h| !h.is_empty())
+    }
+
     /// The path it was opened from.
     pub fn path(&self) -> &Path {
         &self.path
@@ -266,7 +294,8 @@ impl Bag {
         self.topics.iter().find(|t| t.name == name)
     }
 
-    /// Every message, in file order (per topic, the order they were recorded).
+    /// Every message, in file order: chunk by chunk, in log-time order within a chunk (per
+    /// topic, the order they were recorded, when a topic's log times do not go back).
     pub fn messages(&self) -> &[BagMessage] {
         &self.messages
     }
@@ -618,10 +647,21 @@ pub fn recover(dir: impl AsRef<Path>) -> Result<Recovery, BagError> {
             name: t.name.clone(),
             type_name: t.type_name.clone(),
             schema: t.schema.clone(),
+            type_hash: t.type_hash.clone(),
             offered_qos_profiles: t.offered_qos_profiles.clone(),
         })?);
     }
-    for m in &bag.messages {
+    // Chunk by chunk as in the original, so that the writer's sorting by log time within a
+    // chunk keeps the messages in the order they were read.
+    let mut starts = bag.chunk_starts.iter().peekable();
+    for (i, m) in bag.messages.iter().enumerate() {
+        let mut chunk_starts_here = false;
+        while starts.next_if(|&&s| s <= i).is_some() {
+            chunk_starts_here = true;
+        }
+        if chunk_starts_here && i > 0 {
+            writer.flush()?;
+        }
         writer.write_cdr(ids[m.topic], m.log_time_ns, m.publish_time_ns, &m.data)?;
     }
     let summary = writer.finish()?;

@@ -38,7 +38,7 @@ impl Default for WriterOptions {
     }
 }
 
-/// What a topic is: its name, ROS type, ros2msg schema and its publishers' QoS.
+/// What a topic is: its name, ROS type, ros2msg schema, type hash and its publishers' QoS.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TopicSpec {
     /// The topic, e.g. `/joint_states`.
@@ -47,6 +47,10 @@ pub struct TopicSpec {
     pub type_name: String,
     /// The full ros2msg schema ([`RosMessage::SCHEMA`]).
     pub schema: String,
+    /// The RIHS01 type hash ([`RosMessage::TYPE_HASH`]), or `""` when unknown. It goes into
+    /// `metadata.yaml` (`type_description_hash`) and into the channel's `topic_type_hash`
+    /// metadata, where Jazzy's rosbag2 puts it.
+    pub type_hash: String,
     /// The `offered_qos_profiles` string ([`offered_qos_profiles`]).
     pub offered_qos_profiles: String,
 }
@@ -58,6 +62,7 @@ impl TopicSpec {
             name: name.to_string(),
             type_name: T::type_name(),
             schema: T::SCHEMA.to_string(),
+            type_hash: T::TYPE_HASH.to_string(),
             offered_qos_profiles: offered_qos_profiles(qos),
         }
     }
@@ -102,7 +107,16 @@ struct Topic {
 }
 
 /// Writes a rosbag2 bag: a directory with `metadata.yaml` (version 8) and one MCAP file
-/// (`<dir name>_0.mcap`, profile `ros2`, schemas `ros2msg`, channels `cdr`, zstd chunks).
+/// (`<dir name>_0.mcap`, profile `ros2`, schemas `ros2msg`, channels `cdr` with the metadata
+/// `offered_qos_profiles` and `topic_type_hash`, zstd chunks).
+///
+/// Order: the messages of a chunk are in log-time order. The writer keeps the open chunk's
+/// messages and sorts them by log time (stably: messages of equal log time stay in the order
+/// written) when it closes the chunk, because messages do not arrive in log-time order: the
+/// recorder takes them topic by topic, and a message's log time is its receive time (or, under
+/// simulated time, its stamp), not the time it is handed to the writer. A message written
+/// after its chunk was closed goes into a later chunk, so the time ranges of chunks can
+/// overlap; MCAP's chunk indexes let readers read across chunks in log-time order.
 ///
 /// Crash safety: every chunk goes to the file whole, unbuffered, as soon as it is closed:
 /// when it reaches [`WriterOptions::chunk_size`], or when it is older than
@@ -125,6 +139,8 @@ pub struct BagWriter {
     unflushed_since: Option<Instant>,
     /// Uncompressed bytes of the message records in the open chunk.
     open_chunk_bytes: u64,
+    /// The open chunk's messages, in the order written; sorted by log time when it closes.
+    open_chunk: Vec<(mcap::records::MessageHeader, Vec<u8>)>,
 }
 
 impl BagWriter {
@@ -189,6 +205,7 @@ impl BagWriter {
             time_range: None,
             unflushed_since: None,
             open_chunk_bytes: 0,
+            open_chunk: Vec::new(),
         };
         writer.write_metadata()?;
         Ok(writer)
@@ -221,11 +238,13 @@ impl BagWriter {
         let schema_id = mcap
             .add_schema(&spec.type_name, "ros2msg", spec.schema.as_bytes())
             .map_err(|e| BagError::mcap(&path, e))?;
+        // The two keys of Jazzy's rosbag2 MCAP storage (rosbag2_storage_mcap).
         let mut meta = BTreeMap::new();
         meta.insert(
             "offered_qos_profiles".to_string(),
             spec.offered_qos_profiles.clone(),
         );
+        meta.insert("topic_type_hash".to_string(), spec.type_hash.clone());
         let channel_id = mcap
             .add_channel(schema_id, &spec.name, "cdr", &meta)
             .map_err(|e| BagError::mcap(&path, e))?;
@@ -259,7 +278,8 @@ impl BagWriter {
     }
 
     /// Writes one message: its CDR bytes (encapsulation header included), its log time (the
-    /// receive time on the bag's clock) and publish time, ns. Flushes when the open chunk is
+    /// receive time on the bag's clock) and publish time, ns. The message joins the open chunk
+    /// (see [`BagWriter`] for the order within a chunk). Flushes when the open chunk is full or
     /// older than the flush interval.
     pub fn write_cdr(
         &mut self,
@@ -268,12 +288,13 @@ impl BagWriter {
         publish_time_ns: u64,
         cdr: &[u8],
     ) -> Result<(), BagError> {
-        let path = self.mcap_path();
+        if self.mcap.is_none() {
+            return Err(finished());
+        }
         let t = self
             .topics
             .get_mut(topic.0)
             .ok_or_else(|| BagError::Usage(format!("unknown topic id {}", topic.0)))?;
-        let mcap = self.mcap.as_mut().ok_or_else(finished)?;
         t.count += 1;
         let header = mcap::records::MessageHeader {
             channel_id: t.channel_id,
@@ -282,8 +303,7 @@ impl BagWriter {
             log_time: log_time_ns,
             publish_time: publish_time_ns,
         };
-        mcap.write_to_known_channel(&header, cdr)
-            .map_err(|e| BagError::mcap(&path, e))?;
+        self.open_chunk.push((header, cdr.to_vec()));
         self.count += 1;
         self.time_range = Some(match self.time_range {
             None => (log_time_ns, log_time_ns),
@@ -339,12 +359,26 @@ impl BagWriter {
 
     /// Closes the open chunk, writes it out and rewrites `metadata.yaml`.
     pub fn flush(&mut self) -> Result<(), BagError> {
+        self.close_chunk()?;
+        self.write_metadata()
+    }
+
+    /// Hands the open chunk's messages to the MCAP writer in log-time order and has it write
+    /// the chunk (nothing without messages).
+    fn close_chunk(&mut self) -> Result<(), BagError> {
         let path = self.mcap_path();
         let mcap = self.mcap.as_mut().ok_or_else(finished)?;
+        let mut messages = std::mem::take(&mut self.open_chunk);
+        // Stable: messages of equal log time keep the order they were written in.
+        messages.sort_by_key(|(header, _)| header.log_time);
+        for (header, data) in &messages {
+            mcap.write_to_known_channel(header, data)
+                .map_err(|e| BagError::mcap(&path, e))?;
+        }
         mcap.flush().map_err(|e| BagError::mcap(&path, e))?;
         self.unflushed_since = None;
         self.open_chunk_bytes = 0;
-        self.write_metadata()
+        Ok(())
     }
 
     /// Messages written so far.
@@ -364,7 +398,9 @@ impl BagWriter {
 
     fn finish_inner(&mut self) -> Result<BagSummary, BagError> {
         let path = self.mcap_path();
+        let closed = self.close_chunk();
         let mut mcap = self.mcap.take().ok_or_else(finished)?;
+        closed?;
         mcap.finish().map_err(|e| BagError::mcap(&path, e))?;
         drop(mcap);
         self.write_metadata()?;
@@ -413,7 +449,7 @@ impl BagWriter {
                             type_name: t.spec.type_name.clone(),
                             serialization_format: "cdr".to_string(),
                             offered_qos_profiles: t.spec.offered_qos_profiles.clone(),
-                            type_description_hash: String::new(),
+                            type_description_hash: t.spec.type_hash.clone(),
                         },
                         message_count: t.count,
                     })

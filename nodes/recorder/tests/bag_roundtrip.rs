@@ -1,5 +1,6 @@
 //! The core: a bag of several of the suite's message types, written with `BagWriter` and read
-//! back with `Bag`: every message, its times and order per topic, the metadata and the info.
+//! back with `Bag`: every message, its times and order per topic, the metadata (type hashes
+//! included) and the info; the messages of each chunk in log-time order.
 
 mod common;
 
@@ -9,7 +10,7 @@ use pneumarm_interfaces::rosgraph_msgs::Clock;
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::String as RosString;
 use pneumarm_interfaces::tf2_msgs::TFMessage;
-use pneumarm_interfaces::{RosMessage, Sample, SampleSource};
+use pneumarm_interfaces::{type_info, RosMessage, Sample, SampleSource};
 use pneumarm_recorder::metadata::MetadataFile;
 use pneumarm_recorder::{
     bag_info, offered_qos_profiles, recover, Bag, BagWriter, OfferedQos, TopicId, WriterOptions,
@@ -58,6 +59,7 @@ fn check<T: RosMessage>(bag: &Bag, w: &Written<T>) {
     let info = bag.topic(w.topic).unwrap();
     assert_eq!(info.type_name, T::type_name());
     assert_eq!(info.schema, T::SCHEMA);
+    assert_eq!(info.type_hash, T::TYPE_HASH);
     assert_eq!(info.message_encoding, "cdr");
     assert_eq!(info.message_count, w.msgs.len() as u64);
 }
@@ -189,7 +191,24 @@ fn writes_and_reads_back_every_message() {
             "{}",
             info.name
         );
+        // The RIHS01 hash of the type, as Jazzy's recorder writes it, equal to the channel's.
+        assert_eq!(
+            t.topic_metadata.type_description_hash,
+            type_info(&info.type_name).unwrap().type_hash,
+            "{}",
+            info.name
+        );
+        assert!(t
+            .topic_metadata
+            .type_description_hash
+            .starts_with("RIHS01_"));
+        assert_eq!(t.topic_metadata.type_description_hash, info.type_hash);
     }
+    let yaml = std::fs::read_to_string(dir.join("metadata.yaml")).unwrap();
+    assert!(yaml.contains(
+        "type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e"
+    ));
+    check_chunks(&summary.mcap_path);
 
     // The info, as `ros2 bag info` prints it.
     let info = bag_info(&dir).unwrap();
@@ -216,6 +235,56 @@ fn writes_and_reads_back_every_message() {
     assert!(BagWriter::create(&dir, WriterOptions::default()).is_err());
 }
 
+/// Every chunk's messages are in log-time order, though the test writes each step's messages
+/// out of it (`/clock`, seed 2, before `/joint_states`, seed 1); every channel carries the
+/// `offered_qos_profiles` and `topic_type_hash` metadata.
+fn check_chunks(path: &std::path::Path) {
+    let bytes = std::fs::read(path).unwrap();
+    let mut chunks = 0;
+    let mut messages = 0;
+    let mut channels = 0;
+    let mut check_channel = |ch: &mcap::records::Channel| {
+        channels += 1;
+        assert!(
+            ch.metadata.contains_key("offered_qos_profiles"),
+            "{}",
+            ch.topic
+        );
+        let hash = &ch.metadata["topic_type_hash"];
+        assert!(
+            hash.starts_with("RIHS01_") && hash.len() == 7 + 64,
+            "{hash}"
+        );
+    };
+    for record in mcap::read::LinearReader::new(&bytes).unwrap() {
+        match record.unwrap() {
+            mcap::records::Record::Chunk { header, data } => {
+                chunks += 1;
+                let mut times = Vec::new();
+                for inner in mcap::read::ChunkReader::new(header, &data).unwrap() {
+                    match inner.unwrap() {
+                        mcap::records::Record::Message { header, .. } => {
+                            times.push(header.log_time)
+                        }
+                        mcap::records::Record::Channel(ch) => check_channel(&ch),
+                        _ => {}
+                    }
+                }
+                assert!(
+                    times.windows(2).all(|w| w[0] <= w[1]),
+                    "chunk {chunks}: log times out of order: {times:?}"
+                );
+                messages += times.len();
+            }
+            mcap::records::Record::Channel(ch) => check_channel(&ch),
+            _ => {}
+        }
+    }
+    assert!(chunks > 10, "{chunks} chunks");
+    assert_eq!(messages as u64, 9 * PER_TOPIC + 1);
+    assert!(channels >= 11, "{channels} channel records");
+}
+
 #[test]
 fn uncompressed_bags_read_back_too() {
     let dir = common::scratch_dir("bag_plain").join("plain");
@@ -240,4 +309,69 @@ fn uncompressed_bags_read_back_too() {
         .enumerate()
         .all(|(k, d)| d.message == common::joint_state(k as u64)));
     assert_eq!(bag.info().chunk_compression, "none");
+}
+
+#[test]
+fn chunks_sorted_by_log_time_and_kept_by_recover() {
+    let dir = common::scratch_dir("bag_order").join("order");
+    let mut bag = BagWriter::create(&dir, WriterOptions::default()).unwrap();
+    let a = bag
+        .add_topic_of::<JointState>("/joint_states", &[OfferedQos::ros_default()])
+        .unwrap();
+    let b = bag
+        .add_topic_of::<Clock>("/clock", &[OfferedQos::clock()])
+        .unwrap();
+    let clock = |ns: u64| Clock {
+        clock: pneumarm_interfaces::builtin_interfaces::Time {
+            sec: 0,
+            nanosec: ns as u32,
+        },
+    };
+    // One chunk written out of log-time order; the next one reaches back before its end.
+    bag.write(a, 200, 200, &common::joint_state(0)).unwrap();
+    bag.write(b, 100, 100, &clock(100)).unwrap();
+    bag.write(a, 300, 300, &common::joint_state(1)).unwrap();
+    bag.write(b, 300, 300, &clock(300)).unwrap();
+    bag.flush().unwrap();
+    bag.write(b, 250, 250, &clock(250)).unwrap();
+    bag.write(a, 400, 400, &common::joint_state(2)).unwrap();
+    bag.flush().unwrap();
+    // A killed writer: the chunks are in the file, the summary and footer are not.
+    std::mem::forget(bag);
+
+    let killed = Bag::open(&dir).unwrap();
+    assert!(!killed.is_complete());
+    let order = |bag: &Bag| -> Vec<(String, u64)> {
+        bag.messages()
+            .iter()
+            .map(|m| (bag.topics()[m.topic].name.clone(), m.log_time_ns))
+            .collect()
+    };
+    let want: Vec<(String, u64)> = [
+        ("/clock", 100),
+        ("/joint_states", 200),
+        // Equal log times keep the order written.
+        ("/joint_states", 300),
+        ("/clock", 300),
+        ("/clock", 250),
+        ("/joint_states", 400),
+    ]
+    .iter()
+    .map(|(t, ns)| (t.to_string(), *ns))
+    .collect();
+    assert_eq!(order(&killed), want);
+
+    let r = recover(&dir).unwrap();
+    assert!(r.rewritten);
+    let again = Bag::open(&dir).unwrap();
+    assert!(again.is_complete());
+    assert_eq!(order(&again), want);
+    assert_eq!(again.messages(), killed.messages());
+    assert_eq!(again.topics(), killed.topics());
+    assert_eq!(again.topic("/clock").unwrap().type_hash, Clock::TYPE_HASH);
+    let meta = MetadataFile::read(&dir.join("metadata.yaml")).unwrap();
+    for t in &meta.rosbag2_bagfile_information.topics_with_message_count {
+        let want = type_info(&t.topic_metadata.type_name).unwrap().type_hash;
+        assert_eq!(t.topic_metadata.type_description_hash, want);
+    }
 }

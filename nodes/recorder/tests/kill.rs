@@ -185,6 +185,12 @@ fn killed_writer_leaves_a_readable_bag() {
     let again = Bag::open(&dir).unwrap();
     assert!(again.is_complete());
     assert_eq!(again.messages(), bag.messages());
+    // The type hashes survive the rewrite (rosbags, below, checks them against the types).
+    assert_eq!(again.topics(), bag.topics());
+    assert!(again
+        .topics()
+        .iter()
+        .all(|t| t.type_hash.starts_with("RIHS01_")));
     let out = common::run_python_script("recorder_bags.py", &["rosbags".as_ref(), dir.as_os_str()]);
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["opened"], Value::Bool(true), "{v}");

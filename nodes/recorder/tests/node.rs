@@ -189,6 +189,16 @@ fn records_every_message_of_two_topics() {
     let bag = Bag::open(&dir).unwrap();
     assert!(bag.is_complete(), "{:?}", bag.truncation());
     println!("{}", bag.info());
+    // Every recorded topic carries its type's RIHS01 hash, in the channel and metadata.yaml.
+    let meta = bag.metadata().unwrap();
+    for t in &meta.rosbag2_bagfile_information.topics_with_message_count {
+        let m = &t.topic_metadata;
+        let want = pneumarm_interfaces::type_info(&m.type_name)
+            .unwrap()
+            .type_hash;
+        assert_eq!(m.type_description_hash, want, "{}", m.name);
+        assert_eq!(bag.topic(&m.name).unwrap().type_hash, want, "{}", m.name);
+    }
     let states: Vec<_> = bag
         .decode::<JointState>("/joint_states")
         .unwrap()

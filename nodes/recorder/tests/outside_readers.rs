@@ -2,6 +2,10 @@
 //! `mcap-ros2-support` decodes every message from the MCAP file; `rosbags`' AnyReader opens
 //! the bag directory, builds the types (the custom `pneumarm_msgs` ones included) from the
 //! ros2msg schemas in the file, and decodes every message. Both must equal what was written.
+//! Every topic's `type_description_hash` in metadata.yaml (and `topic_type_hash` of its
+//! channel) must be rosbags' RIHS01 hash of its type, from its ROS2_JAZZY store for the standard
+//! types and from the `.msg` files for `pneumarm_msgs`; AnyReader, which checks those hashes
+//! against the types it builds from the file, must open the bag without a warning.
 //! See tests/python/recorder_bags.py.
 
 mod common;
@@ -116,6 +120,10 @@ fn mcap_and_rosbags_decode_every_message() {
     );
     assert!(
         stdout.contains(&format!("rosbags: {total} messages decoded and equal")),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("type hashes: 13 topics equal rosbags RIHS01"),
         "{stdout}"
     );
 }
