@@ -46,16 +46,22 @@
     # 0 = the paper's structure, 1 = the nominal R~^-1 in full.
     joint_torque_feedforward_gain: 1.0
     # Coulomb friction compensation (not in the paper): each twin cylinder gets
-    # gain * F_s/(A r) * tanh(phi_m_dot / velocity) of its sprocket's target rate, and each
-    # output joint of a 2-DOF actuator gain * F_o * tanh(theta_m_dot / velocity) through R~^-1,
-    # with F_s, F_o the nominal Coulomb friction below (the seals' catalogue friction),
-    # added with the torque feedforward, outside the adaptive law. On the physical plant,
-    # 0.8 on s1-s3 cut the largest error of the ball task over six noise seeds from 26-64 mm
-    # to 22-39 mm, and 0.4 on the wrist (s4, whose light joint swings at 0.8) removed the
-    # largest errors at the load take-over (DERIVATION.md 9.6). Per subsystem, 0..2.
+    # gain * F_s/(A r) * tanh(phi_dot/velocity) of its sprocket's wanted rate phi_dot, and each
+    # output joint of a 2-DOF actuator gain * F_o * tanh(theta_dot/velocity) through R~^-1,
+    # with F_s, F_o the nominal Coulomb friction below (the seals' catalogue friction), added
+    # with the torque feedforward, outside the adaptive law. The wanted rate is
+    # theta_m_dot + error_rate * (theta_m - theta): the target's rate plus the rate that
+    # removes the joint's error, so that a joint held by its seals' static friction is pushed
+    # towards its target before the integral has wound up (the stick-slip of DERIVATION.md
+    # 9.8). Per subsystem, gain 0..2; 0.4 on the light wrist, which swings at 0.8 (9.6).
+    # error_rate 5 1/s with velocity 0.03 rad/s: full compensation from an error of 6 mrad.
+    # Over 20 noise seeds each, with the plant's seals at Coulomb/breakaway 0.01/0.02,
+    # 0.02/0.03 (shipped) and 0.03/0.045 MPa, none drops the ball (9.8); error_rate 0 is the
+    # target's rate alone.
     friction_compensation:
       gain: {s1: 0.8, s2: 0.8, s3: 0.8, s4: 0.4}
-      velocity_rad_per_s: 0.01
+      velocity_rad_per_s: 0.03
+      error_rate_per_s: 5.0
 
     # Reference model, eq. (18), on every channel: dx_r/dt = a_r x_r + b_r u_r, y_r = x_r,
     # u_r = (-a_r theta_m + dtheta_m/dt)/b_r = 2 theta_m + dtheta_m/dt (the paper prints

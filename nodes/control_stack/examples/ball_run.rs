@@ -51,6 +51,15 @@ fn main() {
             }
         }
     }
+    if let Some(v) = value("--fc-error") {
+        let v: f64 = v.parse().unwrap();
+        for arm in [&mut sp.sac.left, &mut sp.sac.right] {
+            arm.s1.friction_compensation_error_rate_per_s = v;
+            for s in arm.s2_to_s4.iter_mut() {
+                s.friction_compensation_error_rate_per_s = v;
+            }
+        }
+    }
     if let Some(v) = value("--s4-friction-comp") {
         for arm in [&mut sp.sac.left, &mut sp.sac.right] {
             arm.s2_to_s4[2].friction_compensation_gain = v.parse().unwrap();

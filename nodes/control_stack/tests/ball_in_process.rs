@@ -10,17 +10,19 @@ use pneumarm_stack::ball_run::{self, criteria, BallRunResult};
 use pneumarm_stack::StackParams;
 use pneumarm_task::TaskParams;
 
-/// A regression bound on each error component while carrying, m, on the physical plant, not
-/// the paper's: the paper's ±30 mm (criteria::MAX_ERROR_M) is reported per seed but met on 3
-/// of these 20 seeds only. Over seeds 1–20 the largest error is 27–58 mm (median 35 mm):
-/// stick-slip of the joints' seals (catalogue friction) on the slow moves
-/// (nodes/sac_controller/DERIVATION.md 9.6).
-const OUR_MAX_ERROR_M: f64 = 0.065;
-/// A regression bound on the grip while carrying, N: the paper's 60–100 N, exceeded by up to
-/// 6 % in a few periods at the load take-over on some seeds.
-const OUR_GRIP_N: (f64, f64) = (60.0, 110.0);
+/// The seals' friction of the plant scaled for a perturbed run: (Coulomb, breakaway) in Pa
+/// on every joint. The shipped values are (20 kPa, 30 kPa), from the catalogues; the low end
+/// is a low-friction seal (breakaway 0.02 MPa), the high end a standard seal's 0.045 MPa.
+fn with_seals(mut pp: PlantParams, coulomb_pa: f64, breakaway_pa: f64) -> PlantParams {
+    let a = &mut pp.actuators;
+    for s in [&mut a.s1, &mut a.s2, &mut a.s3, &mut a.s4] {
+        s.seal_coulomb_pa = coulomb_pa;
+        s.seal_breakaway_pa = breakaway_pa;
+    }
+    pp
+}
 
-fn runs(seeds: std::ops::Range<u64>, paper: bool) -> Vec<(u64, BallRunResult)> {
+fn runs(seeds: std::ops::Range<u64>, plant: &PlantParams) -> Vec<(u64, BallRunResult)> {
     let seeds: Vec<u64> = seeds.collect();
     let mut out: Vec<(u64, BallRunResult)> = std::thread::scope(|s| {
         let handles: Vec<_> = seeds
@@ -30,13 +32,9 @@ fn runs(seeds: std::ops::Range<u64>, paper: bool) -> Vec<(u64, BallRunResult)> {
                     chunk
                         .iter()
                         .map(|&seed| {
-                            let mut pp = PlantParams::shipped();
+                            let mut pp = plant.clone();
                             pp.sensor.noise_seed = seed;
-                            let (mut sp, mut tp) = (StackParams::shipped(), TaskParams::shipped());
-                            if paper {
-                                sp = sp.paper_structure();
-                                tp = tp.paper_structure();
-                            }
+                            let (sp, tp) = (StackParams::shipped(), TaskParams::shipped());
                             (
                                 seed,
                                 ball_run::run(&pp, &sp, &tp).expect("shipped parameters"),
@@ -55,44 +53,48 @@ fn runs(seeds: std::ops::Range<u64>, paper: bool) -> Vec<(u64, BallRunResult)> {
     out
 }
 
-/// From the lift to the release the ball is carried, for each of 20 sensor-noise seeds: not
-/// dropped, both pads on it throughout, the grip within our band, every error component of
-/// e = y − y_m within our bound, the ball rises more than 10 cm, comes back onto its stand
-/// within 2 cm of its start and is still there at the end. How many seeds also meet the
-/// paper's ±30 mm is printed.
+/// From the lift to the release the ball is carried, for each of 20 sensor-noise seeds, with
+/// every criterion of the paper (criteria::*): not dropped, both pads on it throughout, the
+/// grip within 60–100 N, every error component of e = y − y_m within ±30 mm, the ball rises
+/// more than 10 cm, comes back onto its stand within 2 cm of its start and is still there at
+/// the end.
 #[test]
 fn the_hands_carry_the_ball_up_and_down_and_put_it_back_for_20_noise_seeds() {
-    let results = runs(1..21, false);
-    let mut papers = 0;
+    let results = runs(1..21, &PlantParams::shipped());
     for (seed, r) in &results {
         println!("seed {seed}: {}", r.summary_line());
-        papers += usize::from(r.failures().is_empty());
     }
-    println!(
-        "{papers} of {} seeds meet every criterion of the paper (|e| <= {} mm, grip {}-{} N)",
-        results.len(),
-        criteria::MAX_ERROR_M * 1e3,
-        criteria::GRIP_N.0,
-        criteria::GRIP_N.1
-    );
-    for (seed, r) in &results {
-        assert!(r.held(), "seed {seed}: {:?}", r.failures());
-        assert!(
-            r.max_error() <= OUR_MAX_ERROR_M,
-            "seed {seed}: {}",
-            r.summary_line()
-        );
-        assert!(
-            r.grip_n.0 >= OUR_GRIP_N.0 && r.grip_n.1 <= OUR_GRIP_N.1,
-            "seed {seed}: {}",
-            r.summary_line()
-        );
-        assert!(r.max_rise_m > criteria::MIN_RISE_M, "seed {seed}");
-        assert!(
-            r.back_at_release_m < criteria::BALL_BACK_M && r.back_at_end_m < criteria::BALL_BACK_M,
-            "seed {seed}: {}",
-            r.summary_line()
-        );
-        assert!(r.on_stand_at_end, "seed {seed}");
+    let failed: Vec<String> = results
+        .iter()
+        .filter(|(_, r)| !r.failures().is_empty())
+        .map(|(seed, r)| format!("seed {seed}: {:?}", r.failures()))
+        .collect();
+    assert!(failed.is_empty(), "{failed:#?}");
+}
+
+/// The friction compensation assumes the seals' catalogue friction; the robot's seals differ.
+/// With the plant's seals at the low and the high end of the catalogues (Coulomb/breakaway
+/// 10/20 kPa and 30/45 kPa, the compensation unchanged), 8 noise seeds each: the ball is held,
+/// put back within 2 cm and the grip stays within 60–100 N with a margin of 5 %; the error
+/// within 40 mm (on the low-friction seals, where overcompensation could make the joints
+/// hunt, within the paper's 30 mm).
+#[test]
+fn the_ball_is_held_with_seals_at_either_end_of_the_catalogues() {
+    for (coulomb, breakaway, bound) in [(10e3, 20e3, 0.030), (30e3, 45e3, 0.040)] {
+        let pp = with_seals(PlantParams::shipped(), coulomb, breakaway);
+        for (seed, r) in runs(1..9, &pp) {
+            let what = format!(
+                "seals {coulomb}/{breakaway} Pa, seed {seed}: {}",
+                r.summary_line()
+            );
+            println!("{what}");
+            assert!(r.held(), "{what}");
+            assert!(r.max_error() <= bound, "{what}");
+            assert!(r.grip_n.0 >= 57.0 && r.grip_n.1 <= 105.0, "{what}");
+            assert!(
+                r.back_at_release_m < criteria::BALL_BACK_M && r.on_stand_at_end,
+                "{what}"
+            );
+        }
     }
 }

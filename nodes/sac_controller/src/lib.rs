@@ -502,7 +502,11 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
         // D(s) on y_r − y = −e: the same as θ_m − θ once the model's start has decayed, but
         // smoothed by the model, so a step in θ_m or a start away from it does not wind it up.
         let feedforward_pa = self.torque_to_pa * input.torque_feedforward
-            + friction_compensation_pa(p, &input.theta_m_dot);
+            + friction_compensation_pa(
+                p,
+                &(input.theta_m_dot
+                    + (input.theta_m - input.theta) * p.friction_compensation_error_rate_per_s),
+            );
         let mut w_prev = self.w;
         if restart && self.preset_pending {
             if let Some(inv) = self.integral_to_pa.try_inverse() {

@@ -270,6 +270,10 @@ pub struct SubsystemParams<const M: usize, const Z: usize> {
     /// The compensation's sign is tanh(φ̇_m / this) of the target sprocket (and joint) rate,
     /// rad/s, > 0: smooth through zero, so a joint at rest gets none.
     pub friction_compensation_velocity_rad_per_s: f64,
+    /// The compensation's direction is that of θ̇_m + λ·(θ_m − θ), the rate the joint must
+    /// move at to follow its target and remove its error; λ in 1/s, in [0, 100] (0: the
+    /// target rate alone).
+    pub friction_compensation_error_rate_per_s: f64,
     /// Our coordinates ↔ the SAC's channels.
     pub map: ChannelMap<M>,
 }
@@ -402,6 +406,13 @@ impl<const M: usize, const Z: usize> SubsystemParams<M, Z> {
             &kc("friction_compensation.velocity_rad_per_s"),
             v,
             "must be in (0, 10] rad/s",
+        )?;
+        let l = self.friction_compensation_error_rate_per_s;
+        check(
+            l.is_finite() && (0.0..=100.0).contains(&l),
+            &kc("friction_compensation.error_rate_per_s"),
+            l,
+            "must be in [0, 100] 1/s",
         )?;
         let tf = self.derivative_filter_time_constant_s;
         check(
@@ -666,6 +677,8 @@ struct RawNominal {
 struct RawFriction {
     gain: PerSubsystem<f64>,
     velocity_rad_per_s: f64,
+    #[serde(default)]
+    error_rate_per_s: f64,
 }
 
 #[derive(Deserialize)]
@@ -714,6 +727,7 @@ struct Common {
     derivative_filter_time_constant_s: f64,
     torque_feedforward_gain: f64,
     friction_velocity_rad_per_s: f64,
+    friction_error_rate_per_s: f64,
     reference: ReferenceModel,
 }
 
@@ -735,6 +749,7 @@ fn subsystem<const M: usize, const Z: usize>(
         torque_feedforward_gain: common.torque_feedforward_gain,
         friction_compensation_gain: friction_gain,
         friction_compensation_velocity_rad_per_s: common.friction_velocity_rad_per_s,
+        friction_compensation_error_rate_per_s: common.friction_error_rate_per_s,
         reference: common.reference,
         adaptation: Adaptation {
             sigma_per_s: g.sigma_per_s,
@@ -795,6 +810,7 @@ impl SacConfig {
             derivative_filter_time_constant_s: p.derivative_filter_time_constant_s,
             torque_feedforward_gain: p.joint_torque_feedforward_gain,
             friction_velocity_rad_per_s: p.friction_compensation.velocity_rad_per_s,
+            friction_error_rate_per_s: p.friction_compensation.error_rate_per_s,
             reference: ReferenceModel {
                 a_r_per_s: p.reference_model.a_r_per_s,
                 b_r: p.reference_model.b_r,

@@ -570,9 +570,10 @@ fn torque_feedforward_adds_the_nominal_inverse_of_r_tilde_outside_the_law() {
 
 /// The Coulomb friction compensation: at the shoulder g·F_s/(A·r)·tanh(θ̇_m/v); on a 2-DOF
 /// actuator each cylinder follows its own sprocket's target rate φ̇ = θ̇_b ∓ θ̇_r, plus the
-/// output joints' friction through R̃⁻¹. None at rest, none with gain 0, and it is outside
-/// the adaptive law (the gains and the integral are those of the plain law). Shipped at 0.8
-/// on s1–s3 and 0.4 on the wrist (params/sac.yaml).
+/// output joints' friction through R̃⁻¹. None at rest on target, none with gain 0, and it is
+/// outside the adaptive law (the gains and the integral are those of the plain law); a joint
+/// at rest off its target is pushed towards it (the wanted rate θ̇_m + λ·(θ_m − θ)). Shipped
+/// at 0.8 on s1–s3 and 0.4 on the wrist, λ = 5/s (params/sac.yaml).
 #[test]
 fn coulomb_compensation_follows_the_sprockets_target_rates() {
     let shipped = SacConfig::shipped();
@@ -639,4 +640,25 @@ fn coulomb_compensation_follows_the_sprockets_target_rates() {
         / n1.twin_cylinder_torque_per_pa_nm_per_pa
         * (w / s1p.friction_compensation_velocity_rad_per_s).tanh();
     assert!((o.feedforward_pa[0] - want1).abs() < 1e-6, "{o:?}");
+    // A joint at rest behind its target (held by its seals) is pushed towards it: the wanted
+    // rate is θ̇_m + λ·(θ_m − θ).
+    let lambda = s1p.friction_compensation_error_rate_per_s;
+    assert!(lambda > 0.0, "shipped with the error term");
+    for e in [0.003, -0.01] {
+        let o = SacSubsystem::<1, 3>::new(s1p).unwrap().step(
+            &SacInput {
+                theta: nalgebra::Vector1::new(0.2),
+                theta_dot: nalgebra::Vector1::zeros(),
+                theta_m: nalgebra::Vector1::new(0.2 + e),
+                theta_m_dot: nalgebra::Vector1::zeros(),
+                torque_feedforward: nalgebra::Vector1::zeros(),
+            },
+            0.01,
+        );
+        let want = s1p.friction_compensation_gain * n1.sprocket_coulomb_nm
+            / n1.twin_cylinder_torque_per_pa_nm_per_pa
+            * (lambda * e / s1p.friction_compensation_velocity_rad_per_s).tanh();
+        assert!((o.feedforward_pa[0] - want).abs() < 1e-6, "{e}: {o:?}");
+        assert_eq!(o.feedforward_pa[0].signum(), e.signum());
+    }
 }
