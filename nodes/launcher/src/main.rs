@@ -12,6 +12,11 @@
 //! failing node or the end of the task stops them all (SIGINT, then SIGKILL after a grace
 //! period), the recorder last. Then `report` turns the bag into plots and a summary.
 //!
+//! The terminal gets the launcher's own messages; those of its DDS layer (RustDDS,
+//! ros2-client) go to `RUN/logs/pneumarm_launch.log` with the rest of its log, and to the
+//! terminal too with `--verbose` or for the targets `RUST_LOG` names
+//! ([`pneumarm_node::logging`]).
+//!
 //! `--paper-structure` runs the paper's controller exactly: every addition of ours is
 //! switched off by parameter overrides on the node processes (the shipped YAML stays as it
 //! is), from the lists the node crates keep (`pneumarm_sac::params::PAPER_STRUCTURE_OVERRIDES`,
@@ -20,6 +25,8 @@
 //! the plant, the task (the ball and its stand) and the report (the ball's radius) FILE
 //! instead of the built-in params/plant.yaml. Either way the configuration is written to
 //! `RUN/run_config.json` before any node starts and recorded in `summary.json`.
+
+mod cpu;
 
 use std::collections::{BTreeMap, HashMap};
 use std::fs::{self, File};
@@ -61,6 +68,9 @@ Runs the paper's ball-handling experiment on the simulated plant, every node a p
   --bin-dir DIR        where the node binaries are (default: beside this one)
   --stall-timeout S    lock-step: fail when simulated time stands still this long (default 10)
   --no-report          skip the plots and the summary
+  --verbose            also print the DDS layer's log messages (RustDDS, ros2-client) here;
+                       they always go to RUN/logs/pneumarm_launch.log (RUST_LOG=rustdds=debug,
+                       TARGET=LEVEL comma separated, prints those targets at those levels)
   -h, --help
 
 The run's configuration (structure, plant parameters, overrides) goes to RUN/run_config.json
@@ -91,6 +101,7 @@ struct Options {
     bin_dir: Option<PathBuf>,
     stall_timeout: Duration,
     report: bool,
+    verbose: bool,
     help: bool,
 }
 
@@ -106,6 +117,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
         bin_dir: None,
         stall_timeout: Duration::from_secs(10),
         report: true,
+        verbose: false,
         help: false,
     };
     let mut it = args.iter();
@@ -150,6 +162,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
                 );
             }
             "--no-report" => o.report = false,
+            "--verbose" => o.verbose = true,
             "-h" | "--help" => o.help = true,
             other => return Err(format!("unknown argument {other:?} (see --help)")),
         }
@@ -342,6 +355,8 @@ struct Proc {
     status: Option<std::process::ExitStatus>,
     /// Restarted once already because it hung in its start-up.
     restarted: bool,
+    /// The CPU it used, once reaped.
+    cpu: Option<cpu::Cpu>,
 }
 
 impl Proc {
@@ -351,9 +366,22 @@ impl Proc {
 
     fn poll(&mut self) -> Option<std::process::ExitStatus> {
         if self.status.is_none() {
+            let before = cpu::Cpu::children();
             self.status = self.child.try_wait().ok().flatten();
+            if self.status.is_some() {
+                self.cpu = Some(cpu::Cpu::children().since(&before));
+            }
         }
         self.status
+    }
+
+    /// Waits for the process to end (after a SIGKILL).
+    fn reap(&mut self) {
+        let before = cpu::Cpu::children();
+        if let Ok(s) = self.child.wait() {
+            self.status = Some(s);
+            self.cpu = Some(cpu::Cpu::children().since(&before));
+        }
     }
 }
 
@@ -374,6 +402,7 @@ impl Launch {
             child,
             status: None,
             restarted: false,
+            cpu: None,
         });
         Ok(())
     }
@@ -453,8 +482,7 @@ impl Launch {
             if p.poll().is_none() {
                 log::warn!("{} did not stop within 10 s of SIGINT; killing it", p.name);
                 let _ = killpg(p.pgid(), Signal::SIGKILL);
-                let _ = p.child.wait();
-                p.status = p.child.try_wait().ok().flatten();
+                p.reap();
             }
         }
         // Anything a node left in its group goes too.
@@ -727,7 +755,7 @@ fn run() -> Result<(), (u8, String)> {
         paper_structure: o.paper_structure,
         plant,
     };
-    pneumarm_node::logging::init("pneumarm_launch", &[]);
+    pneumarm_node::logging::init_console("pneumarm_launch", &[], o.verbose);
     let shutdown = Shutdown::install().map_err(|e| (1, format!("signal handlers: {e}")))?;
     let bin_dir = match o.bin_dir.clone() {
         Some(d) => d,
@@ -742,6 +770,7 @@ fn run() -> Result<(), (u8, String)> {
     }
     fs::create_dir_all(run_dir.join("logs"))
         .map_err(|e| (1, format!("{}: {e}", run_dir.display())))?;
+    pneumarm_node::logging::set_log_file(run_dir.join("logs").join("pneumarm_launch.log"));
     let run_config = run_dir.join("run_config.json");
     let record = serde_json::to_string_pretty(&config.json(&o)).expect("JSON") + "\n";
     fs::write(&run_config, record).map_err(|e| (1, format!("{}: {e}", run_config.display())))?;
@@ -767,6 +796,13 @@ fn run() -> Result<(), (u8, String)> {
             log::info!("{} exited: {s}", p.name);
         }
     }
+    let mut used: Vec<(&str, cpu::Cpu)> = launch
+        .procs
+        .iter()
+        .filter_map(|p| p.cpu.map(|c| (p.name, c)))
+        .collect();
+    used.push(("pneumarm_launch", cpu::Cpu::own()));
+    let cpu_line = cpu::summary(&used);
     let (wall, sim) = result.map_err(|e| (1, e))?;
     println!(
         "run finished: {sim:.2} s simulated in {wall:.2} s wall ({}); outputs in {}",
@@ -777,6 +813,7 @@ fn run() -> Result<(), (u8, String)> {
         },
         run_dir.display()
     );
+    println!("{cpu_line}");
     if o.report {
         let mut report = Command::new(launch.bin_dir.join("report"));
         report
@@ -991,7 +1028,8 @@ mod tests {
         assert!(o.paper_structure);
         assert_eq!(o.plant_params, Some(PathBuf::from("f.yaml")));
         let o = parse(&args("")).unwrap();
-        assert!(!o.paper_structure && o.plant_params.is_none());
+        assert!(!o.paper_structure && o.plant_params.is_none() && !o.verbose);
+        assert!(parse(&args("--verbose")).unwrap().verbose);
         assert!(parse(&args("--plant-params")).is_err());
         assert!(USAGE.contains("--paper-structure") && USAGE.contains("--plant-params FILE"));
     }
