@@ -4,7 +4,7 @@
 //!
 //! - `ros/<pkg>/msg/*.msg`: copies of the standard ROS 2 messages the suite uses
 //!   ([`builtin_interfaces`], [`std_msgs`], [`sensor_msgs`], [`geometry_msgs`],
-//!   [`tf2_msgs`], [`rosgraph_msgs`]);
+//!   [`tf2_msgs`], [`rosgraph_msgs`], [`diagnostic_msgs`]);
 //! - `pneumarm_msgs/msg/*.msg`: the suite's own interface package [`pneumarm_msgs`], which
 //!   is also a regular ament package that `colcon` builds for ROS 2 users.
 //!

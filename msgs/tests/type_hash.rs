@@ -19,6 +19,18 @@ use pneumarm_interfaces::{all_types, type_info, RosMessage};
 /// generates (`String` is the hash REP 2011 users quote as the standard example).
 const JAZZY: &[(&str, &str)] = &[
     (
+        "diagnostic_msgs/msg/DiagnosticArray",
+        "RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e",
+    ),
+    (
+        "diagnostic_msgs/msg/DiagnosticStatus",
+        "RIHS01_b0e3e692ea2d54a8af2f4ef1930e81556a2db55216b771f8a7d2724ed47bf0e4",
+    ),
+    (
+        "diagnostic_msgs/msg/KeyValue",
+        "RIHS01_d68081eaa540288c5440753baecef0c4e16e81a5f78ad68902ded5100413bb42",
+    ),
+    (
         "builtin_interfaces/msg/Duration",
         "RIHS01_e8d009f659816f758b75334ee1a9ca5b5c0b859843261f14c7f937349599d93b",
     ),
