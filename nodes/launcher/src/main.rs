@@ -37,10 +37,8 @@ use std::time::{Duration, Instant, SystemTime};
 use nix::sys::signal::{killpg, Signal};
 use nix::unistd::Pid;
 use pneumarm_interfaces::builtin_interfaces::Time;
-use pneumarm_interfaces::pneumarm_msgs::{
-    ChamberPressures, ImpedanceReference, ImpedanceState, PressureCommand,
-};
-use pneumarm_interfaces::sensor_msgs::JointState;
+use pneumarm_interfaces::diagnostic_msgs::DiagnosticArray;
+use pneumarm_interfaces::rosgraph_msgs::Clock;
 use pneumarm_node::{qos, DdsConfig, Node, NodeError, RosArgs, Shutdown, Subscription};
 
 const USAGE: &str = "\
@@ -498,63 +496,74 @@ impl Drop for Launch {
     }
 }
 
-/// What the launcher watches: the newest stamp on each topic of the lock-step chain.
+/// What the launcher watches, without subscribing to the chain's own topics (each reader
+/// there would cost every period a datagram and its acknowledgement): `/clock` for the
+/// progress, and the recorder's `/diagnostics`, which hold the newest stamp it received on
+/// each topic of the lock-step chain.
 struct Monitor<'n> {
-    joint_states: Subscription<'n, JointState>,
-    references: [Subscription<'n, ImpedanceReference>; 2],
-    impedance: [Subscription<'n, ImpedanceState>; 2],
-    commands: [Subscription<'n, PressureCommand>; 2],
-    setpoints: Subscription<'n, ChamberPressures>,
+    clock: Subscription<'n, Clock>,
+    diagnostics: Subscription<'n, DiagnosticArray>,
+    /// The newest `/clock`, ns.
+    clock_ns: Option<i128>,
+    /// Per chain key, the newest stamp the recorder reported, ns.
     latest: HashMap<&'static str, i128>,
 }
+
+/// The chain's topics as the recorder names them in `/diagnostics`, with the launcher's key.
+const CHAIN_TOPICS: [(&str, &str); 8] = [
+    ("joint_states", "/joint_states"),
+    ("ref_left", "/left_arm/impedance_reference"),
+    ("ref_right", "/right_arm/impedance_reference"),
+    ("imp_left", "/left_arm/impedance_state"),
+    ("imp_right", "/right_arm/impedance_state"),
+    ("cmd_left", "/left_arm/pressure_command"),
+    ("cmd_right", "/right_arm/pressure_command"),
+    ("setpoints", "/pressure_setpoints"),
+];
 
 fn ns(t: &Time) -> i128 {
     i128::from(t.sec) * 1_000_000_000 + i128::from(t.nanosec)
 }
 
+/// `12.340000000` (seconds) → ns.
+fn parse_stamp(s: &str) -> Option<i128> {
+    let (sec, frac) = s.split_once('.').unwrap_or((s, "0"));
+    let sec: i128 = sec.parse().ok()?;
+    let frac = format!("{frac:0<9}");
+    let nanos: i128 = frac.get(..9)?.parse().ok()?;
+    Some(sec * 1_000_000_000 + nanos)
+}
+
 impl<'n> Monitor<'n> {
     fn new(node: &'n Node) -> Result<Monitor<'n>, NodeError> {
-        let q = || qos::reliable(100);
         Ok(Monitor {
-            joint_states: node.subscription("/joint_states", q())?,
-            references: [
-                node.subscription("/left_arm/impedance_reference", q())?,
-                node.subscription("/right_arm/impedance_reference", q())?,
-            ],
-            impedance: [
-                node.subscription("/left_arm/impedance_state", q())?,
-                node.subscription("/right_arm/impedance_state", q())?,
-            ],
-            commands: [
-                node.subscription("/left_arm/pressure_command", q())?,
-                node.subscription("/right_arm/pressure_command", q())?,
-            ],
-            setpoints: node.subscription("/pressure_setpoints", q())?,
+            clock: node.subscription("/clock", qos::clock())?,
+            diagnostics: node.subscription("/diagnostics", qos::reliable(10))?,
+            clock_ns: None,
             latest: HashMap::new(),
         })
     }
 
     fn drain(&mut self) {
-        let mut note = |k: &'static str, t: i128| {
-            let e = self.latest.entry(k).or_insert(t);
-            *e = (*e).max(t);
-        };
-        for m in self.joint_states.take_all() {
-            note("joint_states", ns(&m.header.stamp));
+        for m in self.clock.take_all() {
+            let t = ns(&m.clock);
+            self.clock_ns = Some(self.clock_ns.map_or(t, |c| c.max(t)));
         }
-        for a in 0..2 {
-            for m in self.references[a].take_all() {
-                note(["ref_left", "ref_right"][a], ns(&m.header.stamp));
+        for m in self.diagnostics.take_all() {
+            for status in m.status.iter().filter(|s| s.name.ends_with("recorder")) {
+                for kv in &status.values {
+                    let Some(topic) = kv.key.strip_suffix(" newest_stamp") else {
+                        continue;
+                    };
+                    let Some((k, _)) = CHAIN_TOPICS.iter().find(|(_, t)| *t == topic) else {
+                        continue;
+                    };
+                    if let Some(t) = parse_stamp(&kv.value) {
+                        let e = self.latest.entry(k).or_insert(t);
+                        *e = (*e).max(t);
+                    }
+                }
             }
-            for m in self.impedance[a].take_all() {
-                note(["imp_left", "imp_right"][a], ns(&m.header.stamp));
-            }
-            for m in self.commands[a].take_all() {
-                note(["cmd_left", "cmd_right"][a], ns(&m.header.stamp));
-            }
-        }
-        for m in self.setpoints.take_all() {
-            note("setpoints", ns(&m.header.stamp));
         }
     }
 
@@ -911,10 +920,9 @@ fn experiment(
     let mut plant = Vec::new();
     if !o.real_time {
         plant.push("--stepped".to_string());
-        // Task, two impedance controllers, two SAC, the recorder (and this launcher's
-        // monitor, which the plant sees as a seventh).
+        // Task, two impedance controllers, two SAC and the recorder.
         plant.push("--await-subscribers".into());
-        plant.push("7".into());
+        plant.push("6".into());
     }
     if let Some(d) = o.duration_s {
         plant.push("--duration".into());
@@ -930,11 +938,7 @@ fn experiment(
     loop {
         std::thread::sleep(Duration::from_millis(20));
         monitor.drain();
-        let t = monitor
-            .latest
-            .get("joint_states")
-            .copied()
-            .unwrap_or(i128::MIN);
+        let t = monitor.clock_ns.unwrap_or(i128::MIN);
         if t > last_t {
             last_t = t;
             last_progress = Instant::now();
@@ -987,6 +991,15 @@ mod tests {
 
     /// A node counts as joined once its log names its domain; a log with only the DDS
     /// layer's start-up warnings, or none, does not.
+    #[test]
+    fn the_recorders_stamps_parse_to_nanoseconds() {
+        assert_eq!(parse_stamp("12.340000000"), Some(12_340_000_000));
+        assert_eq!(parse_stamp("0.000000001"), Some(1));
+        assert_eq!(parse_stamp("7.5"), Some(7_500_000_000));
+        assert_eq!(parse_stamp("3"), Some(3_000_000_000));
+        assert_eq!(parse_stamp("x.1"), None);
+    }
+
     #[test]
     fn a_node_has_joined_once_its_log_names_its_domain() {
         let dir =

@@ -14,10 +14,12 @@ mod topics;
 
 use std::path::Path;
 use std::process::ExitCode;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use config::OwnArgs;
-use pneumarm_node::{Node, RosArgs, Shutdown, WaitSet};
+use pneumarm_interfaces::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
+use pneumarm_interfaces::std_msgs::Header;
+use pneumarm_node::{qos, Node, RosArgs, Shutdown, WaitSet};
 use pneumarm_recorder::{BagWriter, WriterOptions};
 use serde_json::json;
 use topics::{Recorded, TimeSource, TOPICS};
@@ -27,6 +29,54 @@ const NODE_NAME: &str = "recorder";
 
 /// The report written beside the bag's files.
 const REPORT_FILE: &str = "recorder_report.json";
+
+/// The recorder's status on `/diagnostics` (not recorded), this often in wall time: per
+/// topic the messages recorded and the newest stamp received, which is how the launcher
+/// sees how far each node of a lock-step run has come without subscribing to their topics.
+const DIAGNOSTICS_PERIOD: Duration = Duration::from_secs(1);
+
+/// The `/diagnostics` message for the topics so far: one status named after the node, level
+/// OK (WARN once a message is known lost), with `<topic> messages` and `<topic> newest_stamp`
+/// (seconds, 9 decimals; absent before the first stamped message) per topic.
+fn diagnostics(node_name: &str, recs: &[Box<dyn Recorded + '_>], stamp_ns: u64) -> DiagnosticArray {
+    let mut values = Vec::new();
+    let (mut total, mut lost) = (0, 0);
+    for r in recs {
+        let c = r.counts();
+        total += c.recorded;
+        lost += c.gaps + c.write_errors;
+        values.push(KeyValue {
+            key: format!("{} messages", r.topic()),
+            value: c.recorded.to_string(),
+        });
+        if let Some(ns) = c.newest_stamp_ns {
+            values.push(KeyValue {
+                key: format!("{} newest_stamp", r.topic()),
+                value: format!("{}.{:09}", ns / 1_000_000_000, ns % 1_000_000_000),
+            });
+        }
+    }
+    DiagnosticArray {
+        header: Header {
+            stamp: pneumarm_interfaces::builtin_interfaces::Time {
+                sec: (stamp_ns / 1_000_000_000) as i32,
+                nanosec: (stamp_ns % 1_000_000_000) as u32,
+            },
+            frame_id: String::new(),
+        },
+        status: vec![DiagnosticStatus {
+            level: if lost > 0 {
+                DiagnosticStatus::WARN
+            } else {
+                DiagnosticStatus::OK
+            },
+            name: node_name.to_string(),
+            message: format!("{total} messages recorded, {lost} known lost"),
+            hardware_id: String::new(),
+            values,
+        }],
+    }
+}
 
 fn main() -> ExitCode {
     match run() {
@@ -135,10 +185,27 @@ fn run() -> Result<(), Failure> {
         params.flush_period_s,
     );
 
+    let status = node
+        .publisher::<DiagnosticArray>("/diagnostics", qos::reliable(10))
+        .map_err(|e| (1, e.to_string()))?;
+    let name = node.fully_qualified_name();
+    let mut last_status = Instant::now();
     let mut result = Ok(());
     while !shutdown.requested() {
         for r in recs.iter_mut() {
             r.drain(&mut bag, &mut time);
+        }
+        if last_status.elapsed() >= DIAGNOSTICS_PERIOD {
+            last_status = Instant::now();
+            let stamp = if time.sim {
+                time.latest_clock_ns
+            } else {
+                std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map_or(0, |d| d.as_nanos() as u64)
+            };
+            // Counted in the publisher's failures; the recording goes on.
+            let _ = status.publish(diagnostics(&name, &recs, stamp));
         }
         if let Err(e) = bag.flush_if_due() {
             result = Err((1, format!("flush: {e}")));

@@ -173,6 +173,8 @@ pub struct Counts {
     pub before_first: u64,
     /// Messages that failed to go into the bag.
     pub write_errors: u64,
+    /// The newest header stamp received, ns (messages without a stamp: none).
+    pub newest_stamp_ns: Option<u64>,
 }
 
 /// One recorded (or only followed, for `/clock`) topic.
@@ -223,6 +225,10 @@ impl<T: RosMessage + Stamped> Recorded for TopicRecorder<'_, T> {
                 }
             }
             let stamp = msg.stamp_ns();
+            if let Some(ns) = stamp {
+                self.counts.newest_stamp_ns =
+                    Some(self.counts.newest_stamp_ns.map_or(ns, |n| n.max(ns)));
+            }
             if self.is_clock {
                 if let Some(ns) = stamp {
                     time.latest_clock_ns = ns;
