@@ -78,12 +78,31 @@ fn launch(tag: &str, domain: u16, extra: &[&str]) -> Run {
         out.status,
         dir.join("logs").display()
     );
+    assert_quiet_console(&stdout, &stderr, &dir);
     Run {
         dir,
         wall_s,
         stdout,
         stderr,
     }
+}
+
+/// The launcher's terminal (stdout and stderr) holds no line of the DDS layer: those go to
+/// `logs/pneumarm_launch.log`, which holds the launcher's own lines too.
+fn assert_quiet_console(stdout: &str, stderr: &str, run_dir: &Path) {
+    for line in stdout.lines().chain(stderr.lines()) {
+        assert!(
+            !line.contains("[rustdds") && !line.contains("[ros2_client"),
+            "a line of the DDS layer on the launcher's terminal: {line}"
+        );
+    }
+    let log = run_dir.join("logs").join("pneumarm_launch.log");
+    let text = std::fs::read_to_string(&log).unwrap_or_else(|e| panic!("{}: {e}", log.display()));
+    assert!(
+        text.contains("[pneumarm_launch]: started recorder (pid "),
+        "{}:\n{text}",
+        log.display()
+    );
 }
 
 fn summary(run: &Run) -> Value {
@@ -343,6 +362,9 @@ fn a_failing_node_fails_the_run_with_its_name_and_leaves_no_process() {
         stderr.contains("error: ball_task exited"),
         "the failing node is not named"
     );
+    // The launcher's DDS participant has run (it waited for the graph): its DDS layer's
+    // lines are in its log, not here.
+    assert_quiet_console(&String::from_utf8_lossy(&out.stdout), &stderr, &run_dir);
     let pids = started_pids(&stderr);
     assert!(pids.len() >= 7, "{pids:?}");
     for (name, pid) in pids {

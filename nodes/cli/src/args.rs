@@ -25,6 +25,13 @@ commands:
 `pneumarm <command> --help` tells more. DDS settings come from ROS_DOMAIN_ID and
 ROS_AUTOMATIC_DISCOVERY_RANGE as for every node of the suite; `--ros-args -r __ns:=/x`
 resolves relative topic names in /x. Exit status: 0 ok, 1 failure, 2 bad usage.
+
+The DDS layer's log messages (RustDDS, ros2-client) go to $XDG_STATE_HOME/pneumarm/cli.log
+(default ~/.local/state/pneumarm/cli.log), not to the terminal:
+  --verbose          (with any command) print them on stderr too
+  RUST_LOG=rustdds=debug   (TARGET=LEVEL, comma separated) print those targets at those
+                     levels on stderr; `--ros-args --log-level rustdds:=debug` sets the
+                     level only
 ";
 
 const NODE_USAGE: &str = "\
@@ -325,6 +332,13 @@ fn is_help(a: &str) -> bool {
     a == "-h" || a == "--help"
 }
 
+/// Takes every `--verbose` out of `args` (it may stand anywhere): whether there was one.
+pub fn take_verbose(args: &mut Vec<String>) -> bool {
+    let before = args.len();
+    args.retain(|a| a != "--verbose");
+    args.len() != before
+}
+
 /// Parses the arguments after the program name, `--ros-args` sections already removed.
 pub fn parse(args: &[String]) -> Result<Command, UsageError> {
     let usage_err = |message: String, usage| Err(UsageError { message, usage });
@@ -543,6 +557,19 @@ mod tests {
     fn parse_str(line: &str) -> Result<Command, UsageError> {
         let args: Vec<String> = line.split_whitespace().map(String::from).collect();
         parse(&args)
+    }
+
+    #[test]
+    fn verbose_stands_anywhere() {
+        let mut args: Vec<String> = "--verbose topic echo /x --verbose --once"
+            .split_whitespace()
+            .map(String::from)
+            .collect();
+        assert!(take_verbose(&mut args));
+        assert_eq!(args, ["topic", "echo", "/x", "--once"]);
+        assert!(!take_verbose(&mut args));
+        assert!(parse(&args).is_ok());
+        assert!(USAGE.contains("--verbose"));
     }
 
     #[test]

@@ -35,13 +35,14 @@ fn runtime(message: impl Into<String>) -> Failure {
 }
 
 fn main() -> ExitCode {
-    let ros = match RosArgs::from_env() {
+    let mut ros = match RosArgs::from_env() {
         Ok(r) => r,
         Err(e) => {
             eprintln!("pneumarm: error: {e}");
             return ExitCode::from(2);
         }
     };
+    let verbose = args::take_verbose(&mut ros.node_args);
     let command = match args::parse(&ros.node_args) {
         Ok(c) => c,
         Err(e) => {
@@ -49,6 +50,12 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // Our messages on stderr; the DDS layer's in the tool's log file unless --verbose or
+    // RUST_LOG asks for them here.
+    pneumarm_node::logging::init_console(&node_name(), &ros.log_levels, verbose);
+    if let Some(path) = pneumarm_cli::log_file_path(|v| std::env::var(v).ok()) {
+        pneumarm_node::logging::set_log_file(path);
+    }
     match run(command, ros) {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Runtime(m)) => {
@@ -73,10 +80,13 @@ fn run(command: Command, ros: RosArgs) -> Outcome {
             out(format_args!("{info}"))
         }
         Command::Pub(p) => {
-            // The type and the message are checked before joining DDS.
+            // The type and the message are checked before joining DDS: a mistyped message
+            // never starts (and at once stops) a participant.
             if type_info(&p.type_name).is_none() {
                 return Err(Failure::Usage(unknown_type(&p.type_name)));
             }
+            visit_type(&p.type_name, CheckMessage(&p))
+                .unwrap_or_else(|| Err(Failure::Usage(unknown_type(&p.type_name))))?;
             let shutdown = install_shutdown()?;
             let node = join(ros)?;
             visit_type(
@@ -202,12 +212,17 @@ fn node_failure(e: NodeError) -> Failure {
     }
 }
 
-/// The tool's own node: hidden (its name starts with `_`, as ros2cli's), unique per process,
-/// from the environment and `--ros-args` as every node of the suite.
+/// The tool's node name: hidden (it starts with `_`, as ros2cli's), unique per process.
+fn node_name() -> String {
+    format!("_pneumarm_cli_{}", std::process::id())
+}
+
+/// The tool's own node, from the environment and `--ros-args` as every node of the suite.
 fn join(ros: RosArgs) -> Result<Node, Failure> {
-    let name = format!("_pneumarm_cli_{}", std::process::id());
-    pneumarm_node::logging::init(&name, &ros.log_levels);
-    Node::builder(&name).args(ros).build().map_err(node_failure)
+    Node::builder(&node_name())
+        .args(ros)
+        .build()
+        .map_err(node_failure)
 }
 
 /// Updates `graph` for `spin_time_s`, or until `done` says so.
@@ -429,6 +444,25 @@ fn wall_offset_s(clock: Instant) -> f64 {
     wall - clock.elapsed().as_secs_f64()
 }
 
+/// `topic pub`'s message as a `T`, within its bounds.
+fn message_of<T: RosMessage>(p: &Pub) -> Result<T, Failure> {
+    let msg: T = yaml::message_from_yaml(&p.yaml).map_err(Failure::Usage)?;
+    msg.check_bounds()
+        .map_err(|e| Failure::Usage(format!("{}: {e}", T::type_name())))?;
+    Ok(msg)
+}
+
+/// Checks `topic pub`'s message without DDS.
+struct CheckMessage<'a>(&'a Pub);
+
+impl TypeVisitor for CheckMessage<'_> {
+    type Output = Outcome;
+
+    fn visit<T: RosMessage>(self) -> Outcome {
+        message_of::<T>(self.0).map(|_| ())
+    }
+}
+
 struct Publish<'a> {
     node: &'a Node,
     p: &'a Pub,
@@ -440,9 +474,7 @@ impl TypeVisitor for Publish<'_> {
 
     fn visit<T: RosMessage>(self) -> Outcome {
         let p = self.p;
-        let msg: T = yaml::message_from_yaml(&p.yaml).map_err(Failure::Usage)?;
-        msg.check_bounds()
-            .map_err(|e| Failure::Usage(format!("{}: {e}", T::type_name())))?;
+        let msg: T = message_of(p)?;
         let profile = match p.qos {
             QosChoice::BestEffort => qos::reliable(10).reliability(Reliability::BestEffort),
             QosChoice::Auto | QosChoice::Reliable => qos::ros_default(),

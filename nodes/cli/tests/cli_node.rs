@@ -126,13 +126,27 @@ struct Run {
     stderr: String,
 }
 
+/// The state directory the tool's runs here get (`XDG_STATE_HOME`): its log file goes there,
+/// not to the user's.
+fn state_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cli_state_{}", std::process::id()))
+}
+
 /// Runs `pneumarm ARGS` on `domain`, localhost only, killing it after [`COMMAND_LIMIT`].
 fn pneumarm(domain: u16, args: &[&str]) -> Run {
+    pneumarm_with(domain, args, &[])
+}
+
+/// [`pneumarm`] with environment variables `env` (`RUST_LOG` is unset unless given).
+fn pneumarm_with(domain: u16, args: &[&str], env: &[(&str, &str)]) -> Run {
     let mut child = Command::new(env!("CARGO_BIN_EXE_pneumarm"))
         .args(args)
         .env("ROS_DOMAIN_ID", domain.to_string())
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         .env_remove("ROS_LOCALHOST_ONLY")
+        .env_remove("RUST_LOG")
+        .env("XDG_STATE_HOME", state_dir())
+        .envs(env.iter().copied())
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -390,6 +404,99 @@ fn the_tool_lists_echoes_measures_and_publishes_on_a_live_plant() {
     let log = plant.terminate();
     assert!(count(&log, "accepted") >= 1, "{log}");
     eprintln!("whole test {:.1} s", started.elapsed().as_secs_f64());
+}
+
+/// Whether `line` is a log line of the DDS layer (`[LEVEL] [time] [node] [rustdds::…]: …`).
+fn dds_line(line: &str) -> bool {
+    line.contains("] [rustdds") || line.contains("] [ros2_client")
+}
+
+/// The DDS layer's log messages stay off the terminal: a command that fails prints its one
+/// line of error on stderr and nothing else, whether it failed before joining DDS (a
+/// mistyped field of `topic pub`) or after (`topic echo` of a topic nobody publishes); the
+/// DDS layer's lines are in the tool's log file. `--verbose` and `RUST_LOG` bring them back.
+#[test]
+fn the_dds_layers_messages_go_to_the_log_file_not_the_terminal() {
+    let domain = test_domain();
+    let log_file = state_dir().join("pneumarm").join("cli.log");
+    let lines = |s: &str| s.lines().map(String::from).collect::<Vec<_>>();
+
+    let r = pneumarm(
+        domain,
+        &["topic", "pub", "/x", "std_msgs/msg/Bool", "{dat: true}"],
+    );
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert_eq!(
+        lines(&r.stderr),
+        ["pneumarm: error: std_msgs/msg/Bool has no field `dat` (its fields: data)"],
+        "one line of error, nothing else"
+    );
+
+    // Joins DDS, waits for a publisher, fails. RustDDS logs its shut-down at info: with
+    // rustdds at info, that line is in the log file, not on the terminal.
+    let echo = [
+        "topic",
+        "echo",
+        "/pneumarm_nothing_here",
+        "--spin-time",
+        "0.3",
+    ];
+    let _ = std::fs::remove_file(&log_file);
+    let mut args = echo.to_vec();
+    args.extend(["--ros-args", "--log-level", "rustdds:=info"]);
+    let r = pneumarm(domain, &args);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    let err = lines(&r.stderr);
+    assert_eq!(
+        err.len(),
+        1,
+        "one line of error, nothing else:\n{}",
+        r.stderr
+    );
+    assert!(
+        err[0].starts_with("pneumarm: error: /pneumarm_nothing_here: no publisher"),
+        "{}",
+        r.stderr
+    );
+    let logged = std::fs::read_to_string(&log_file)
+        .unwrap_or_else(|e| panic!("{}: {e}", log_file.display()));
+    assert!(
+        logged.lines().any(|l| dds_line(l)
+            && l.contains("[rustdds::dds::participant]: ===== RustDDS shutting down")),
+        "the DDS layer's lines are not in the log file:\n{logged}"
+    );
+
+    // Without --log-level, at the DDS layer's usual level: still nothing of it here.
+    let r = pneumarm(domain, &echo);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert_eq!(lines(&r.stderr).len(), 1, "{}", r.stderr);
+
+    // --verbose: the DDS layer's lines on stderr too, the error still the last line.
+    let mut args = vec!["--verbose"];
+    args.extend(echo);
+    args.extend(["--ros-args", "--log-level", "rustdds:=info"]);
+    let r = pneumarm(domain, &args);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(r.stderr.lines().any(dds_line), "{}", r.stderr);
+    assert!(
+        r.stderr
+            .lines()
+            .last()
+            .is_some_and(|l| l.starts_with("pneumarm: error: /pneumarm_nothing_here")),
+        "{}",
+        r.stderr
+    );
+
+    // RUST_LOG=TARGET=LEVEL: that target's lines on stderr, at that level.
+    let r = pneumarm_with(domain, &echo, &[("RUST_LOG", "rustdds=info")]);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    let dds: Vec<&str> = r.stderr.lines().filter(|l| dds_line(l)).collect();
+    assert!(
+        dds.iter().any(|l| l.contains("RustDDS shutting down")),
+        "{}",
+        r.stderr
+    );
+    assert!(dds.iter().all(|l| l.contains("] [rustdds")), "{}", r.stderr);
 }
 
 #[test]

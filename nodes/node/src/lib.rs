@@ -10,7 +10,8 @@
 //! - [`time`]: `builtin_interfaces/Time` conversions and the wall or simulated [`Clock`];
 //! - [`node`]: the [`Node`] with typed [`Publisher`]s and [`Subscription`]s;
 //! - [`graph`]: the nodes and topics on the domain, as `ros2 node list` / `topic list` see them;
-//! - [`logging`] and [`shutdown`]: ROS-style console logs, Ctrl-C and SIGTERM.
+//! - [`logging`] and [`shutdown`]: ROS-style console logs (in a program on the user's
+//!   terminal, the DDS layer's only in a log file), Ctrl-C and SIGTERM.
 //!
 //! ```no_run
 //! use pneumarm_interfaces::std_msgs::String as RosString;
