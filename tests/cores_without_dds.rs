@@ -1,0 +1,58 @@
+//! The cores build without DDS: the libraries of the plant, the impedance and SAC controllers,
+//! the pressure bridge and the ball task without their `node` feature (which only their node
+//! binaries need), and the in-process stack as it depends on them, list neither ros2-client
+//! nor rustdds among their normal dependencies (`cargo tree -e normal`).
+
+use std::process::Command;
+
+fn normal_dependencies(package: &str, extra: &[&str]) -> String {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    let out = Command::new(cargo)
+        .args([
+            "tree",
+            "-e",
+            "normal",
+            "--prefix",
+            "none",
+            "--offline",
+            "-p",
+            package,
+        ])
+        .args(extra)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run cargo tree");
+    assert!(
+        out.status.success(),
+        "cargo tree -p {package} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("UTF-8")
+}
+
+fn has_dds(tree: &str) -> Vec<&str> {
+    tree.lines()
+        .filter(|l| l.starts_with("ros2-client ") || l.starts_with("rustdds "))
+        .collect()
+}
+
+#[test]
+fn the_cores_and_the_stack_build_no_dds() {
+    for core in [
+        "pneumarm_plant",
+        "pneumarm_impedance",
+        "pneumarm_sac",
+        "pneumarm_bridge",
+        "pneumarm_task",
+    ] {
+        let tree = normal_dependencies(core, &["--no-default-features"]);
+        assert!(tree.contains(core), "{core} not in its own tree:\n{tree}");
+        assert_eq!(has_dds(&tree), Vec::<&str>::new(), "{core}");
+    }
+    let stack = normal_dependencies("pneumarm_stack", &[]);
+    assert!(stack.contains("pneumarm_plant"), "{stack}");
+    assert_eq!(has_dds(&stack), Vec::<&str>::new(), "pneumarm_stack");
+    // The check can fail: a node binary's package with its default features has DDS.
+    let plant = normal_dependencies("pneumarm_plant", &[]);
+    assert!(!has_dds(&plant).is_empty(), "{plant}");
+}
