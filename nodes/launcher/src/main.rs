@@ -27,6 +27,7 @@
 //! `RUN/run_config.json` before any node starts and recorded in `summary.json`.
 
 mod cpu;
+mod progress;
 
 use std::collections::{BTreeMap, HashMap};
 use std::fs::{self, File};
@@ -38,6 +39,8 @@ use nix::sys::signal::{killpg, Signal};
 use nix::unistd::Pid;
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::diagnostic_msgs::DiagnosticArray;
+use pneumarm_interfaces::geometry_msgs::PoseStamped;
+use pneumarm_interfaces::pneumarm_msgs::TaskPhase;
 use pneumarm_interfaces::rosgraph_msgs::Clock;
 use pneumarm_node::{qos, DdsConfig, Node, NodeError, RosArgs, Shutdown, Subscription};
 
@@ -503,6 +506,10 @@ impl Drop for Launch {
 struct Monitor<'n> {
     clock: Subscription<'n, Clock>,
     diagnostics: Subscription<'n, DiagnosticArray>,
+    /// For the progress line: best effort, newest only (no acknowledgements to send).
+    phase: Subscription<'n, TaskPhase>,
+    ball: Subscription<'n, PoseStamped>,
+    status: progress::Status,
     /// The newest `/clock`, ns.
     clock_ns: Option<i128>,
     /// Per chain key, the newest stamp the recorder reported, ns.
@@ -525,6 +532,11 @@ fn ns(t: &Time) -> i128 {
     i128::from(t.sec) * 1_000_000_000 + i128::from(t.nanosec)
 }
 
+/// Best effort, keep last 1: what a display needs of a 100 Hz topic.
+fn newest_only() -> pneumarm_node::ros2_client::qos::QosProfile {
+    qos::sensor_data().history(pneumarm_node::ros2_client::qos::History::KeepLast { depth: 1 })
+}
+
 /// `12.340000000` (seconds) → ns.
 fn parse_stamp(s: &str) -> Option<i128> {
     let (sec, frac) = s.split_once('.').unwrap_or((s, "0"));
@@ -539,6 +551,9 @@ impl<'n> Monitor<'n> {
         Ok(Monitor {
             clock: node.subscription("/clock", qos::clock())?,
             diagnostics: node.subscription("/diagnostics", qos::reliable(10))?,
+            phase: node.subscription("/task_phase", newest_only())?,
+            ball: node.subscription("/ball/pose", newest_only())?,
+            status: progress::Status::default(),
             clock_ns: None,
             latest: HashMap::new(),
         })
@@ -548,6 +563,16 @@ impl<'n> Monitor<'n> {
         for m in self.clock.take_all() {
             let t = ns(&m.clock);
             self.clock_ns = Some(self.clock_ns.map_or(t, |c| c.max(t)));
+        }
+        if let Some(t) = self.clock_ns {
+            self.status.sim_s = t as f64 * 1e-9;
+        }
+        if let Some(m) = self.phase.take_all().pop() {
+            self.status.phase = Some(m.label);
+        }
+        for m in self.ball.take_all() {
+            let t = ns(&m.header.stamp) as f64 * 1e-9;
+            self.status.ball(t, m.pose.position.z);
         }
         for m in self.diagnostics.take_all() {
             for status in m.status.iter().filter(|s| s.name.ends_with("recorder")) {
@@ -932,12 +957,16 @@ fn experiment(
     plant.extend(config.ros_args("plant"));
     let start = Instant::now();
     launch.spawn("plant", "plant", &plant)?;
+    let mut progress = progress::Progress::new(o.duration_s);
 
     let mut last_t = i128::MIN;
     let mut last_progress = Instant::now();
     loop {
         std::thread::sleep(Duration::from_millis(20));
         monitor.drain();
+        if monitor.clock_ns.is_some() {
+            progress.update(&monitor.status);
+        }
         let t = monitor.clock_ns.unwrap_or(i128::MIN);
         if t > last_t {
             last_t = t;
@@ -954,6 +983,7 @@ fn experiment(
         for p in launch.procs.iter_mut() {
             if let Some(status) = p.poll() {
                 let normal = status.success() && (p.name == "ball_task" || p.name == "plant");
+                progress.finish();
                 if normal {
                     log::info!("{} finished at t = {sim_s:.2} s", p.name);
                     return Ok((start.elapsed().as_secs_f64(), sim_s));
