@@ -79,6 +79,18 @@ fn launch(tag: &str, domain: u16, extra: &[&str]) -> Run {
         dir.join("logs").display()
     );
     assert_quiet_console(&stdout, &stderr, &dir);
+    // Not a terminal: the progress as plain lines (the first at once, then every 10 s).
+    assert!(
+        stdout
+            .lines()
+            .any(|l| l.starts_with("t = ") && l.contains("x real time")),
+        "no progress line on stdout:\n{stdout}"
+    );
+    // The CPU each process used, after the run.
+    assert!(
+        stdout.lines().any(|l| l.starts_with("CPU per process")),
+        "{stdout}"
+    );
     Run {
         dir,
         wall_s,
