@@ -19,6 +19,7 @@ commands:
   topic hz TOPIC                 the rate of a topic
   topic pub TOPIC TYPE [YAML]    publish a message given as YAML
   bag info BAG                   what a bag holds
+  bag reindex BAG                rebuild its metadata.yaml from the .mcap files
   param list|get|set|describe NODE [NAME] [VALUE]
                                  a node's parameters
 
@@ -100,10 +101,16 @@ Fields the YAML leaves out keep their defaults (as in the .msg); default YAML: '
 
 const BAG_USAGE: &str = "\
 usage: pneumarm bag info BAG
+       pneumarm bag reindex BAG
 
-What a rosbag2 bag (a directory with metadata.yaml and .mcap, or a bare .mcap) holds, as
-`ros2 bag info` prints it: files, size, duration, start and end, messages, and per topic its
-type, count and serialization format.
+info: what a rosbag2 bag (a directory with metadata.yaml and .mcap, or a bare .mcap) holds,
+as `ros2 bag info` prints it: files, size, duration, start and end, messages, and per topic
+its type, count and serialization format.
+
+reindex: rewrites the bag directory's metadata.yaml from its .mcap files, as `ros2 bag
+reindex` does (for a bag whose metadata.yaml is lost, or a killed recorder's, whose file is
+read up to its last complete chunk): per topic its type, QoS, type hash and count, per file
+and in all the first time and the duration.
 ";
 
 const PARAM_USAGE: &str = "\
@@ -250,6 +257,8 @@ pub enum Command {
     Pub(Pub),
     /// `bag info`.
     BagInfo(String),
+    /// `bag reindex`.
+    BagReindex(String),
     /// `param ...`.
     Param(Param),
 }
@@ -358,9 +367,14 @@ pub fn parse(args: &[String]) -> Result<Command, UsageError> {
             return usage_err(format!("unknown topic command {a:?}"), TOPIC_USAGE)
         }
         (Some("topic"), None) => return usage_err("missing topic command".into(), TOPIC_USAGE),
-        (Some("bag"), Some("info")) => (BAG_USAGE, 2),
+        (Some("bag"), Some("info" | "reindex")) => (BAG_USAGE, 2),
         (Some("bag"), Some(a)) if is_help(a) => return Ok(Command::Help(BAG_USAGE)),
-        (Some("bag"), _) => return usage_err("expected `bag info BAG`".into(), BAG_USAGE),
+        (Some("bag"), _) => {
+            return usage_err(
+                "expected `bag info BAG` or `bag reindex BAG`".into(),
+                BAG_USAGE,
+            )
+        }
         (Some("param"), Some("list" | "get" | "set" | "describe")) => (PARAM_USAGE, 2),
         (Some("param"), Some(a)) if is_help(a) => return Ok(Command::Help(PARAM_USAGE)),
         (Some("param"), _) => {
@@ -509,11 +523,16 @@ pub fn parse(args: &[String]) -> Result<Command, UsageError> {
                 qos,
             }))
         }
-        ("bag", _) => {
+        ("bag", action) => {
             if let Some(o) = p.next_option() {
                 return Err(p.unknown(o));
             }
-            Ok(Command::BagInfo(p.positionals(1, 1, "BAG")?.remove(0)))
+            let bag = p.positionals(1, 1, "BAG")?.remove(0);
+            Ok(if action == "reindex" {
+                Command::BagReindex(bag)
+            } else {
+                Command::BagInfo(bag)
+            })
         }
         ("param", action) => {
             let mut timeout_s = 5.0;

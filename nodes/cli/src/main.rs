@@ -79,6 +79,17 @@ fn run(command: Command, ros: RosArgs) -> Outcome {
             let info = pneumarm_recorder::bag_info(&path).map_err(|e| runtime(e.to_string()))?;
             out(format_args!("{info}"))
         }
+        Command::BagReindex(path) => {
+            let m = pneumarm_recorder::reindex(&path).map_err(|e| runtime(e.to_string()))?;
+            let b = &m.rosbag2_bagfile_information;
+            out(format_args!(
+                "wrote {}: {} messages on {} topics in {} file(s)\n",
+                std::path::Path::new(&path).join("metadata.yaml").display(),
+                b.message_count,
+                b.topics_with_message_count.len(),
+                b.files.len()
+            ))
+        }
         Command::Pub(p) => {
             // The type and the message are checked before joining DDS: a mistyped message
             // never starts (and at once stops) a participant.

@@ -549,6 +549,18 @@ fn bag_info_and_help_need_no_dds() {
     let r = pneumarm(0, &["bag", "info", &dir.join("nope").to_string_lossy()]);
     assert_eq!(r.code, 1, "{}", r.stderr);
     assert!(r.stderr.contains("nope"), "{}", r.stderr);
+
+    // `bag reindex`, as `ros2 bag reindex`: metadata.yaml rebuilt from the .mcap file, and
+    // `bag info` reads the same from it.
+    let meta = dir.join("metadata.yaml");
+    let recorded = std::fs::read_to_string(&meta).unwrap();
+    std::fs::remove_file(&meta).unwrap();
+    let re = ok(0, &["bag", "reindex", dir.to_str().unwrap()]);
+    assert!(re.contains("5 messages on 2 topics in 1 file(s)"), "{re}");
+    assert_eq!(std::fs::read_to_string(&meta).unwrap(), recorded);
+    assert_eq!(ok(0, &["bag", "info", dir.to_str().unwrap()]), out);
+    let r = pneumarm(0, &["bag", "reindex", &dir.join("nope").to_string_lossy()]);
+    assert_eq!(r.code, 1, "{}", r.stderr);
     std::fs::remove_dir_all(&dir).unwrap();
 
     let help = ok(0, &["--help"]);

@@ -48,7 +48,8 @@ mod writer;
 
 pub use qos::{offered_qos_profiles, Durability, OfferedQos, Reliability};
 pub use reader::{
-    bag_info, recover, Bag, BagInfo, BagMessage, Decoded, Recovery, TopicInfo, TopicSummary,
+    bag_info, recover, reindex, Bag, BagInfo, BagMessage, Decoded, Recovery, TopicInfo,
+    TopicSummary,
 };
 pub use stamp::{time_to_ns, Stamped};
 pub use writer::{BagSummary, BagWriter, TopicCount, TopicId, TopicSpec, WriterOptions};

@@ -673,6 +673,113 @@ pub fn recover(dir: impl AsRef<Path>) -> Result<Recovery, BagError> {
     })
 }
 
+/// Rewrites a bag directory's `metadata.yaml` from its MCAP files, as `ros2 bag reindex` does:
+/// every `*.mcap` in the directory (name order), each read as far as it is readable (a
+/// killed recorder's file up to its last complete chunk), and per topic its type, QoS, RIHS01
+/// hash (from the channel's metadata) and message count, per file and in all the first log
+/// time and the duration. An existing `metadata.yaml` is replaced; the MCAP files are not
+/// touched. Returns what was written.
+pub fn reindex(dir: impl AsRef<Path>) -> Result<MetadataFile, BagError> {
+    use crate::metadata::{
+        BagMetadata, FileInformation, Nanoseconds, NanosecondsSinceEpoch, TopicMetadata,
+        TopicWithMessageCount,
+    };
+    let dir = dir.as_ref();
+    if !dir.is_dir() {
+        return Err(BagError::Usage(format!(
+            "{}: reindex needs a bag directory",
+            dir.display()
+        )));
+    }
+    let mut paths = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(|e| BagError::io(dir, e))? {
+        let p = entry.map_err(|e| BagError::io(dir, e))?.path();
+        if p.is_file() && p.extension().is_some_and(|x| x == "mcap") {
+            paths.push(p);
+        }
+    }
+    paths.sort();
+    if paths.is_empty() {
+        return Err(BagError::Format {
+            path: dir.to_path_buf(),
+            reason: "no MCAP file in the bag".to_string(),
+        });
+    }
+    let span = |range: Option<(u64, u64)>| {
+        let (a, b) = range.unwrap_or((0, 0));
+        (
+            NanosecondsSinceEpoch {
+                nanoseconds_since_epoch: a,
+            },
+            Nanoseconds { nanoseconds: b - a },
+        )
+    };
+    let mut topics: Vec<TopicWithMessageCount> = Vec::new();
+    let mut files = Vec::new();
+    let mut names = Vec::new();
+    let (mut all, mut total) = (None::<(u64, u64)>, 0u64);
+    for path in &paths {
+        let bag = Bag::open(path)?;
+        let mut range = None::<(u64, u64)>;
+        for m in &bag.messages {
+            let t = m.log_time_ns;
+            range = Some(range.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
+        }
+        if let Some((a, b)) = range {
+            all = Some(all.map_or((a, b), |(x, y)| (x.min(a), y.max(b))));
+        }
+        for t in &bag.topics {
+            match topics.iter_mut().find(|e| {
+                e.topic_metadata.name == t.name && e.topic_metadata.type_name == t.type_name
+            }) {
+                Some(e) => e.message_count += t.message_count,
+                None => topics.push(TopicWithMessageCount {
+                    topic_metadata: TopicMetadata {
+                        name: t.name.clone(),
+                        type_name: t.type_name.clone(),
+                        serialization_format: t.message_encoding.clone(),
+                        offered_qos_profiles: t.offered_qos_profiles.clone(),
+                        type_description_hash: t.type_hash.clone(),
+                    },
+                    message_count: t.message_count,
+                }),
+            }
+        }
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let (starting_time, duration) = span(range);
+        files.push(FileInformation {
+            path: name.clone(),
+            starting_time,
+            duration,
+            message_count: bag.messages.len() as u64,
+        });
+        names.push(name);
+        total += bag.messages.len() as u64;
+    }
+    let (starting_time, duration) = span(all);
+    let file = MetadataFile {
+        rosbag2_bagfile_information: BagMetadata {
+            version: metadata::VERSION,
+            storage_identifier: "mcap".to_string(),
+            duration,
+            starting_time,
+            message_count: total,
+            topics_with_message_count: topics,
+            compression_format: String::new(),
+            compression_mode: String::new(),
+            relative_file_paths: names,
+            files,
+            custom_data: None,
+            ros_distro: crate::ROS_DISTRO.to_string(),
+        },
+    };
+    file.write(&dir.join(metadata::FILE_NAME))?;
+    Ok(file)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -13,7 +13,8 @@ use pneumarm_interfaces::tf2_msgs::TFMessage;
 use pneumarm_interfaces::{type_info, RosMessage, Sample, SampleSource};
 use pneumarm_recorder::metadata::MetadataFile;
 use pneumarm_recorder::{
-    bag_info, offered_qos_profiles, recover, Bag, BagWriter, OfferedQos, TopicId, WriterOptions,
+    bag_info, offered_qos_profiles, recover, reindex, Bag, BagWriter, OfferedQos, TopicId,
+    WriterOptions,
 };
 
 /// Messages per topic: enough for several chunks of 4 KiB.
@@ -374,4 +375,53 @@ fn chunks_sorted_by_log_time_and_kept_by_recover() {
         let want = type_info(&t.topic_metadata.type_name).unwrap().type_hash;
         assert_eq!(t.topic_metadata.type_description_hash, want);
     }
+}
+
+/// `reindex` rebuilds a lost metadata.yaml from the MCAP file: the same as the recorder wrote
+/// (topics with type, QoS, hash and count, the file, the start and the duration); a bag
+/// directory without MCAP files is an error.
+#[test]
+fn reindex_rebuilds_the_metadata_the_writer_wrote() {
+    let dir = common::scratch_dir("bag_reindex").join("bag");
+    let options = WriterOptions {
+        chunk_size: 4096,
+        ..WriterOptions::default()
+    };
+    let mut bag = BagWriter::create(&dir, options).unwrap();
+    let js = bag
+        .add_topic_of::<JointState>("/joint_states", &[OfferedQos::ros_default()])
+        .unwrap();
+    let clock = bag
+        .add_topic_of::<Clock>("/clock", &[OfferedQos::clock()])
+        .unwrap();
+    for k in 0..300u64 {
+        let t = 1_000_000_000 + k * 10_000_000;
+        bag.write(js, t, t, &common::joint_state(k)).unwrap();
+        if k % 3 == 0 {
+            let c = Clock {
+                clock: pneumarm_interfaces::builtin_interfaces::Time {
+                    sec: (t / 1_000_000_000) as i32,
+                    nanosec: (t % 1_000_000_000) as u32,
+                },
+            };
+            bag.write(clock, t, t, &c).unwrap();
+        }
+    }
+    drop(bag);
+    let meta = dir.join("metadata.yaml");
+    let written = MetadataFile::read(&meta).unwrap();
+    std::fs::remove_file(&meta).unwrap();
+    let rebuilt = reindex(&dir).unwrap();
+    assert_eq!(rebuilt, written);
+    assert_eq!(MetadataFile::read(&meta).unwrap(), written);
+    let b = &rebuilt.rosbag2_bagfile_information;
+    assert_eq!(b.message_count, 400);
+    let hash = &b.topics_with_message_count[0]
+        .topic_metadata
+        .type_description_hash;
+    assert!(hash.starts_with("RIHS01_"), "{hash}");
+    // Nothing to index.
+    let empty = common::scratch_dir("bag_reindex_empty").join("bag");
+    std::fs::create_dir_all(&empty).unwrap();
+    assert!(reindex(&empty).is_err());
 }

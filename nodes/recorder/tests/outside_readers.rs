@@ -102,28 +102,35 @@ fn mcap_and_rosbags_decode_every_message() {
     )
     .unwrap();
     let msgs_dir = common::repo_root().join("msgs");
-    let out = common::run_python_script(
-        "recorder_bags.py",
-        &[
-            "check".as_ref(),
-            dir.as_os_str(),
-            expected.as_os_str(),
-            msgs_dir.as_os_str(),
-        ],
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    println!("{stdout}");
-    assert!(!stdout.contains("FAIL"), "{stdout}");
-    assert!(
-        stdout.contains(&format!("mcap: {total} messages decoded and equal")),
-        "{stdout}"
-    );
-    assert!(
-        stdout.contains(&format!("rosbags: {total} messages decoded and equal")),
-        "{stdout}"
-    );
-    assert!(
-        stdout.contains("type hashes: 13 topics equal rosbags RIHS01"),
-        "{stdout}"
-    );
+    let check = |what: &str| {
+        let out = common::run_python_script(
+            "recorder_bags.py",
+            &[
+                "check".as_ref(),
+                dir.as_os_str(),
+                expected.as_os_str(),
+                msgs_dir.as_os_str(),
+            ],
+        );
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        println!("{what}:\n{stdout}");
+        assert!(!stdout.contains("FAIL"), "{what}: {stdout}");
+        assert!(
+            stdout.contains(&format!("mcap: {total} messages decoded and equal")),
+            "{what}: {stdout}"
+        );
+        assert!(
+            stdout.contains(&format!("rosbags: {total} messages decoded and equal")),
+            "{what}: {stdout}"
+        );
+        assert!(
+            stdout.contains("type hashes: 13 topics equal rosbags RIHS01"),
+            "{what}: {stdout}"
+        );
+    };
+    check("as recorded");
+    // `pneumarm bag reindex`: the metadata rebuilt from the MCAP file reads the same.
+    std::fs::remove_file(dir.join("metadata.yaml")).unwrap();
+    pneumarm_recorder::reindex(&dir).unwrap();
+    check("metadata.yaml removed, then reindexed");
 }
