@@ -8,6 +8,7 @@
 //! [`pneumarm_bridge::ValveBackend`]).
 
 pub mod ball_run;
+pub mod sweep;
 
 use pneumarm_bridge::{BridgeParams, PressureBridge, ValveBackend, CHAMBERS};
 use pneumarm_impedance::{
