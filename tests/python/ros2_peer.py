@@ -118,6 +118,12 @@ class Bool(IdlStruct, typename=_ros("std_msgs", "Bool")):
 
 @dataclass
 @annotate.final
+class Clock(IdlStruct, typename=_ros("rosgraph_msgs", "Clock")):
+    clock: Time = field(default_factory=Time)
+
+
+@dataclass
+@annotate.final
 class JointState(IdlStruct, typename=_ros("sensor_msgs", "JointState")):
     header: Header = field(default_factory=Header)
     name: sequence[str] = field(default_factory=list)
@@ -240,6 +246,7 @@ class ParticipantEntitiesInfo(
 TYPES = {
     "std_msgs/msg/String": String,
     "std_msgs/msg/Bool": Bool,
+    "rosgraph_msgs/msg/Clock": Clock,
     "sensor_msgs/msg/JointState": JointState,
     "geometry_msgs/msg/WrenchStamped": WrenchStamped,
     "tf2_msgs/msg/TFMessage": TFMessage,

@@ -20,6 +20,8 @@ commands:
   topic pub TOPIC TYPE [YAML]    publish a message given as YAML
   bag info BAG                   what a bag holds
   bag reindex BAG                rebuild its metadata.yaml from the .mcap files
+  bag play BAG [-r RATE] [--clock [HZ]] [--topics T ...] [--loop]
+                                 publish its messages, timed as recorded
   param list|get|set|describe NODE [NAME] [VALUE]
                                  a node's parameters
 
@@ -102,6 +104,7 @@ Fields the YAML leaves out keep their defaults (as in the .msg); default YAML: '
 const BAG_USAGE: &str = "\
 usage: pneumarm bag info BAG
        pneumarm bag reindex BAG
+       pneumarm bag play BAG [options] (`pneumarm bag play --help`)
 
 info: what a rosbag2 bag (a directory with metadata.yaml and .mcap, or a bare .mcap) holds,
 as `ros2 bag info` prints it: files, size, duration, start and end, messages, and per topic
@@ -111,6 +114,27 @@ reindex: rewrites the bag directory's metadata.yaml from its .mcap files, as `ro
 reindex` does (for a bag whose metadata.yaml is lost, or a killed recorder's, whose file is
 read up to its last complete chunk): per topic its type, QoS, type hash and count, per file
 and in all the first time and the duration.
+";
+
+const BAG_PLAY_USAGE: &str = "\
+usage: pneumarm bag play BAG [-r RATE] [--clock [HZ]] [--topics TOPIC ...] [-l]
+                         [--start-offset S] [--delay S]
+
+Publishes the messages of a rosbag2 bag (a directory or a bare .mcap) on their topics, with
+their types, in log-time order and timed by their log times, as `ros2 bag play` does. Each
+topic's publisher has the QoS the bag recorded for it (reliable or best effort, volatile or
+transient local, history depth; reliable volatile keep last 10 where it recorded none).
+  -r, --rate RATE    play RATE times as fast (default 1.0)
+  --clock [HZ]       publish /clock with the bag's time, HZ times per second of wall time
+                     (default 40), for nodes with use_sim_time; the bag's own /clock is then
+                     not played
+  --topics T ...     play only these topics (the names up to the next option)
+  -l, --loop         start over at the end, until Ctrl-C
+  --start-offset S   skip the first S seconds of the bag
+  --delay S          wait S seconds before the first message, so that discovery can match
+                     the subscribers (default 1)
+On a terminal: space pauses and resumes, s (while paused) plays the next message, and a
+status line shows the bag time. Ctrl-C stops.
 ";
 
 const PARAM_USAGE: &str = "\
@@ -204,6 +228,31 @@ pub struct Pub {
     pub qos: QosChoice,
 }
 
+/// How long `bag play` waits before its first message by default, s.
+pub const DEFAULT_PLAY_DELAY_S: f64 = 1.0;
+
+/// The default rate of `bag play --clock`, Hz (as `ros2 bag play`'s).
+pub const DEFAULT_CLOCK_HZ: f64 = 40.0;
+
+/// `bag play`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Play {
+    /// The bag, as given.
+    pub bag: String,
+    /// Speed factor.
+    pub rate: f64,
+    /// `--clock`: publish /clock at this many Hz.
+    pub clock_hz: Option<f64>,
+    /// `--topics` (`None`: every topic).
+    pub topics: Option<Vec<String>>,
+    /// `--loop`.
+    pub looped: bool,
+    /// Bag time skipped at the start, s.
+    pub start_offset_s: f64,
+    /// Wait before the first message, s.
+    pub delay_s: f64,
+}
+
 /// `param ...`.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ParamAction {
@@ -259,6 +308,8 @@ pub enum Command {
     BagInfo(String),
     /// `bag reindex`.
     BagReindex(String),
+    /// `bag play`.
+    BagPlay(Play),
     /// `param ...`.
     Param(Param),
 }
@@ -310,6 +361,24 @@ impl<'a> Parser<'a> {
         } else {
             Err(self.err(format!("{option} {v}: expected seconds >= 0")))
         }
+    }
+
+    fn positive(&mut self, option: &str) -> Result<f64, UsageError> {
+        let v: f64 = self.number(option)?;
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(format!("{option} {v}: expected > 0")))
+        }
+    }
+
+    /// The next argument, if it is a value (not an option), without taking it.
+    fn peek_value(&self) -> Option<&'a str> {
+        self.args
+            .as_slice()
+            .first()
+            .map(String::as_str)
+            .filter(|a| !(a.len() > 1 && a.starts_with('-') && a.parse::<f64>().is_err()))
     }
 
     fn qos(&mut self, option: &str) -> Result<QosChoice, UsageError> {
@@ -368,10 +437,11 @@ pub fn parse(args: &[String]) -> Result<Command, UsageError> {
         }
         (Some("topic"), None) => return usage_err("missing topic command".into(), TOPIC_USAGE),
         (Some("bag"), Some("info" | "reindex")) => (BAG_USAGE, 2),
+        (Some("bag"), Some("play")) => (BAG_PLAY_USAGE, 2),
         (Some("bag"), Some(a)) if is_help(a) => return Ok(Command::Help(BAG_USAGE)),
         (Some("bag"), _) => {
             return usage_err(
-                "expected `bag info BAG` or `bag reindex BAG`".into(),
+                "expected `bag info BAG`, `bag reindex BAG` or `bag play BAG`".into(),
                 BAG_USAGE,
             )
         }
@@ -522,6 +592,45 @@ pub fn parse(args: &[String]) -> Result<Command, UsageError> {
                 keep_alive_s,
                 qos,
             }))
+        }
+        ("bag", "play") => {
+            let mut play = Play {
+                bag: String::new(),
+                rate: 1.0,
+                clock_hz: None,
+                topics: None,
+                looped: false,
+                start_offset_s: 0.0,
+                delay_s: DEFAULT_PLAY_DELAY_S,
+            };
+            while let Some(o) = p.next_option() {
+                match o {
+                    "-r" | "--rate" => play.rate = p.positive(o)?,
+                    "--clock" => {
+                        play.clock_hz = Some(match p.peek_value() {
+                            Some(v) if v.parse::<f64>().is_ok() => p.positive(o)?,
+                            _ => DEFAULT_CLOCK_HZ,
+                        })
+                    }
+                    "--topics" => {
+                        let mut topics = Vec::new();
+                        while let Some(t) = p.peek_value() {
+                            topics.push(t.to_string());
+                            p.args.next();
+                        }
+                        if topics.is_empty() {
+                            return Err(p.err("--topics needs at least one topic"));
+                        }
+                        play.topics.get_or_insert_with(Vec::new).extend(topics);
+                    }
+                    "-l" | "--loop" => play.looped = true,
+                    "--start-offset" => play.start_offset_s = p.seconds(o)?,
+                    "--delay" | "-d" => play.delay_s = p.seconds(o)?,
+                    _ => return Err(p.unknown(o)),
+                }
+            }
+            play.bag = p.positionals(1, 1, "BAG")?.remove(0);
+            Ok(Command::BagPlay(play))
         }
         ("bag", action) => {
             if let Some(o) = p.next_option() {
@@ -721,6 +830,65 @@ mod tests {
             ("topic pub /a T -r 0", "expected > 0"),
             ("bag info", "missing BAG"),
             ("param get /plant", "missing NODE and NAME"),
+        ] {
+            let e = parse_str(line).unwrap_err();
+            assert!(e.message.contains(what), "{line:?}: {e:?}");
+        }
+    }
+
+    #[test]
+    fn bag_play_options() {
+        let Command::BagPlay(p) = parse_str("bag play /b").unwrap() else {
+            panic!()
+        };
+        assert_eq!(
+            p,
+            Play {
+                bag: "/b".into(),
+                rate: 1.0,
+                clock_hz: None,
+                topics: None,
+                looped: false,
+                start_offset_s: 0.0,
+                delay_s: DEFAULT_PLAY_DELAY_S,
+            }
+        );
+        let Command::BagPlay(p) =
+            parse_str("bag play /b -r 2 --clock --topics /a /c --loop --start-offset 1.5").unwrap()
+        else {
+            panic!()
+        };
+        assert_eq!(p.rate, 2.0);
+        assert_eq!(p.clock_hz, Some(DEFAULT_CLOCK_HZ));
+        assert_eq!(p.topics, Some(vec!["/a".to_string(), "/c".to_string()]));
+        assert!(p.looped);
+        assert_eq!((p.start_offset_s, p.delay_s), (1.5, DEFAULT_PLAY_DELAY_S));
+        let Command::BagPlay(p) = parse_str("bag play --clock 100 /b --delay 0 -l").unwrap() else {
+            panic!()
+        };
+        assert_eq!(
+            (p.clock_hz, p.delay_s, p.bag.as_str()),
+            (Some(100.0), 0.0, "/b")
+        );
+        assert!(p.looped);
+        assert_eq!(
+            parse_str("bag play --help").unwrap(),
+            Command::Help(BAG_PLAY_USAGE)
+        );
+        for (line, what) in [
+            ("bag play", "missing BAG"),
+            ("bag play /b -r 0", "expected > 0"),
+            ("bag play /b -r fast", "not a valid number"),
+            ("bag play /b --clock 0", "expected > 0"),
+            ("bag play /b --start-offset -1", "expected seconds >= 0"),
+            ("bag play /b --topics", "--topics needs at least one topic"),
+            (
+                "bag play /b --topics --loop",
+                "--topics needs at least one topic",
+            ),
+            ("bag play /b --bogus", "unknown option --bogus"),
+            ("bag play /b /c", "unexpected argument"),
+            ("bag replay /b", "expected `bag info BAG`"),
         ] {
             let e = parse_str(line).unwrap_err();
             assert!(e.message.contains(what), "{line:?}: {e:?}");

@@ -1,6 +1,7 @@
 //! The pure core of the `pneumarm` command-line tool (the binary in `src/main.rs` is its DDS
-//! shell): its command line ([`args`]), messages as YAML both ways ([`yaml`]), and the rate
-//! statistics of `topic hz` ([`hz`]).
+//! shell): its command line ([`args`]), messages as YAML both ways ([`yaml`]), the rate
+//! statistics of `topic hz` ([`hz`]), and the QoS, order and clock of `bag play`
+//! ([`play`]).
 //!
 //! The tool shares everything else with the nodes: the message types and their by-name
 //! dispatch ([`pneumarm_interfaces::visit_type`]), the DDS participant from the environment,
@@ -11,6 +12,7 @@
 
 pub mod args;
 pub mod hz;
+pub mod play;
 pub mod yaml;
 
 use std::path::PathBuf;

@@ -21,6 +21,8 @@ use pneumarm_node::param_service::{type_name as param_type_name, value_from_text
 use pneumarm_node::ros2_client::qos::{Durability, QosProfile, Reliability};
 use pneumarm_node::{qos, Node, NodeError, ParamClient, RosArgs, Shutdown, WaitSet};
 
+mod bag_play;
+
 /// How a command failed: exit status 1 (runtime) or 2 (usage), and what to print.
 #[derive(Debug)]
 enum Failure {
@@ -90,6 +92,7 @@ fn run(command: Command, ros: RosArgs) -> Outcome {
                 b.files.len()
             ))
         }
+        Command::BagPlay(p) => bag_play::bag_play(&p, ros),
         Command::Pub(p) => {
             // The type and the message are checked before joining DDS: a mistyped message
             // never starts (and at once stops) a participant.

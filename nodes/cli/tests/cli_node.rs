@@ -11,18 +11,14 @@ use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+mod common;
+use common::{ok, pneumarm, pneumarm_with, repo_root, state_dir};
+
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::{AirSupply, ChamberPressures};
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::{Header, String as RosString};
 use pneumarm_recorder::{BagWriter, OfferedQos, WriterOptions};
-
-/// The longest any one command may take.
-const COMMAND_LIMIT: Duration = Duration::from_secs(30);
-
-fn repo_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 /// Where the release node binaries are: `$PNEUMARM_BIN_DIR`, else `<target>/release`.
 fn bin_dir() -> PathBuf {
@@ -117,71 +113,6 @@ impl Drop for Plant {
         }
         let _ = std::fs::remove_file(&self.log);
     }
-}
-
-/// What one run of the tool gave.
-struct Run {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-/// The state directory the tool's runs here get (`XDG_STATE_HOME`): its log file goes there,
-/// not to the user's.
-fn state_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cli_state_{}", std::process::id()))
-}
-
-/// Runs `pneumarm ARGS` on `domain`, localhost only, killing it after [`COMMAND_LIMIT`].
-fn pneumarm(domain: u16, args: &[&str]) -> Run {
-    pneumarm_with(domain, args, &[])
-}
-
-/// [`pneumarm`] with environment variables `env` (`RUST_LOG` is unset unless given).
-fn pneumarm_with(domain: u16, args: &[&str], env: &[(&str, &str)]) -> Run {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_pneumarm"))
-        .args(args)
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .env_remove("ROS_LOCALHOST_ONLY")
-        .env_remove("RUST_LOG")
-        .env("XDG_STATE_HOME", state_dir())
-        .envs(env.iter().copied())
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > COMMAND_LIMIT {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "pneumarm {args:?} did not finish within {COMMAND_LIMIT:?}:\n{}\n{}",
-                String::from_utf8_lossy(&out.stdout),
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    let out = child.wait_with_output().unwrap();
-    Run {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
-
-/// Runs and asserts exit status 0.
-fn ok(domain: u16, args: &[&str]) -> String {
-    let r = pneumarm(domain, args);
-    assert_eq!(
-        r.code, 0,
-        "pneumarm {args:?} exited {}:\n{}\n{}",
-        r.code, r.stdout, r.stderr
-    );
-    r.stdout
 }
 
 /// The messages of `topic echo` output: YAML documents each followed by `---`.
