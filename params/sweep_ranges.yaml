@@ -12,11 +12,12 @@ ranges:
   ball.radius_m: {uniform: [0.105, 0.115]}
   # Rubber on rubber, dry to dusty (0.7 shipped).
   contact.friction_coefficient: {uniform: [0.5, 0.9]}
-  # Seal friction per subsystem, the catalogues' range: Coulomb 10-30 kPa on the piston
-  # area (low-friction to standard seals), breakaway 30-45 kPa, always above the Coulomb
-  # value (shipped 20 and 30 kPa).
+  # Seal friction per subsystem: Coulomb 10-25 kPa on the piston area (low-friction to
+  # standard seals; shipped 20 kPa), and the breakaway 1.2-2 times it (shipped 1.5: 30 kPa),
+  # so that the breakaway spans the catalogues' 0.02-0.045 MPa minimum operating pressures
+  # without pairing a standard seal's breakaway with a low-friction seal's sliding friction.
   actuators.*.seal_coulomb_pa: {uniform: [10000.0, 25000.0]}
-  actuators.*.seal_breakaway_pa: {uniform: [26000.0, 45000.0]}
+  actuators.*.seal_breakaway_pa: {ratio_to: seal_coulomb_pa, uniform: [1.2, 2.0]}
   # The valves' size and the pressure loops: a valve of the next size down or up
   # (sonic conductance x0.7-1.3), the boards' gain +-20 %, the spool's speed.
   actuators.*.valve_sonic_conductance_dm3_per_s_bar: {scale: [0.7, 1.3]}

@@ -20,6 +20,7 @@ commands:
   topic pub TOPIC TYPE [YAML]    publish a message given as YAML
   bag info BAG                   what a bag holds
   bag reindex BAG                rebuild its metadata.yaml from the .mcap files
+  sweep --runs N --out DIR       ball tasks in process over the plant's unknowns
   bag play BAG [-r RATE] [--clock [HZ]] [--topics T ...] [--loop]
                                  publish its messages, timed as recorded
   param list|get|set|describe NODE [NAME] [VALUE]

@@ -13,6 +13,7 @@
 pub mod args;
 pub mod hz;
 pub mod play;
+pub mod sweep;
 pub mod yaml;
 
 use std::path::PathBuf;

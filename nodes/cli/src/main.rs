@@ -45,6 +45,16 @@ fn main() -> ExitCode {
         }
     };
     let verbose = args::take_verbose(&mut ros.node_args);
+    // The sweep runs the cores in process: no DDS, its own arguments.
+    if ros.node_args.first().map(String::as_str) == Some("sweep") {
+        return match pneumarm_cli::sweep::main(&ros.node_args[1..]) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err((code, m)) => {
+                eprintln!("pneumarm: error: {m}");
+                ExitCode::from(code)
+            }
+        };
+    }
     let command = match args::parse(&ros.node_args) {
         Ok(c) => c,
         Err(e) => {

@@ -1,7 +1,7 @@
 //! The in-process ball task with a trace: one CSV row every `--every` seconds (default 0.1)
 //! on stdout, for looking at what the controllers and the ball do.
 //!
-//! `cargo run --release -p pneumarm_stack --example ball_trace > trace.csv`
+//! `cargo run --release -p pneumarm_stack --example ball_trace [-- --seed N] [--plant-params FILE] > trace.csv`
 
 use pneumarm_impedance::Reference;
 use pneumarm_plant::{Plant, PlantParams};
@@ -15,7 +15,16 @@ fn main() {
         .nth(1)
         .map(|v| v.parse().expect("--every SECONDS"))
         .unwrap_or(0.1);
-    let mut pp = PlantParams::shipped();
+    let mut pp = match std::env::args()
+        .skip_while(|a| a != "--plant-params")
+        .nth(1)
+    {
+        Some(f) => {
+            PlantParams::from_yaml(&std::fs::read_to_string(f).expect("--plant-params FILE"))
+                .expect("a plant parameter file")
+        }
+        None => PlantParams::shipped(),
+    };
     if let Some(seed) = std::env::args().skip_while(|a| a != "--seed").nth(1) {
         pp.sensor.noise_seed = seed.parse().expect("--seed N");
     }

@@ -11,7 +11,9 @@
 //! level, each match drawn on its own) to one of
 //! - `uniform: [a, b]`: the value (each element of an array) uniform in [a, b];
 //! - `scale: [a, b]`: the shipped value (each element) times a factor uniform in [a, b];
-//! - `seed: true`: a fresh integer (the sensor-noise seed).
+//! - `seed: true`: a fresh integer (the sensor-noise seed);
+//! - `ratio_to: SIBLING, uniform: [a, b]`: the value of the key SIBLING of the same parent
+//!   (drawn before it in the file) times a factor uniform in [a, b].
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -35,6 +37,10 @@ pub enum Draw {
     Scale(f64, f64),
     /// A fresh integer seed.
     Seed,
+    /// A sibling's value (the key of the same parent, drawn before) times a factor uniform
+    /// in [a, b]: for a value that is physically tied to another, as a seal's breakaway to
+    /// its Coulomb friction.
+    Ratio(String, f64, f64),
 }
 
 /// The ranges of a sweep.
@@ -77,7 +83,12 @@ impl Ranges {
                     },
                 )
             };
-            let draw = if let Some(r) = pair("uniform") {
+            let ratio_to = d.get("ratio_to").and_then(Value::as_str);
+            let draw = if let Some(sibling) = ratio_to {
+                let (a, b) = pair("uniform")
+                    .ok_or_else(|| format!("ranges: {key}: ratio_to needs uniform: [a, b]"))??;
+                Draw::Ratio(sibling.to_string(), a, b)
+            } else if let Some(r) = pair("uniform") {
                 let (a, b) = r?;
                 Draw::Uniform(a, b)
             } else if let Some(r) = pair("scale") {
@@ -184,6 +195,18 @@ pub fn draw_plant(
     seed: u64,
     run: u64,
 ) -> Result<(BTreeMap<String, f64>, PlantParams), String> {
+    let (drawn, yaml) = draw_plant_yaml(ranges, seed, run)?;
+    let pp = PlantParams::from_yaml(&yaml).map_err(|e| format!("run {run}: {e}"))?;
+    Ok((drawn, pp))
+}
+
+/// As [`draw_plant`], the plant as a parameter file (the launcher's `--plant-params`), so that
+/// one run of a sweep can be run again over DDS or traced.
+pub fn draw_plant_yaml(
+    ranges: &Ranges,
+    seed: u64,
+    run: u64,
+) -> Result<(BTreeMap<String, f64>, String), String> {
     let mut tree = shipped_tree();
     let mut rng = Rng::for_run(seed, run);
     let mut drawn = BTreeMap::new();
@@ -193,6 +216,21 @@ pub fn draw_plant(
             return Err(format!("ranges: {pattern} matches no plant parameter"));
         }
         for key in keys {
+            let sibling_value = match draw {
+                Draw::Ratio(sibling, _, _) => {
+                    let parent = key.rsplit_once('.').map_or("", |(p, _)| p);
+                    let sk = if parent.is_empty() {
+                        sibling.clone()
+                    } else {
+                        format!("{parent}.{sibling}")
+                    };
+                    let v = get_mut(&mut tree, &sk)
+                        .and_then(|v| v.as_f64())
+                        .ok_or_else(|| format!("ranges: {key}: no number at {sk}"))?;
+                    Some(v)
+                }
+                _ => None,
+            };
             let v = get_mut(&mut tree, &key).expect("expanded from the tree");
             let mut one = |name: String, old: &mut Value, rng: &mut Rng| -> Result<(), String> {
                 let x = match draw {
@@ -204,6 +242,9 @@ pub fn draw_plant(
                         base * (a + (b - a) * rng.unit())
                     }
                     Draw::Seed => (rng.next() >> 33) as f64,
+                    Draw::Ratio(_, a, b) => {
+                        sibling_value.unwrap_or(0.0) * (a + (b - a) * rng.unit())
+                    }
                 };
                 *old = if matches!(draw, Draw::Seed) {
                     Value::from(x as u64)
@@ -227,8 +268,7 @@ pub fn draw_plant(
     params.insert(Value::from("ros__parameters"), tree);
     file.insert(Value::from("/**"), Value::Mapping(params));
     let yaml = serde_yaml::to_string(&Value::Mapping(file)).map_err(|e| e.to_string())?;
-    let pp = PlantParams::from_yaml(&yaml).map_err(|e| format!("run {run}: {e}"))?;
-    Ok((drawn, pp))
+    Ok((drawn, yaml))
 }
 
 /// One row of a sweep.
