@@ -129,6 +129,10 @@ def scalar(name: str, value: object, path: str) -> object:
     lo, hi = INT_RANGES[name]
     if not lo <= value <= hi:
         raise Mismatch(f'{path}: {value} out of range for {name}')
+    if name == 'byte' and value > 127:
+        # ROS 2's byte is an octet (0..255); rosbags packs a scalar byte with the signed
+        # struct code 'b', so it takes the same wire byte as its two's-complement int8.
+        return value - 256
     return value
 
 
@@ -177,6 +181,9 @@ def same_scalar(name: str, got: object, want: object) -> bool:
         return isinstance(want, bool) and bool(got) is want
     if name == 'string':
         return isinstance(got, str) and got == want
+    if name == 'byte':
+        # rosbags decodes a scalar byte as a signed int8: the same octet.
+        return not isinstance(want, bool) and int(got) & 0xFF == want
     return not isinstance(want, bool) and int(got) == want
 
 
