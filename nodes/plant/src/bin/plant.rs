@@ -259,8 +259,11 @@ impl<'n> Shell<'n> {
                     "{readers} readers of {js} and {writers} writer(s) of {sp} after {:.2} s",
                     start.elapsed().as_secs_f64()
                 );
-                // Discovery seen here runs a little ahead of matching in the peers.
-                std::thread::sleep(Duration::from_millis(300));
+                // Discovery seen here runs ahead of matching in the peers: the other nodes'
+                // writers must also have matched the recorder's readers, or a loaded machine
+                // records a node's first messages in one run and not in the next (seen with
+                // 300 ms here, on a CI machine).
+                std::thread::sleep(Duration::from_millis(1000));
                 return Ok(());
             }
             if shutdown.requested() {
