@@ -160,9 +160,8 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
         }
     };
     let rows = sweep::run(&ranges, seed, &runs, o.threads, &progress);
-    let csv = sweep::csv(&rows);
-    let parsed = sweep::read_csv(&csv).map_err(runtime)?;
-    write_result(&o.out, &csv, &parsed, seed, o.shard)?;
+    let table: Vec<CsvRow> = rows.iter().map(sweep::Row::to_csv_row).collect();
+    write_result(&o.out, &table, seed, o.shard)?;
     println!(
         "{} runs in {:.0} s: {} held, {} met every criterion; {}",
         rows.len(),
@@ -176,7 +175,6 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
 
 fn write_result(
     out: &Path,
-    csv: &str,
     rows: &[CsvRow],
     seed: u64,
     shard: Option<(u64, u64)>,
@@ -185,7 +183,7 @@ fn write_result(
         let p = out.join(name);
         std::fs::write(&p, bytes).map_err(|e| runtime(format!("{}: {e}", p.display())))
     };
-    w("runs.csv", csv.as_bytes())?;
+    w("runs.csv", sweep::csv_of_rows(rows).as_bytes())?;
     let mut summary = sweep::summary(rows, seed);
     if let Some((k, n)) = shard {
         summary["shard"] = serde_json::json!(format!("{k}/{n}"));
@@ -238,8 +236,7 @@ fn merge(args: &[String]) -> Result<(), Failure> {
         return Err(runtime(format!("run {} is in two of the slices", w[0].run)));
     }
     std::fs::create_dir_all(&out).map_err(|e| runtime(format!("{}: {e}", out.display())))?;
-    let csv = sweep::csv_of_rows(&rows);
-    write_result(&out, &csv, &rows, seed.unwrap_or(0), None)?;
+    write_result(&out, &rows, seed.unwrap_or(0), None)?;
     println!(
         "{} runs from {} slices: {} held, {} met every criterion; {}",
         rows.len(),

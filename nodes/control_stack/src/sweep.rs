@@ -293,6 +293,27 @@ impl Row {
         self.result.as_ref().is_ok_and(|r| r.failures().is_empty())
     }
 
+    /// The row as `runs.csv` holds it: the outcome's columns formatted as written.
+    pub fn to_csv_row(&self) -> CsvRow {
+        let mut outcome: Vec<String> = match &self.result {
+            Ok(b) => vec![
+                format!("{:.2}", b.max_error() * 1e3),
+                format!("{:.1}", b.grip_n.0),
+                format!("{:.1}", b.grip_n.1),
+                format!("{:.1}", b.air_normal_litres),
+            ],
+            Err(_) => vec![String::new(); 4],
+        };
+        outcome.push(self.why());
+        CsvRow {
+            run: self.run,
+            drawn: self.drawn.clone(),
+            held: self.held(),
+            met_all: self.met_all(),
+            outcome,
+        }
+    }
+
     /// The criteria missed, `; `-joined (empty: none).
     pub fn why(&self) -> String {
         match &self.result {
@@ -379,42 +400,7 @@ fn csv_field(s: &str) -> String {
 
 /// `runs.csv`: one row per run, the drawn values (columns in key order) and the outcome.
 pub fn csv(rows: &[Row]) -> String {
-    let mut keys: Vec<&String> = rows.iter().flat_map(|r| r.drawn.keys()).collect();
-    keys.sort();
-    keys.dedup();
-    let mut out = String::from("run");
-    for k in &keys {
-        let _ = write!(out, ",{}", csv_field(k));
-    }
-    let _ = writeln!(out, ",{OUTCOME_COLUMNS}");
-    for r in rows {
-        let _ = write!(out, "{}", r.run);
-        for k in &keys {
-            match r.drawn.get(*k) {
-                Some(v) => {
-                    let _ = write!(out, ",{v}");
-                }
-                None => out.push(','),
-            }
-        }
-        let (e, g0, g1, air) = match &r.result {
-            Ok(b) => (
-                format!("{:.2}", b.max_error() * 1e3),
-                format!("{:.1}", b.grip_n.0),
-                format!("{:.1}", b.grip_n.1),
-                format!("{:.1}", b.air_normal_litres),
-            ),
-            Err(_) => Default::default(),
-        };
-        let _ = writeln!(
-            out,
-            ",{},{},{e},{g0},{g1},{air},{}",
-            r.held(),
-            r.met_all(),
-            csv_field(&r.why())
-        );
-    }
-    out
+    csv_of_rows(&rows.iter().map(Row::to_csv_row).collect::<Vec<_>>())
 }
 
 /// A row read back from `runs.csv` (for `merge`).
@@ -493,7 +479,7 @@ pub fn read_csv(text: &str) -> Result<Vec<CsvRow>, String> {
     Ok(rows)
 }
 
-/// Writes merged rows as one `runs.csv` (the drawn columns of all, in key order).
+/// Writes rows as one `runs.csv` (the drawn columns of all, in key order).
 pub fn csv_of_rows(rows: &[CsvRow]) -> String {
     let mut keys: Vec<&String> = rows.iter().flat_map(|r| r.drawn.keys()).collect();
     keys.sort();
@@ -538,11 +524,11 @@ pub fn explaining_pair(rows: &[CsvRow]) -> Option<(String, String)> {
         let v: Vec<f64> = rs.iter().filter_map(|r| r.drawn.get(k).copied()).collect();
         (v.iter().sum::<f64>() / v.len().max(1) as f64, v)
     };
+    let all: Vec<&CsvRow> = rows.iter().collect();
     let mut scored: Vec<(f64, String)> = keys
         .iter()
         .filter(|k| !k.ends_with("noise_seed"))
         .filter_map(|k| {
-            let all: Vec<&CsvRow> = rows.iter().collect();
             let (m, v) = mean(&all, k);
             let sd =
                 (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len().max(1) as f64).sqrt();

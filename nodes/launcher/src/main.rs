@@ -506,7 +506,8 @@ impl Drop for Launch {
 struct Monitor<'n> {
     clock: Subscription<'n, Clock>,
     diagnostics: Subscription<'n, DiagnosticArray>,
-    /// For the progress line: best effort, newest only (no acknowledgements to send).
+    /// For the progress line: best effort, newest only (`/clock`'s QoS: no acknowledgements
+    /// to send).
     phase: Subscription<'n, TaskPhase>,
     ball: Subscription<'n, PoseStamped>,
     status: progress::Status,
@@ -532,11 +533,6 @@ fn ns(t: &Time) -> i128 {
     i128::from(t.sec) * 1_000_000_000 + i128::from(t.nanosec)
 }
 
-/// Best effort, keep last 1: what a display needs of a 100 Hz topic.
-fn newest_only() -> pneumarm_node::ros2_client::qos::QosProfile {
-    qos::sensor_data().history(pneumarm_node::ros2_client::qos::History::KeepLast { depth: 1 })
-}
-
 /// `12.340000000` (seconds) → ns.
 fn parse_stamp(s: &str) -> Option<i128> {
     let (sec, frac) = s.split_once('.').unwrap_or((s, "0"));
@@ -551,8 +547,8 @@ impl<'n> Monitor<'n> {
         Ok(Monitor {
             clock: node.subscription("/clock", qos::clock())?,
             diagnostics: node.subscription("/diagnostics", qos::reliable(10))?,
-            phase: node.subscription("/task_phase", newest_only())?,
-            ball: node.subscription("/ball/pose", newest_only())?,
+            phase: node.subscription("/task_phase", qos::clock())?,
+            ball: node.subscription("/ball/pose", qos::clock())?,
             status: progress::Status::default(),
             clock_ns: None,
             latest: HashMap::new(),

@@ -111,6 +111,33 @@ pub struct FileInformation {
 }
 
 impl MetadataFile {
+    /// The metadata of an MCAP bag of this suite (uncompressed files, no custom data): its
+    /// topics and files, the log-time span `(first, last)` of all its messages (ns; `None`
+    /// for no message). The message count is the files' sum.
+    pub fn mcap(
+        topics: Vec<TopicWithMessageCount>,
+        files: Vec<FileInformation>,
+        span: Option<(u64, u64)>,
+    ) -> MetadataFile {
+        let (starting_time, duration) = time_span(span);
+        MetadataFile {
+            rosbag2_bagfile_information: BagMetadata {
+                version: VERSION,
+                storage_identifier: "mcap".to_string(),
+                duration,
+                starting_time,
+                message_count: files.iter().map(|f| f.message_count).sum(),
+                topics_with_message_count: topics,
+                compression_format: String::new(),
+                compression_mode: String::new(),
+                relative_file_paths: files.iter().map(|f| f.path.clone()).collect(),
+                files,
+                custom_data: None,
+                ros_distro: crate::ROS_DISTRO.to_string(),
+            },
+        }
+    }
+
     /// Reads and parses `path`.
     pub fn read(path: &Path) -> Result<MetadataFile, BagError> {
         let text = std::fs::read_to_string(path).map_err(|e| BagError::io(path, e))?;
@@ -131,4 +158,15 @@ impl MetadataFile {
         std::fs::write(&tmp, text).map_err(|e| BagError::io(&tmp, e))?;
         std::fs::rename(&tmp, path).map_err(|e| BagError::io(path, e))
     }
+}
+
+/// The start and duration of the log-time span `(first, last)`, ns (zeros for `None`).
+pub fn time_span(span: Option<(u64, u64)>) -> (NanosecondsSinceEpoch, Nanoseconds) {
+    let (a, b) = span.unwrap_or((0, 0));
+    (
+        NanosecondsSinceEpoch {
+            nanoseconds_since_epoch: a,
+        },
+        Nanoseconds { nanoseconds: b - a },
+    )
 }

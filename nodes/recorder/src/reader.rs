@@ -680,10 +680,7 @@ pub fn recover(dir: impl AsRef<Path>) -> Result<Recovery, BagError> {
 /// time and the duration. An existing `metadata.yaml` is replaced; the MCAP files are not
 /// touched. Returns what was written.
 pub fn reindex(dir: impl AsRef<Path>) -> Result<MetadataFile, BagError> {
-    use crate::metadata::{
-        BagMetadata, FileInformation, Nanoseconds, NanosecondsSinceEpoch, TopicMetadata,
-        TopicWithMessageCount,
-    };
+    use crate::metadata::{FileInformation, TopicMetadata, TopicWithMessageCount};
     let dir = dir.as_ref();
     if !dir.is_dir() {
         return Err(BagError::Usage(format!(
@@ -705,19 +702,9 @@ pub fn reindex(dir: impl AsRef<Path>) -> Result<MetadataFile, BagError> {
             reason: "no MCAP file in the bag".to_string(),
         });
     }
-    let span = |range: Option<(u64, u64)>| {
-        let (a, b) = range.unwrap_or((0, 0));
-        (
-            NanosecondsSinceEpoch {
-                nanoseconds_since_epoch: a,
-            },
-            Nanoseconds { nanoseconds: b - a },
-        )
-    };
     let mut topics: Vec<TopicWithMessageCount> = Vec::new();
     let mut files = Vec::new();
-    let mut names = Vec::new();
-    let (mut all, mut total) = (None::<(u64, u64)>, 0u64);
+    let mut all = None::<(u64, u64)>;
     for path in &paths {
         let bag = Bag::open(path)?;
         let mut range = None::<(u64, u64)>;
@@ -749,33 +736,15 @@ pub fn reindex(dir: impl AsRef<Path>) -> Result<MetadataFile, BagError> {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let (starting_time, duration) = span(range);
+        let (starting_time, duration) = metadata::time_span(range);
         files.push(FileInformation {
-            path: name.clone(),
+            path: name,
             starting_time,
             duration,
             message_count: bag.messages.len() as u64,
         });
-        names.push(name);
-        total += bag.messages.len() as u64;
     }
-    let (starting_time, duration) = span(all);
-    let file = MetadataFile {
-        rosbag2_bagfile_information: BagMetadata {
-            version: metadata::VERSION,
-            storage_identifier: "mcap".to_string(),
-            duration,
-            starting_time,
-            message_count: total,
-            topics_with_message_count: topics,
-            compression_format: String::new(),
-            compression_mode: String::new(),
-            relative_file_paths: names,
-            files,
-            custom_data: None,
-            ros_distro: crate::ROS_DISTRO.to_string(),
-        },
-    };
+    let file = MetadataFile::mcap(topics, files, all);
     file.write(&dir.join(metadata::FILE_NAME))?;
     Ok(file)
 }

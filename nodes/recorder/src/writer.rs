@@ -7,12 +7,9 @@ use std::time::{Duration, Instant};
 
 use pneumarm_interfaces::{to_cdr, RosMessage};
 
-use crate::metadata::{
-    self, BagMetadata, FileInformation, MetadataFile, Nanoseconds, NanosecondsSinceEpoch,
-    TopicMetadata, TopicWithMessageCount,
-};
+use crate::metadata::{self, FileInformation, MetadataFile, TopicMetadata, TopicWithMessageCount};
 use crate::qos::{offered_qos_profiles, OfferedQos};
-use crate::{BagError, ROS_DISTRO};
+use crate::BagError;
 
 /// How a [`BagWriter`] cuts and compresses its file.
 #[derive(Debug, Clone, PartialEq)]
@@ -426,48 +423,29 @@ impl BagWriter {
     }
 
     fn write_metadata(&self) -> Result<(), BagError> {
-        let (start, end) = self.time_range.unwrap_or((0, 0));
-        let duration = Nanoseconds {
-            nanoseconds: end - start,
+        let (starting_time, duration) = metadata::time_span(self.time_range);
+        let topics = self
+            .topics
+            .iter()
+            .map(|t| TopicWithMessageCount {
+                topic_metadata: TopicMetadata {
+                    name: t.spec.name.clone(),
+                    type_name: t.spec.type_name.clone(),
+                    serialization_format: "cdr".to_string(),
+                    offered_qos_profiles: t.spec.offered_qos_profiles.clone(),
+                    type_description_hash: t.spec.type_hash.clone(),
+                },
+                message_count: t.count,
+            })
+            .collect();
+        let file = FileInformation {
+            path: self.file_name.clone(),
+            starting_time,
+            duration,
+            message_count: self.count,
         };
-        let starting_time = NanosecondsSinceEpoch {
-            nanoseconds_since_epoch: start,
-        };
-        let file = MetadataFile {
-            rosbag2_bagfile_information: BagMetadata {
-                version: metadata::VERSION,
-                storage_identifier: "mcap".to_string(),
-                duration,
-                starting_time,
-                message_count: self.count,
-                topics_with_message_count: self
-                    .topics
-                    .iter()
-                    .map(|t| TopicWithMessageCount {
-                        topic_metadata: TopicMetadata {
-                            name: t.spec.name.clone(),
-                            type_name: t.spec.type_name.clone(),
-                            serialization_format: "cdr".to_string(),
-                            offered_qos_profiles: t.spec.offered_qos_profiles.clone(),
-                            type_description_hash: t.spec.type_hash.clone(),
-                        },
-                        message_count: t.count,
-                    })
-                    .collect(),
-                compression_format: String::new(),
-                compression_mode: String::new(),
-                relative_file_paths: vec![self.file_name.clone()],
-                files: vec![FileInformation {
-                    path: self.file_name.clone(),
-                    starting_time,
-                    duration,
-                    message_count: self.count,
-                }],
-                custom_data: None,
-                ros_distro: ROS_DISTRO.to_string(),
-            },
-        };
-        file.write(&self.dir.join(metadata::FILE_NAME))
+        MetadataFile::mcap(topics, vec![file], self.time_range)
+            .write(&self.dir.join(metadata::FILE_NAME))
     }
 }
 

@@ -17,6 +17,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use config::OwnArgs;
+use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use pneumarm_interfaces::std_msgs::Header;
 use pneumarm_node::{qos, Node, RosArgs, Shutdown, WaitSet};
@@ -38,7 +39,7 @@ const DIAGNOSTICS_PERIOD: Duration = Duration::from_secs(1);
 /// The `/diagnostics` message for the topics so far: one status named after the node, level
 /// OK (WARN once a message is known lost), with `<topic> messages` and `<topic> newest_stamp`
 /// (seconds, 9 decimals; absent before the first stamped message) per topic.
-fn diagnostics(node_name: &str, recs: &[Box<dyn Recorded + '_>], stamp_ns: u64) -> DiagnosticArray {
+fn diagnostics(node_name: &str, recs: &[Box<dyn Recorded + '_>], stamp: Time) -> DiagnosticArray {
     let mut values = Vec::new();
     let (mut total, mut lost) = (0, 0);
     for r in recs {
@@ -58,10 +59,7 @@ fn diagnostics(node_name: &str, recs: &[Box<dyn Recorded + '_>], stamp_ns: u64) 
     }
     DiagnosticArray {
         header: Header {
-            stamp: pneumarm_interfaces::builtin_interfaces::Time {
-                sec: (stamp_ns / 1_000_000_000) as i32,
-                nanosec: (stamp_ns % 1_000_000_000) as u32,
-            },
+            stamp,
             frame_id: String::new(),
         },
         status: vec![DiagnosticStatus {
@@ -198,11 +196,9 @@ fn run() -> Result<(), Failure> {
         if last_status.elapsed() >= DIAGNOSTICS_PERIOD {
             last_status = Instant::now();
             let stamp = if time.sim {
-                time.latest_clock_ns
+                pneumarm_node::time::time_from_nanos(time.latest_clock_ns as i64)
             } else {
-                std::time::SystemTime::now()
-                    .duration_since(std::time::UNIX_EPOCH)
-                    .map_or(0, |d| d.as_nanos() as u64)
+                pneumarm_node::time::wall_now()
             };
             // Counted in the publisher's failures; the recording goes on.
             let _ = status.publish(diagnostics(&name, &recs, stamp));
