@@ -3,7 +3,7 @@
 # DDS confined to this host. Builds what it needs (release), then runs pneumarm_launch:
 #
 #   bash launch_scripts/ball_handling.sh                 lock-step, the whole 92 s task
-#   bash launch_scripts/ball_handling.sh --real-time     each node on its 10 ms timer
+#   bash launch_scripts/ball_handling.sh --real-time     the plant paced by the wall clock
 #   bash launch_scripts/ball_handling.sh --paper-structure
 #                                the paper's controller exactly, every addition of ours off
 #   bash launch_scripts/ball_handling.sh --plant-params FILE

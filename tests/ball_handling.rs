@@ -304,9 +304,10 @@ fn lock_step_experiment_over_dds_handles_the_ball_records_readably_and_repeats_e
     );
 }
 
-/// The shortened task (grasp, one lift, put down, release) in real time: every node on its own
-/// 10 ms timer, the plant paced by the wall clock, as on the robot. The ball is held, the grip
-/// stays in the paper's band and the ball is put back, as in lock-step.
+/// The shortened task (grasp, one lift, put down, release) in real time: the plant paced by
+/// the wall clock, the controllers stepping on each measurement as it comes, the bridge's
+/// watchdog on its own tick. The ball is held, the grip stays in the paper's band and the ball
+/// is put back, as in lock-step.
 #[test]
 fn real_time_short_experiment_holds_the_ball() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());

@@ -1,6 +1,9 @@
 //! One in-process ball task with the shipped parameters (or a plant file): its summary line.
 //!
-//! `cargo run --release -p pneumarm_stack --example ball_run [-- --plant-params FILE] [--seed N] [--paper-structure]`
+//! `cargo run --release -p pneumarm_stack --example ball_run [-- --plant-params FILE] [--seed N] [--paper-structure] [--delay-ms MIN,MAX] [--task-params FILE]`
+//!
+//! `--delay-ms` adds a loop delay from the measurement to the valves, drawn per period (the
+//! real-time case; see `ball_run::LoopDelay`).
 use pneumarm_plant::PlantParams;
 use pneumarm_stack::{ball_run, StackParams};
 use pneumarm_task::TaskParams;
@@ -38,7 +41,34 @@ fn main() {
             }
         }
     }
-    let mut tp = TaskParams::shipped();
+    let mut tp = match value("--task-params") {
+        // An overlay of the built-in file, as the node reads it (keys not given keep theirs).
+        Some(f) => {
+            fn merge(a: &mut serde_yaml::Value, b: serde_yaml::Value) {
+                match (a, b) {
+                    (serde_yaml::Value::Mapping(a), serde_yaml::Value::Mapping(b)) => {
+                        for (k, v) in b {
+                            match a.get_mut(&k) {
+                                Some(old) => merge(old, v),
+                                None => {
+                                    a.insert(k, v);
+                                }
+                            }
+                        }
+                    }
+                    (a, b) => *a = b,
+                }
+            }
+            let mut base: serde_yaml::Value =
+                serde_yaml::from_str(pneumarm_task::params::DEFAULT_YAML).unwrap();
+            merge(
+                &mut base,
+                serde_yaml::from_str(&std::fs::read_to_string(&f).unwrap()).unwrap(),
+            );
+            TaskParams::from_yaml(&serde_yaml::to_string(&base).unwrap()).unwrap()
+        }
+        None => TaskParams::shipped(),
+    };
     if let Some(v) = value("--load-share") {
         tp.load_feedforward.share = v.parse().unwrap();
     }
@@ -71,11 +101,28 @@ fn main() {
     }
     let seeds: u64 = value("--seeds").map_or(1, |s| s.parse().unwrap());
     let first = value("--first-seed").map_or(pp.sensor.noise_seed, |s| s.parse().unwrap());
+    let delay = value("--delay-ms").map_or(ball_run::LoopDelay::NONE, |v| {
+        let (a, b) = v.split_once(',').unwrap_or((&v, &v));
+        ball_run::LoopDelay {
+            min_s: a.parse::<f64>().unwrap() * 1e-3,
+            max_s: b.parse::<f64>().unwrap() * 1e-3,
+            seed: 0,
+        }
+    });
     let mut ok = 0;
     for k in 0..seeds {
         pp.sensor.noise_seed = first + k;
         let t = std::time::Instant::now();
-        let r = ball_run::run(&pp, &sp, &tp).unwrap();
+        let r = ball_run::run_with_delay(
+            &pp,
+            &sp,
+            &tp,
+            &ball_run::LoopDelay {
+                seed: pp.sensor.noise_seed,
+                ..delay
+            },
+        )
+        .unwrap();
         println!(
             "seed {}: {} ({:.2} s compute)",
             pp.sensor.noise_seed,

@@ -170,12 +170,53 @@ impl BallRunResult {
     }
 }
 
+/// The time from a measurement to the plant's valves taking the set points computed from
+/// it, beyond the control period's own sample and hold. In lock-step (here and over DDS) it
+/// is zero; in real time each node runs on its own timer, so a measurement waits up to a
+/// period at the impedance controller, at SAC and at the bridge, and the delay varies from
+/// period to period. Drawn per period, uniform in whole plant steps (1 ms) between `min_s`
+/// and `max_s`, from `seed`; set points are never reordered.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopDelay {
+    /// Shortest delay, s.
+    pub min_s: f64,
+    /// Longest delay, s.
+    pub max_s: f64,
+    /// Seed of the draw.
+    pub seed: u64,
+}
+
+impl LoopDelay {
+    /// No delay: the set points act from the step after the measurement, as in lock-step.
+    pub const NONE: LoopDelay = LoopDelay {
+        min_s: 0.0,
+        max_s: 0.0,
+        seed: 0,
+    };
+}
+
 /// Runs the whole task with these parameters. Errors: a part refused its parameters.
 pub fn run(
     plant_params: &PlantParams,
     stack_params: &StackParams,
     task_params: &TaskParams,
 ) -> Result<BallRunResult, String> {
+    run_with_delay(plant_params, stack_params, task_params, &LoopDelay::NONE)
+}
+
+/// [`run`] with a loop delay between the controllers and the valves (the real-time case).
+pub fn run_with_delay(
+    plant_params: &PlantParams,
+    stack_params: &StackParams,
+    task_params: &TaskParams,
+    delay: &LoopDelay,
+) -> Result<BallRunResult, String> {
+    if !(delay.min_s >= 0.0 && delay.max_s >= delay.min_s && delay.max_s < 1.0) {
+        return Err(format!(
+            "loop delay {}..{} s: needs 0 <= min <= max < 1 s",
+            delay.min_s, delay.max_s
+        ));
+    }
     let mut plant = Plant::new(plant_params.clone()).map_err(|e| e.to_string())?;
     let mut stack = ControlStack::new(stack_params, &plant.chamber_pressures_pa())
         .map_err(|e| e.to_string())?;
@@ -203,6 +244,15 @@ pub fn run(
     let mut at_release = None;
     let mut max_command = 0.0f64;
     let mut backend = NullBackend;
+    let dt = plant.dt_s();
+    let (d_lo, d_hi) = (
+        (delay.min_s / dt).round() as usize,
+        (delay.max_s / dt).round() as usize,
+    );
+    let mut rng = crate::sweep::Rng::for_run(delay.seed, 0);
+    // Set points waiting for their plant step (absolute step index), oldest first.
+    let mut pending: std::collections::VecDeque<(usize, [f64; 28])> = Default::default();
+    let mut step_index = 0usize;
     for _ in 0..(task.duration_s() / stack.period_s()) as usize {
         let t = plant.time_s();
         let s = task.sample(t);
@@ -220,11 +270,18 @@ pub fn run(
                 max_command = max_command.max(v.abs());
             }
         }
-        plant
-            .set_pressure_setpoints(&r.setpoints)
-            .map_err(|e| e.to_string())?;
+        let d = d_lo + ((rng.unit() * (d_hi - d_lo + 1) as f64) as usize).min(d_hi - d_lo);
+        let due = (step_index + d).max(pending.back().map_or(0, |p| p.0));
+        pending.push_back((due, r.setpoints));
         for _ in 0..steps {
+            while pending.front().is_some_and(|p| p.0 <= step_index) {
+                let (_, sp) = pending.pop_front().expect("checked");
+                plant
+                    .set_pressure_setpoints(&sp)
+                    .map_err(|e| e.to_string())?;
+            }
             plant.step();
+            step_index += 1;
         }
         let ball = plant.ball_pose().translation.vector;
         if t >= lift.t0 && t < release.t0 {

@@ -113,10 +113,10 @@ impl Ranges {
 }
 
 /// A small generator of our own (SplitMix64), seeded per run.
-struct Rng(u64);
+pub(crate) struct Rng(u64);
 
 impl Rng {
-    fn for_run(seed: u64, run: u64) -> Rng {
+    pub(crate) fn for_run(seed: u64, run: u64) -> Rng {
         let mut r = Rng(seed ^ 0x9E37_79B9_7F4A_7C15);
         let _ = r.next();
         r.0 ^= run.wrapping_mul(0xD1B5_4A32_D192_ED03);
@@ -133,7 +133,7 @@ impl Rng {
     }
 
     /// Uniform in [0, 1).
-    fn unit(&mut self) -> f64 {
+    pub(crate) fn unit(&mut self) -> f64 {
         (self.next() >> 11) as f64 / (1u64 << 53) as f64
     }
 }

@@ -23,6 +23,16 @@ fn with_seals(mut pp: PlantParams, coulomb_pa: f64, breakaway_pa: f64) -> PlantP
 }
 
 fn runs(seeds: std::ops::Range<u64>, plant: &PlantParams) -> Vec<(u64, BallRunResult)> {
+    runs_with_delay(seeds, plant, 0.0)
+}
+
+/// Runs over `seeds`, each with a loop delay drawn per period from 0 to `max_delay_s` (seeded
+/// by the noise seed).
+fn runs_with_delay(
+    seeds: std::ops::Range<u64>,
+    plant: &PlantParams,
+    max_delay_s: f64,
+) -> Vec<(u64, BallRunResult)> {
     let seeds: Vec<u64> = seeds.collect();
     let mut out: Vec<(u64, BallRunResult)> = std::thread::scope(|s| {
         let handles: Vec<_> = seeds
@@ -37,7 +47,17 @@ fn runs(seeds: std::ops::Range<u64>, plant: &PlantParams) -> Vec<(u64, BallRunRe
                             let (sp, tp) = (StackParams::shipped(), TaskParams::shipped());
                             (
                                 seed,
-                                ball_run::run(&pp, &sp, &tp).expect("shipped parameters"),
+                                ball_run::run_with_delay(
+                                    &pp,
+                                    &sp,
+                                    &tp,
+                                    &ball_run::LoopDelay {
+                                        min_s: 0.0,
+                                        max_s: max_delay_s,
+                                        seed,
+                                    },
+                                )
+                                .expect("shipped parameters"),
                             )
                         })
                         .collect::<Vec<_>>()
@@ -97,4 +117,45 @@ fn the_ball_is_held_with_seals_at_either_end_of_the_catalogues() {
             );
         }
     }
+}
+
+/// In real time the set points reach the valves later than in lock-step: DDS transport, the
+/// nodes' computation, a plant step. With a delay drawn per period from 0 to 10 ms on top of
+/// the sample and hold, for 8 noise seeds, every criterion of the paper still holds. (The
+/// margin is not much larger: docs/TOPICS.md gives the runs at 15 and 20 ms.)
+#[test]
+fn with_a_loop_delay_of_up_to_10_ms_every_criterion_holds_for_8_noise_seeds() {
+    let results = runs_with_delay(1..9, &PlantParams::shipped(), 0.010);
+    for (seed, r) in &results {
+        println!("seed {seed}: {}", r.summary_line());
+    }
+    let failed: Vec<String> = results
+        .iter()
+        .filter(|(_, r)| !r.failures().is_empty())
+        .map(|(seed, r)| format!("seed {seed}: {:?}", r.failures()))
+        .collect();
+    assert!(failed.is_empty(), "{failed:#?}");
+}
+
+/// The delay is what the real-time runs lacked when each node ran on its own timer: a
+/// constant 20 ms drops the ball (the arms oscillate at about 5 Hz). Kept as a check that the
+/// delay reaches the plant, so that the test above means something.
+#[test]
+fn a_loop_delay_of_20_ms_is_beyond_the_margin() {
+    let mut pp = PlantParams::shipped();
+    pp.sensor.noise_seed = 1;
+    let tp = TaskParams::shipped();
+    let r = ball_run::run_with_delay(
+        &pp,
+        &StackParams::shipped(),
+        &tp,
+        &ball_run::LoopDelay {
+            min_s: 0.020,
+            max_s: 0.020,
+            seed: 1,
+        },
+    )
+    .expect("shipped parameters");
+    println!("{}", r.summary_line());
+    assert!(!r.held(), "{}", r.summary_line());
 }

@@ -5,7 +5,8 @@
 //! docs/TOPICS.md, then starts the plant. Lock-step (default): the plant advances one control
 //! period when the set points for its last state arrive, so the run takes seconds and repeats
 //! exactly; a node that stays silent stalls the chain, and the launcher names it and fails the
-//! run. `--real-time`: every node on its own 10 ms timer, the plant paced by the wall clock.
+//! run. `--real-time`: the plant paced by the wall clock, the controllers stepping on each
+//! measurement as it comes (docs/TOPICS.md).
 //!
 //! DDS stays on this host: every child gets `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`. Each
 //! child runs in its own process group with its output in `RUN/logs/NAME.log`; Ctrl-C, a
@@ -49,7 +50,8 @@ usage: pneumarm_launch [options]
 
 Runs the paper's ball-handling experiment on the simulated plant, every node a process.
 
-  --real-time          each node on its own 10 ms timer, the plant paced by the wall clock
+  --real-time          the plant paced by the wall clock (the controllers step on each
+                       measurement as it comes)
                        (default: lock-step, as fast as the chain allows, repeatable)
   --run-dir DIR        where the run's outputs go (default runs/YYYYmmdd-HHMMSS)
   --task-params FILE   a parameter file for ball_task (e.g. a shortened experiment)
@@ -875,7 +877,13 @@ fn experiment(
     launch: &mut Launch,
     shutdown: &Shutdown,
 ) -> Result<(f64, f64), String> {
-    let lock = (!o.real_time).then(|| "--lock-step".to_string());
+    // The controllers and the task step on each complete stamp of their inputs in both modes
+    // (`--lock-step`): in real time, on their own timers, each would add up to a period of
+    // delay to the loop (three nodes, up to 30 ms), which is more than SAC's delay margin
+    // (docs/TOPICS.md, real time). The bridge in real time forwards each complete command at once
+    // and keeps its own tick for the watchdog; only the plant is paced by the wall clock.
+    let lock = Some("--lock-step".to_string());
+    let bridge_mode = (!o.real_time).then(|| "--lock-step".to_string());
     let sim = ["-p".to_string(), "use_sim_time:=true".to_string()];
     let with = |mode: &Option<String>, ros: &[&str]| -> Vec<String> {
         let mut v: Vec<String> = mode.iter().cloned().collect();
@@ -925,7 +933,11 @@ fn experiment(
             &args,
         )?;
     }
-    launch.spawn("pressure_bridge", "pressure_bridge", &with(&lock, &[]))?;
+    launch.spawn(
+        "pressure_bridge",
+        "pressure_bridge",
+        &with(&bridge_mode, &[]),
+    )?;
     debug_assert_eq!(launch.procs.len(), NODES.len());
 
     // The launcher's own participant watches the graph and the chain.

@@ -359,6 +359,7 @@ fn real_time_starts_bumpless_then_holds_and_vents_to_p0_when_commands_stop() {
     let mut got: Vec<ChamberPressures> = Vec::new();
     let mut states: Vec<BridgeState> = Vec::new();
     let mut first_at: Option<Instant> = None;
+    let mut sent = std::collections::BTreeSet::new();
     while first_at.is_none_or(|t| t.elapsed() < Duration::from_secs(1)) {
         assert!(
             start.elapsed() < WAIT,
@@ -370,6 +371,7 @@ fn real_time_starts_bumpless_then_holds_and_vents_to_p0_when_commands_stop() {
             .publish(pressures_msg(&now, &initial))
             .unwrap();
         fake.command(&now, &dp);
+        sent.insert((now.sec, now.nanosec));
         let new = fake.setpoints.take_all();
         if !new.is_empty() && first_at.is_none() {
             first_at = Some(Instant::now());
@@ -383,6 +385,17 @@ fn real_time_starts_bumpless_then_holds_and_vents_to_p0_when_commands_stop() {
     for m in &got {
         assert_close(&in_plant_order(m), &initial, "while commanded");
     }
+    // Each complete command goes to the valves at once, stamped with it (not on the next
+    // tick of the bridge's own timer, which would add up to a period to the loop's delay).
+    let forwarded = got
+        .iter()
+        .filter(|m| sent.contains(&(m.header.stamp.sec, m.header.stamp.nanosec)))
+        .count();
+    assert!(
+        forwarded * 10 >= got.len() * 9,
+        "{forwarded} of {} set points stamped as a command",
+        got.len()
+    );
     let last_active = states.last().expect("states").clone();
     assert_eq!(last_active.mode, BridgeState::ACTIVE, "{last_active:?}");
     assert!(last_active.accepted > 10, "{last_active:?}");

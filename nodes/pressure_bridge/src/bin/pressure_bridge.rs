@@ -15,10 +15,12 @@
 //!
 //! `--lock-step`: once commands for all 14 cylinders stamped t_k have arrived, the core takes
 //! them, updates at t_k and the set points and state go out stamped t_k; stamps not newer
-//! than the last processed are ignored and counted. Real time (default): every
-//! control_period_s of the node's clock, the newest complete command (every cylinder heard
-//! from within the core's hold_timeout_s) goes to the core when a new part came, and the core
-//! updates; when commands stop, its watchdog holds, then vents to P0. Bad commands (names and
+//! than the last processed are ignored and counted. Real time (default): as soon as every
+//! cylinder's command for one new stamp has come, the core takes it and updates at once (the
+//! loop's delay is then the transport's, not up to a period of this node's own tick); 1.5
+//! control_period_s of the node's clock without that (then every period), the newest command (every cylinder
+//! heard from within the core's hold_timeout_s) goes to the core if a part of it is new, and
+//! the core updates; when commands stop, its watchdog holds, then vents to P0. Bad commands (names and
 //! values of different lengths, unknown cylinders, NaN, out of range) are refused and counted.
 //!
 //! Emergency stop: `/emergency_stop` (std_msgs/Bool, reliable) true latches the core's stop
@@ -47,6 +49,9 @@ use pneumarm_node::{Clock, Node, ParamRules, RosArgs, Shutdown, WaitSet};
 
 /// The node's name unless `-r __node:=` says otherwise.
 const NODE_NAME: &str = "pressure_bridge";
+
+/// A stamp (sec, nanosec), ordered.
+type Stamp = (i32, u32);
 
 /// Lock-step: at most this many incomplete stamps wait; older ones are dropped.
 const MAX_PENDING: usize = 200;
@@ -347,56 +352,90 @@ impl Shell<'_> {
     }
 
     fn run_real_time(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
+        let mut waitset = WaitSet::new().map_err(|e| format!("wait set: {e}"))?;
+        for r in [
+            waitset.add(&mut self.io.pressures),
+            waitset.add(&mut self.io.commands[0]),
+            waitset.add(&mut self.io.commands[1]),
+            waitset.add(&mut self.io.emergency_stop),
+        ] {
+            r.map_err(|e| format!("wait set: {e}"))?;
+        }
         let period = self.cfg.shell.control_period_s;
         let fresh_s = self.cfg.bridge.hold_timeout_s;
-        // Per cylinder: the newest ΔPc and when it came (node clock).
-        let mut newest: [Option<(f64, f64)>; CYLINDERS] = [None; CYLINDERS];
-        let mut new_part = false;
-        let mut next_due: Option<f64> = None;
+        // Per cylinder: the newest ΔPc, its stamp and when it came (node clock).
+        let mut newest: [Option<(f64, Stamp, f64)>; CYLINDERS] = [None; CYLINDERS];
+        // The newest stamp whose command went to the core.
+        let mut commanded: Option<Stamp> = None;
         let mut last_update: Option<f64> = None;
+        // The tick after a forwarded command waits half a period more, so that a command a
+        // little late does not meet a tick just before it (two updates in one period).
+        let mut tick_after = period;
         while !shutdown.requested() {
             let inputs = self.take_inputs();
             let now = clock.now_secs();
-            for (_, parts) in inputs {
+            for (stamp, parts) in inputs {
+                let k = (stamp.sec, stamp.nanosec);
                 for (i, v) in parts {
-                    newest[i] = Some((v, now));
-                    new_part = true;
+                    if newest[i].is_some_and(|(_, old, _)| k < old) {
+                        self.counts.stale_stamps += 1;
+                    } else {
+                        newest[i] = Some((v, k, now));
+                    }
                 }
             }
             let running = !(clock.is_sim() && now == 0.0) && self.bridge.is_some();
             if running {
-                let due = *next_due.get_or_insert(now);
-                if now >= due {
+                if last_update.is_some_and(|l| now < l - 10.0 * period) {
+                    // The simulated clock went back (a restart): follow it.
+                    last_update = None;
+                    commanded = None;
+                }
+                let dt = match last_update {
+                    Some(l) if now > l => now - l,
+                    _ => period,
+                };
+                // Every cylinder's command for one new stamp: to the valves at once, so the
+                // loop's delay is the transport's, not up to a period of this node's tick.
+                let stamp_of_all = newest[0].map(|c| c.1).filter(|k| {
+                    newest.iter().all(|c| c.is_some_and(|c| c.1 == *k))
+                        && commanded.is_none_or(|l| *k > l)
+                });
+                if let Some(k) = stamp_of_all {
+                    let command = newest.map(|c| c.map_or(f64::NAN, |(v, _, _)| v));
+                    let stamp = Time {
+                        sec: k.0,
+                        nanosec: k.1,
+                    };
+                    self.update(Some(&command), &stamp, now, dt);
+                    commanded = Some(k);
+                    last_update = Some(now);
+                    tick_after = 1.5 * period;
+                } else if last_update.is_none_or(|l| now - l >= tick_after) {
+                    // A period without a complete command: the newest parts if every cylinder
+                    // was heard from within hold_timeout_s and one is new; else none, and the
+                    // core's watchdog holds, then vents.
                     let complete = newest
                         .iter()
-                        .all(|c| c.is_some_and(|(_, at)| now - at <= fresh_s));
-                    let command = (new_part && complete)
-                        .then(|| newest.map(|c| c.map_or(f64::NAN, |(v, _)| v)));
+                        .all(|c| c.is_some_and(|(_, _, at)| now - at <= fresh_s));
+                    let latest = newest.iter().flatten().map(|c| c.1).max();
+                    let command = (complete && latest > commanded)
+                        .then(|| newest.map(|c| c.map_or(f64::NAN, |(v, _, _)| v)));
                     if command.is_some() {
-                        new_part = false;
+                        commanded = latest;
                     }
-                    let dt = match last_update {
-                        Some(l) if now > l => now - l,
-                        _ => period,
-                    };
-                    let stamp = time_from_secs(now);
-                    self.update(command.as_ref(), &stamp, now, dt);
+                    self.update(command.as_ref(), &time_from_secs(now), now, dt);
                     last_update = Some(now);
-                    let mut next = due + period;
-                    if next <= now {
-                        next = now + period;
-                    }
-                    next_due = Some(next);
-                } else if clock.is_sim() && now < due - 10.0 * period {
-                    next_due = Some(now);
-                    last_update = None;
+                    tick_after = period;
                 }
             }
-            let wait = match (clock.is_sim(), next_due) {
-                (false, Some(d)) => (d - clock.now_secs()).clamp(0.0, period),
+            let wait = match (clock.is_sim(), last_update) {
+                (false, Some(l)) => (l + tick_after - clock.now_secs()).clamp(0.0005, period),
                 _ => 0.001,
             };
-            std::thread::sleep(Duration::from_secs_f64(wait));
+            waitset
+                .wait(Duration::from_secs_f64(wait))
+                .map_err(|e| format!("wait: {e}"))?;
         }
         Ok(())
     }
