@@ -594,3 +594,85 @@ fn an_unknown_backend_or_bad_value_exits_2_naming_the_key() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("/pressure_setpoints"));
 }
+
+/// Real time under sim time, and the plant freezes: `/clock` stops at 5 s and the commands
+/// with it. The watchdog runs on the wall clock, so the bridge still holds, then vents, in
+/// the wall time its parameters say (hold after 0.05 s, vent after 0.5 s).
+#[test]
+fn real_time_watchdog_fires_on_the_wall_clock_when_the_simulated_clock_stops() {
+    use pneumarm_interfaces::rosgraph_msgs::Clock;
+    let domain = test_domain(15);
+    let mut child = BridgeNode::start(domain, "frozen", &[], &["-p", "use_sim_time:=true"]);
+    let node = fake_node(domain);
+    let fake = Fake::new(&node);
+    let clock = node.publisher::<Clock>("/clock", qos::clock()).unwrap();
+    let params = BridgeParams::shipped();
+    let dp = [30_000.0; CYLINDERS];
+    let initial = from_delta_p(params.p0_pa, &dp);
+    // Simulated time runs with the commands until set points have come for 0.5 s.
+    let start = Instant::now();
+    let mut first_at: Option<Instant> = None;
+    let mut k = 0u32;
+    let mut stamp = time_from_secs(4.0);
+    while first_at.is_none_or(|t| t.elapsed() < Duration::from_millis(500)) {
+        assert!(
+            start.elapsed() < WAIT,
+            "no set points:\n{}",
+            child.log_text()
+        );
+        stamp = time_from_secs(4.0 + 0.01 * k as f64);
+        clock
+            .publish(Clock {
+                clock: stamp.clone(),
+            })
+            .unwrap();
+        fake.pressures
+            .publish(pressures_msg(&stamp, &initial))
+            .unwrap();
+        fake.command(&stamp, &dp);
+        if !fake.setpoints.take_all().is_empty() && first_at.is_none() {
+            first_at = Some(Instant::now());
+        }
+        k += 1;
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // Frozen: /clock stays where it was, no more commands.
+    let frozen = Instant::now();
+    let mut modes: Vec<(u8, f64)> = Vec::new();
+    while frozen.elapsed() < Duration::from_secs(2) {
+        clock
+            .publish(Clock {
+                clock: stamp.clone(),
+            })
+            .unwrap();
+        for s in fake.state.take_all() {
+            if modes.last().map(|m| m.0) != Some(s.mode) {
+                modes.push((s.mode, frozen.elapsed().as_secs_f64()));
+            }
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let seq: Vec<u8> = modes
+        .iter()
+        .map(|m| m.0)
+        .skip_while(|m| *m == BridgeState::ACTIVE)
+        .collect();
+    assert_eq!(
+        seq,
+        vec![BridgeState::HOLDING, BridgeState::VENTING],
+        "{modes:?}"
+    );
+    let at = |mode| modes.iter().find(|m| m.0 == mode).map(|m| m.1).unwrap();
+    let (hold, vent) = (at(BridgeState::HOLDING), at(BridgeState::VENTING));
+    assert!(
+        hold >= params.hold_timeout_s - 0.02 && hold < params.hold_timeout_s + 0.1,
+        "holding after {hold} s"
+    );
+    assert!(
+        vent >= params.vent_timeout_s - 0.02 && vent < params.vent_timeout_s + 0.2,
+        "venting after {vent} s"
+    );
+    let (status, log) = child.terminate();
+    assert!(status.success(), "{status}: {log}");
+    no_own_errors(&log);
+}

@@ -20,7 +20,10 @@
 //! loop's delay is then the transport's, not up to a period of this node's own tick); 1.5
 //! control_period_s of the node's clock without that (then every period), the newest command (every cylinder
 //! heard from within the core's hold_timeout_s) goes to the core if a part of it is new, and
-//! the core updates; when commands stop, its watchdog holds, then vents to P0. Bad commands (names and
+//! the core updates; when commands stop, its watchdog holds, then vents to P0. In real time
+//! the watchdog and the rate limit run on the wall clock, whatever `/clock` does (a frozen
+//! plant stops both `/clock` and the commands); the set points are stamped with the node's
+//! clock. Bad commands (names and
 //! values of different lengths, unknown cylinders, NaN, out of range) are refused and counted.
 //!
 //! Emergency stop: `/emergency_stop` (std_msgs/Bool, reliable) true latches the core's stop
@@ -38,13 +41,13 @@ mod io;
 
 use std::collections::BTreeMap;
 use std::process::ExitCode;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use config::{Backend, Config, Mode, OwnArgs};
 use io::{CylinderMap, DdsBackend, Io};
 use pneumarm_bridge::{CommandError, PressureBridge, CHAMBERS, CYLINDERS};
 use pneumarm_interfaces::builtin_interfaces::Time;
-use pneumarm_node::time::{secs_from_time, time_from_secs};
+use pneumarm_node::time::secs_from_time;
 use pneumarm_node::{Clock, Node, ParamRules, RosArgs, Shutdown, WaitSet};
 
 /// The node's name unless `-r __node:=` says otherwise.
@@ -363,7 +366,11 @@ impl Shell<'_> {
         }
         let period = self.cfg.shell.control_period_s;
         let fresh_s = self.cfg.bridge.hold_timeout_s;
-        // Per cylinder: the newest ΔPc, its stamp and when it came (node clock).
+        // The watchdog and the rate limit run on the wall clock, whatever /clock does (a
+        // frozen plant stops /clock, and the commands with it: the bridge must still hold,
+        // then vent). The set points are stamped with the node's clock (sim time).
+        let wall0 = Instant::now();
+        // Per cylinder: the newest ΔPc, its stamp and when it came (wall clock).
         let mut newest: [Option<(f64, Stamp, f64)>; CYLINDERS] = [None; CYLINDERS];
         // The newest stamp whose command went to the core.
         let mut commanded: Option<Stamp> = None;
@@ -373,24 +380,24 @@ impl Shell<'_> {
         let mut tick_after = period;
         while !shutdown.requested() {
             let inputs = self.take_inputs();
-            let now = clock.now_secs();
+            let now = wall0.elapsed().as_secs_f64();
             for (stamp, parts) in inputs {
                 let k = (stamp.sec, stamp.nanosec);
                 for (i, v) in parts {
-                    if newest[i].is_some_and(|(_, old, _)| k < old) {
-                        self.counts.stale_stamps += 1;
-                    } else {
-                        newest[i] = Some((v, k, now));
+                    match newest[i] {
+                        // Stamps a second older than the last: the plant restarted.
+                        Some((_, old, _)) if k < old && old.0 - k.0 > 1 => {
+                            newest = [None; CYLINDERS];
+                            commanded = None;
+                            newest[i] = Some((v, k, now));
+                        }
+                        Some((_, old, _)) if k < old => self.counts.stale_stamps += 1,
+                        _ => newest[i] = Some((v, k, now)),
                     }
                 }
             }
-            let running = !(clock.is_sim() && now == 0.0) && self.bridge.is_some();
+            let running = !(clock.is_sim() && clock.now_secs() == 0.0) && self.bridge.is_some();
             if running {
-                if last_update.is_some_and(|l| now < l - 10.0 * period) {
-                    // The simulated clock went back (a restart): follow it.
-                    last_update = None;
-                    commanded = None;
-                }
                 let dt = match last_update {
                     Some(l) if now > l => now - l,
                     _ => period,
@@ -424,14 +431,14 @@ impl Shell<'_> {
                     if command.is_some() {
                         commanded = latest;
                     }
-                    self.update(command.as_ref(), &time_from_secs(now), now, dt);
+                    self.update(command.as_ref(), &clock.now(), now, dt);
                     last_update = Some(now);
                     tick_after = period;
                 }
             }
-            let wait = match (clock.is_sim(), last_update) {
-                (false, Some(l)) => (l + tick_after - clock.now_secs()).clamp(0.0005, period),
-                _ => 0.001,
+            let wait = match last_update {
+                Some(l) => (l + tick_after - wall0.elapsed().as_secs_f64()).clamp(0.0005, period),
+                None => 0.001,
             };
             waitset
                 .wait(Duration::from_secs_f64(wait))
