@@ -41,6 +41,8 @@ fn bin_dir() -> PathBuf {
 }
 
 struct Run {
+    /// The launcher's exit code: 0 passed, 3 the experiment failed.
+    code: Option<i32>,
     dir: PathBuf,
     wall_s: f64,
     stdout: String,
@@ -73,7 +75,7 @@ fn launch(tag: &str, domain: u16, extra: &[&str]) -> Run {
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(
-        out.status.success(),
+        matches!(out.status.code(), Some(0 | 3)),
         "pneumarm_launch failed ({}):\n{stdout}\n{stderr}\nlogs in {}",
         out.status,
         dir.join("logs").display()
@@ -92,6 +94,7 @@ fn launch(tag: &str, domain: u16, extra: &[&str]) -> Run {
         "{stdout}"
     );
     Run {
+        code: out.status.code(),
         dir,
         wall_s,
         stdout,
@@ -237,6 +240,8 @@ fn lock_step_experiment_over_dds_handles_the_ball_records_readably_and_repeats_e
     // A regression bound, not the paper's ±30 mm: on the physical plant the largest error
     // over 20 noise seeds in process is 26–73 mm (stick-slip of the seals, DERIVATION.md 9.6).
     assert_ball_handled(&s, Some(80.0));
+    assert_eq!(a.code, Some(0), "{}", a.stdout);
+    assert!(a.stdout.contains("RESULT: passed"), "{}", a.stdout);
     let rise = ball_rise_during_lift(&a.dir.join("bag"));
     println!("the ball rose {:.0} mm during LIFT", rise * 1e3);
     assert!(rise > 0.10, "the ball was not lifted: {rise} m");
@@ -327,6 +332,8 @@ fn real_time_short_experiment_holds_the_ball() {
     // Holding the ball is what the real-time run must show; its errors depend on the
     // scheduling of the run and are printed, the paper's bound is asserted in lock-step.
     assert_ball_handled(&s, None);
+    assert_eq!(r.code, Some(0), "{}", r.stdout);
+    assert!(r.stdout.contains("RESULT: passed"), "{}", r.stdout);
     let rise = ball_rise_during_lift(&r.dir.join("bag"));
     println!("the ball rose {:.0} mm during LIFT", rise * 1e3);
     assert!(rise > 0.06, "the ball was not lifted: {rise} m");
@@ -584,6 +591,18 @@ fn paper_structure_short_run_records_its_configuration_and_runs_without_our_addi
         r.stdout
     );
     let s = summary(&r);
+    // The launcher's verdict is the summary's: exit 3 and the reason when the ball fell.
+    if s["ball"]["verdict"] == "held" {
+        assert_eq!(r.code, Some(0), "{}", r.stdout);
+    } else {
+        assert_eq!(r.code, Some(3), "{}", r.stdout);
+        assert!(
+            r.stdout.contains("RESULT: FAILED: ball dropped at t = "),
+            "{}",
+            r.stdout
+        );
+        assert!(r.stderr.contains("the experiment failed"), "{}", r.stderr);
+    }
     let c = &s["configuration"];
     println!("configuration: {c}");
     assert_eq!(c["structure"], "paper", "{c}");

@@ -77,9 +77,12 @@ Runs the paper's ball-handling experiment on the simulated plant, every node a p
   -h, --help
 
 The run's configuration (structure, plant parameters, overrides) goes to RUN/run_config.json
-and into summary.json. Exit status: 0 when the run completed, whatever became of the ball
-(summary.json ball.dropped says); 1 when a node failed, the chain stalled or the run was
-interrupted; 2 for bad usage or a bad --plant-params file (before any node starts).
+and into summary.json. Exit status: 0 when the run completed and the experiment passed (the
+task reached DONE, the ball was held: the last line says RESULT: passed); 3 when the run
+completed but the experiment failed (the ball fell or left the hands during the carry, or
+the task did not complete: RESULT: FAILED and why; summary.json has the details); 1 when a
+node failed, the chain stalled or the run was interrupted; 2 for bad usage or a bad
+--plant-params file (before any node starts). With --no-report there is no verdict: 0.
 ";
 
 /// The node binaries, in start order; the plant comes last, once the graph stands.
@@ -866,8 +869,44 @@ fn run() -> Result<(), (u8, String)> {
             run_dir.join("bag").display(),
             run_dir.display()
         );
+        match experiment_failure(&run_dir.join("summary.json")) {
+            Ok(None) => println!("RESULT: passed (the task completed, the ball was held)"),
+            Ok(Some(why)) => {
+                println!("RESULT: FAILED: {why}");
+                return Err((3, format!("the experiment failed: {why}")));
+            }
+            Err(e) => return Err((1, e)),
+        }
     }
     Ok(())
+}
+
+/// Why the run's summary says the experiment failed, if it does: the ball left the hands
+/// during the carry or fell (the report's drop verdict, which counts falling back onto the
+/// stand while carrying), or the task did not reach DONE.
+fn experiment_failure(summary: &Path) -> Result<Option<String>, String> {
+    let text = fs::read_to_string(summary).map_err(|e| format!("{}: {e}", summary.display()))?;
+    let s: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", summary.display()))?;
+    let ball = &s["ball"];
+    if ball["verdict"] != "held" {
+        let v = &ball["first_violation"];
+        return Ok(Some(match (v["t_s"].as_f64(), v["reason"].as_str()) {
+            (Some(t), Some(r)) => format!("ball {} at t = {t:.2} s: {r}", ball["verdict"]),
+            _ => format!("ball {}", ball["verdict"]),
+        }));
+    }
+    let last = s["phases"]
+        .as_array()
+        .and_then(|p| p.last())
+        .and_then(|p| p["label"].as_str());
+    if last != Some("done") {
+        return Ok(Some(format!(
+            "the task did not complete (last phase {})",
+            last.unwrap_or("none")
+        )));
+    }
+    Ok(None)
 }
 
 /// Runs the nodes until the task is done; the wall and simulated seconds of the run proper.
