@@ -220,6 +220,18 @@ impl ArmModel {
         self.frame_pose(q, FrameId(self.tool))
     }
 
+    /// The origin of joint `j` (0-based, chain order) in the base frame.
+    pub(crate) fn joint_origin(&self, q: &JointVector, j: usize) -> Vector3<f64> {
+        let mut r = Matrix3::identity();
+        let mut p = Vector3::zeros();
+        for i in 0..=j {
+            p += r * self.placement_pos[i];
+            let (s, c) = q[i].sin_cos();
+            r = mul_rot_z(&self.placement_rot[i].right_mul(&r), c, s);
+        }
+        p
+    }
+
     /// Pose of an attached frame in the base frame.
     pub fn frame_pose(&self, q: &JointVector, id: FrameId) -> Pose {
         // Only the bodies up to the frame's own are needed.

@@ -36,6 +36,7 @@ mod chain;
 mod dynamics;
 mod ik;
 mod kinematics;
+pub mod plausible;
 
 pub use ik::{IkOptions, IkSolution};
 pub use kinematics::{rotation_vector, Pose};

@@ -10,6 +10,8 @@
 //! - [`time`]: `builtin_interfaces/Time` conversions and the wall or simulated [`Clock`];
 //! - [`node`]: the [`Node`] with typed [`Publisher`]s and [`Subscription`]s;
 //! - [`graph`]: the nodes and topics on the domain, as `ros2 node list` / `topic list` see them;
+//! - [`sync`]: the exact-time synchroniser, with the one rule for stale and future stamps;
+//! - [`diagnostics`]: a node's counters on `/diagnostics`, and throttled warnings;
 //! - [`logging`] and [`shutdown`]: ROS-style console logs (in a program on the user's
 //!   terminal, the DDS layer's only in a log file), Ctrl-C and SIGTERM.
 //!
@@ -34,6 +36,7 @@
 
 pub mod args;
 pub mod dds;
+pub mod diagnostics;
 pub mod graph;
 pub mod logging;
 pub mod names;
@@ -42,6 +45,7 @@ pub mod param_service;
 pub mod params;
 pub mod qos;
 pub mod shutdown;
+pub mod sync;
 pub mod time;
 
 pub use args::RosArgs;

@@ -450,6 +450,12 @@ fn one_subsystem_commands_only_its_cylinders_and_survives_nan_joint_states() {
     );
     let node = fake_node(domain);
     let fake = Fake::new(&node);
+    let diagnostics = node
+        .subscription::<pneumarm_interfaces::diagnostic_msgs::DiagnosticArray>(
+            "/diagnostics",
+            qos::reliable(10),
+        )
+        .unwrap();
     let mut core = expected_core();
     let stamp_of = |k: u32| time_from_secs(0.01 * k as f64);
     let step2 = |core: &mut ArmSac, k: u32| {
@@ -521,15 +527,89 @@ fn one_subsystem_commands_only_its_cylinders_and_survives_nan_joint_states() {
         step2(&mut core, 7).as_slice(),
         "after NaN",
     );
+    // Finite nonsense for stamp 8: joints at 1e6 rad, θ_m at 1e6 rad. Implausible for this
+    // arm (its description's limits): rejected, no step.
+    let (mut q, qd) = joints_at(8);
+    q[2] = 1e6;
+    fake.joints
+        .publish(joint_state(&stamp_of(8), &q, &qd))
+        .unwrap();
+    let (mut qm, qmd) = targets_at(8);
+    qm[2] = 1e6;
+    fake.impedance
+        .publish(impedance_state(&stamp_of(8), &qm, &qmd, &feedforward_at(8)))
+        .unwrap();
+    // A complete pair stamped 1000 s after the node's clock: refused as from the future, so
+    // it does not make every real stamp after it stale.
+    let future = time_from_secs(
+        pneumarm_node::time::secs_from_time(&pneumarm_node::time::wall_now()) + 1000.0,
+    );
+    fake.send(8, &future);
+    std::thread::sleep(Duration::from_millis(300));
+    fake.send(9, &stamp_of(9));
+    let m = stamped(
+        &fake.commands,
+        &mut all,
+        &stamp_of(9),
+        |m| &m.header.stamp,
+        Instant::now() + Duration::from_secs(5),
+    )
+    .unwrap_or_else(|| panic!("no command after the nonsense:\n{}", child.log_text()));
+    check_command(
+        &m,
+        &["left_c2", "left_c3"],
+        step2(&mut core, 9).as_slice(),
+        "after the nonsense",
+    );
     assert!(
         all.iter()
-            .all(|m| m.delta_p_pa.iter().all(|v| v.is_finite()) && m.header.stamp != stamp_of(6)),
+            .all(|m| m.delta_p_pa.iter().all(|v| v.is_finite())
+                && m.header.stamp != stamp_of(6)
+                && m.header.stamp != stamp_of(8)
+                && m.header.stamp != future),
         "{all:?}"
     );
+    // The counters by kind on /diagnostics, as ROS 2 tools read them (once a second).
+    let deadline = Instant::now() + Duration::from_secs(3);
+    let mut counted = None;
+    while counted.is_none() && Instant::now() < deadline {
+        for a in diagnostics.take_all() {
+            for st in a
+                .status
+                .iter()
+                .filter(|s| s.name == "/left_arm/sac_controller")
+            {
+                let get = |k: &str| {
+                    st.values
+                        .iter()
+                        .find(|v| v.key == k)
+                        .map(|v| v.value.clone())
+                };
+                if get("rejected joint_states implausible").as_deref() == Some("1") {
+                    counted = Some((
+                        st.level,
+                        get("future stamps"),
+                        get("rejected impedance_state implausible"),
+                    ));
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let (level, future, implausible) = counted.expect("the counters on /diagnostics");
+    assert_eq!(
+        level,
+        pneumarm_interfaces::diagnostic_msgs::DiagnosticStatus::WARN
+    );
+    assert_eq!(future.as_deref(), Some("2"));
+    assert_eq!(implausible.as_deref(), Some("1"));
     assert!(child.exited().is_none(), "{}", child.log_text());
     let (status, log) = child.terminate();
     assert!(status.success(), "{log}");
-    assert!(log.contains("rejected joint states 2"), "{log}");
+    assert!(log.contains("rejected joint states 3"), "{log}");
+    assert!(log.contains("impedance states 1,"), "{log}");
+    assert!(log.contains("future stamps 2,"), "{log}");
+    assert!(log.contains("(implausible)"), "{log}");
     no_own_errors(&log);
 }
 

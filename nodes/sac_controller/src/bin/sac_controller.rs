@@ -27,16 +27,19 @@ mod config;
 #[path = "sac_controller/io.rs"]
 mod io;
 
-use std::collections::BTreeMap;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use config::{Config, Mode, OwnArgs};
-use io::{Io, StampKey};
+use io::Io;
 use nalgebra::SVector;
 use pneumarm_description::Side;
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::{PressureCommand, SacState};
+use pneumarm_model::plausible::Plausibility;
+use pneumarm_model::ArmModel;
+use pneumarm_node::diagnostics::{Diagnostics, Rejections};
+use pneumarm_node::sync::{stamp_key, ExactTime, Stamp};
 use pneumarm_node::time::secs_from_time;
 use pneumarm_node::{Clock, Node, ParamRules, ParamServer, RosArgs, Shutdown, WaitSet};
 use pneumarm_sac::{Arm, ArmInput, ArmSac, SacInput};
@@ -46,6 +49,9 @@ const NODE_NAME: &str = "sac_controller";
 
 /// Lock-step: at most this many stamps wait for their partner; older ones are dropped.
 const MAX_PENDING: usize = 200;
+
+/// A stamp more than this after the node's clock is refused as from the future, s.
+const MAX_AHEAD_S: f64 = 1.0;
 
 fn main() -> ExitCode {
     match run() {
@@ -85,6 +91,13 @@ fn run() -> Result<(), Failure> {
         .map_err(config_error)?;
     let cfg = config::load(pending.parameters()).map_err(config_error)?;
     let sac = ArmSac::new(&cfg.sac).map_err(config_error)?;
+    let side = match cfg.arm {
+        Arm::Left => Side::Left,
+        Arm::Right => Side::Right,
+    };
+    let limits = Plausibility::of(
+        &ArmModel::from_description(side).map_err(|e| (1, format!("arm model: {e}")))?,
+    );
     let node = pending.join().map_err(|e| (1, e.to_string()))?;
     let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
     let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
@@ -141,9 +154,10 @@ fn run() -> Result<(), Failure> {
         ],
     );
 
-    let mut shell = Shell::new(cfg, sac, io, params);
+    let diagnostics = Diagnostics::new(&node).map_err(|e| (1, e.to_string()))?;
+    let mut shell = Shell::new(cfg, sac, io, params, limits, diagnostics);
     let result = match own.mode {
-        Mode::LockStep => shell.run_lock_step(&shutdown),
+        Mode::LockStep => shell.run_lock_step(&shutdown, &clock),
         Mode::RealTime => shell.run_real_time(&shutdown, &clock),
     };
     shell.report();
@@ -160,19 +174,30 @@ struct Sample {
     value: ([f64; 7], [f64; 7], [f64; 7]),
 }
 
-/// What was rejected or skipped, for the report.
+/// What was skipped, for the report (rejections are in [`Rejections`]).
 #[derive(Debug, Default)]
 struct Counts {
     steps: u64,
-    rejected_joint_states: u64,
-    rejected_impedance: u64,
-    rejected_pressures: u64,
-    /// Lock-step: stamps not newer than the last processed (or dropped unmatched).
-    stale_stamps: u64,
     /// Real time: periods without a step (missing or stale input, no preset yet).
     skipped_periods: u64,
     /// Parameter changes applied online.
     parameter_changes: u64,
+}
+
+/// A joint state and an impedance state of one stamp.
+#[derive(Debug, Default)]
+struct Pair([Option<Sample>; 2]);
+
+impl Pair {
+    fn complete(&self) -> bool {
+        self.0.iter().all(Option::is_some)
+    }
+}
+
+/// The node's clock now as a stamp, None before the first `/clock` under sim time.
+fn clock_now(clock: &Clock<'_>) -> Option<Stamp> {
+    let t = clock.now();
+    (!(clock.is_sim() && t.sec == 0 && t.nanosec == 0)).then(|| stamp_key(&t))
 }
 
 /// The three inputs, for "waiting" warnings.
@@ -193,16 +218,25 @@ struct Shell<'n> {
     /// Per input of [`INPUTS`]: a good message has come; a warning was given.
     seen: [bool; 3],
     warned: [bool; 3],
-    /// Lock-step buffers by stamp.
-    joints: BTreeMap<StampKey, Sample>,
-    targets: BTreeMap<StampKey, Sample>,
-    last_key: Option<StampKey>,
+    /// Lock-step: the joint and impedance states by stamp.
+    sync: ExactTime<Pair>,
+    /// The arm's plausibility limits.
+    limits: Plausibility,
+    rejections: Rejections,
+    diagnostics: Diagnostics<'n>,
     /// Real time: the newest inputs.
     newest: [Option<Sample>; 2],
 }
 
 impl<'n> Shell<'n> {
-    fn new(cfg: Config, sac: ArmSac, io: Io<'n>, params: ParamServer<'n, Config>) -> Shell<'n> {
+    fn new(
+        cfg: Config,
+        sac: ArmSac,
+        io: Io<'n>,
+        params: ParamServer<'n, Config>,
+        limits: Plausibility,
+        diagnostics: Diagnostics<'n>,
+    ) -> Shell<'n> {
         let side = match cfg.arm {
             Arm::Left => Side::Left,
             Arm::Right => Side::Right,
@@ -220,9 +254,10 @@ impl<'n> Shell<'n> {
             started: Instant::now(),
             seen: [false; 3],
             warned: [false; 3],
-            joints: BTreeMap::new(),
-            targets: BTreeMap::new(),
-            last_key: None,
+            sync: ExactTime::new(MAX_PENDING, MAX_AHEAD_S),
+            limits,
+            rejections: Rejections::new(),
+            diagnostics,
             newest: [None, None],
         }
     }
@@ -249,13 +284,6 @@ impl<'n> Shell<'n> {
         }
     }
 
-    fn reject(count: &mut u64, why: &str) {
-        *count += 1;
-        if *count == 1 {
-            log::warn!("rejected: {why} (further ones are counted)");
-        }
-    }
-
     /// Takes every waiting message of the three inputs: checked, the first good chamber
     /// pressures preset the output; good joint and impedance states are returned.
     fn take_inputs(&mut self) -> (Vec<Sample>, Vec<Sample>) {
@@ -276,12 +304,12 @@ impl<'n> Shell<'n> {
                     self.preset = true;
                     self.seen[2] = true;
                 }
-                Err(e) => Self::reject(&mut self.counts.rejected_pressures, &e),
+                Err(e) => self.rejections.reject(INPUTS[2], "bad", &e),
             }
         }
         let mut joints = Vec::new();
         while let Some(js) = self.io.joint_states.take() {
-            match io::pick_joints(&self.joint_names, &js) {
+            match io::pick_joints(&self.joint_names, &self.limits, &js) {
                 Ok((theta, theta_dot)) => {
                     self.seen[0] = true;
                     joints.push(Sample {
@@ -289,12 +317,12 @@ impl<'n> Shell<'n> {
                         value: (theta, theta_dot, [0.0; 7]),
                     });
                 }
-                Err(e) => Self::reject(&mut self.counts.rejected_joint_states, &e),
+                Err((kind, e)) => self.rejections.reject(INPUTS[0], kind, &e),
             }
         }
         let mut targets = Vec::new();
         while let Some(s) = self.io.impedance.take() {
-            match io::pick_targets(&self.joint_names, &s) {
+            match io::pick_targets(&self.joint_names, &self.limits, &s) {
                 Ok(value) => {
                     self.seen[1] = true;
                     targets.push(Sample {
@@ -302,7 +330,7 @@ impl<'n> Shell<'n> {
                         value,
                     });
                 }
-                Err(e) => Self::reject(&mut self.counts.rejected_impedance, &e),
+                Err((kind, e)) => self.rejections.reject(INPUTS[1], kind, &e),
             }
         }
         (joints, targets)
@@ -397,7 +425,7 @@ impl<'n> Shell<'n> {
         (command, state)
     }
 
-    fn run_lock_step(&mut self, shutdown: &Shutdown) -> Result<(), String> {
+    fn run_lock_step(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
         let mut waitset = WaitSet::new().map_err(|e| format!("wait set: {e}"))?;
         for r in [
             waitset.add(&mut self.io.joint_states),
@@ -412,61 +440,45 @@ impl<'n> Shell<'n> {
         while !shutdown.requested() {
             self.apply_parameter_changes();
             let (joints, targets) = self.take_inputs();
+            let now = clock_now(clock);
             for (samples, into) in [(joints, 0), (targets, 1)] {
                 for s in samples {
-                    let k = io::key(&s.stamp);
-                    if self.last_key.is_some_and(|last| k <= last) {
-                        self.counts.stale_stamps += 1;
-                        continue;
-                    }
-                    let buffer = if into == 0 {
-                        &mut self.joints
-                    } else {
-                        &mut self.targets
-                    };
-                    buffer.insert(k, s);
-                    while buffer.len() > MAX_PENDING {
-                        buffer.pop_first();
-                        self.counts.stale_stamps += 1;
+                    match self.sync.slot(stamp_key(&s.stamp), now) {
+                        Ok(pair) => pair.0[into] = Some(s),
+                        Err(why) => self.rejections.warn(
+                            INPUTS[into],
+                            why.name(),
+                            &format!(
+                                "stamped {:.6} s (last stepped {:?}, clock {:?})",
+                                secs_from_time(&s.stamp),
+                                self.sync.last(),
+                                now
+                            ),
+                        ),
                     }
                 }
             }
             while self.preset {
-                let Some(k) = self
-                    .joints
-                    .keys()
-                    .find(|k| self.targets.contains_key(k))
-                    .copied()
+                let Some((_, Pair([Some(j), Some(t)]))) = self.sync.take_complete(Pair::complete)
                 else {
                     break;
                 };
-                let j = self.joints.remove(&k).expect("present");
-                let t = self.targets.remove(&k).expect("present");
-                // Older unmatched stamps will never be processed now.
-                let older = |m: &mut BTreeMap<StampKey, Sample>| {
-                    let keep = m.split_off(&k);
-                    std::mem::replace(m, keep).len() as u64
-                };
-                self.counts.stale_stamps += older(&mut self.joints) + older(&mut self.targets);
                 let (command, state) = self.step(&j.stamp, &j.value, &t.value, dt);
                 self.io.publish(command, state);
-                self.last_key = Some(k);
                 last_progress = Instant::now();
                 warned_unmatched = false;
             }
             self.warn_missing();
-            let waiting = !self.joints.is_empty() || !self.targets.is_empty();
+            let waiting = self.sync.is_waiting();
             if waiting
                 && !warned_unmatched
                 && last_progress.elapsed().as_secs_f64() >= self.cfg.shell.input_wait_warn_s
             {
                 warned_unmatched = true;
-                let lacking = if !self.preset {
-                    self.io.pressures.topic()
-                } else if self.targets.is_empty() {
-                    self.io.impedance.topic()
-                } else {
-                    self.io.joint_states.topic()
+                let lacking = match self.sync.oldest_waiting() {
+                    _ if !self.preset => self.io.pressures.topic(),
+                    Some((_, Pair([_, None]), _)) => self.io.impedance.topic(),
+                    _ => self.io.joint_states.topic(),
                 };
                 log::warn!(
                     "waited {} s for {lacking} to match the buffered stamps",
@@ -476,11 +488,34 @@ impl<'n> Shell<'n> {
             if !waiting {
                 last_progress = Instant::now();
             }
+            self.publish_diagnostics(clock);
             waitset
                 .wait(Duration::from_millis(50))
                 .map_err(|e| format!("wait: {e}"))?;
         }
         Ok(())
+    }
+
+    /// The counters on `/diagnostics`, once a second.
+    fn publish_diagnostics(&mut self, clock: &Clock<'_>) {
+        if !self.diagnostics.due() {
+            return;
+        }
+        let sync = self.sync.counts();
+        let mut values = vec![
+            ("steps".to_string(), self.counts.steps),
+            ("stale stamps".to_string(), sync.stale),
+            ("future stamps".to_string(), sync.future),
+            ("incomplete stamps".to_string(), sync.incomplete),
+            ("overflowed stamps".to_string(), sync.overflow),
+            ("skipped periods".to_string(), self.counts.skipped_periods),
+            ("undecodable".to_string(), self.io.decode_errors()),
+        ];
+        values.extend(self.rejections.values());
+        let rejected = self.rejections.total() + sync.stale + sync.future + self.io.decode_errors();
+        let message = format!("{} steps, {rejected} inputs rejected", self.counts.steps);
+        self.diagnostics
+            .publish(clock.now(), message, rejected, &values);
     }
 
     /// Why the newest inputs cannot be used at `now_s`, if so.
@@ -580,13 +615,17 @@ impl<'n> Shell<'n> {
             .sum();
         log::info!(
             "stopping: steps {}, rejected joint states {}, impedance states {}, chamber \
-             pressures {}; stale stamps {}, skipped periods {}, core holds {}, undecodable {}, \
-             unpublished {}, parameter changes {}",
+             pressures {}; stale stamps {}, future stamps {}, skipped periods {}, core holds {}, \
+             undecodable {}, unpublished {}, parameter changes {}",
             c.steps,
-            c.rejected_joint_states,
-            c.rejected_impedance,
-            c.rejected_pressures,
-            c.stale_stamps,
+            self.rejections.of(INPUTS[0]),
+            self.rejections.of(INPUTS[1]),
+            self.rejections.of(INPUTS[2]),
+            {
+                let s = self.sync.counts();
+                s.stale + s.incomplete + s.overflow
+            },
+            self.sync.counts().future,
             c.skipped_periods,
             held,
             self.io.decode_errors(),

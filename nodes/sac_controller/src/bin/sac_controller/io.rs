@@ -8,6 +8,7 @@ use pneumarm_interfaces::pneumarm_msgs::{
 };
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::Header;
+use pneumarm_model::plausible::Plausibility;
 use pneumarm_node::{qos, Node, NodeError, Publisher, Subscription};
 use pneumarm_sac::{SacOutput, SacSubsystem, KGF_PER_CM2_PA};
 
@@ -80,13 +81,9 @@ impl<'n> Io<'n> {
     }
 }
 
-/// A stamp as a key: exact (sec, nanosec).
-pub type StampKey = (i32, u32);
-
-/// The key of a stamp.
-pub fn key(t: &Time) -> StampKey {
-    (t.sec, t.nanosec)
-}
+/// Why a message was rejected: its kind (counted by the node, e.g. `not finite`) and the
+/// detail (logged).
+pub type Rejected = (&'static str, String);
 
 /// Seven values of `names` from the parallel arrays of a message: every name once, every value
 /// finite.
@@ -95,13 +92,12 @@ fn pick7(
     names: &[String; 7],
     msg_names: &[String],
     columns: &[(&str, &[f64])],
-) -> Result<Vec<[f64; 7]>, String> {
+) -> Result<Vec<[f64; 7]>, Rejected> {
     for (c, v) in columns {
         if v.len() != msg_names.len() {
-            return Err(format!(
-                "{what}: {} names but {} {c}",
-                msg_names.len(),
-                v.len()
+            return Err((
+                "wrong length",
+                format!("{what}: {} names but {} {c}", msg_names.len(), v.len()),
             ));
         }
     }
@@ -109,14 +105,14 @@ fn pick7(
     for (i, n) in names.iter().enumerate() {
         let mut found = msg_names.iter().enumerate().filter(|(_, m)| *m == n);
         let Some((j, _)) = found.next() else {
-            return Err(format!("{what}: no joint {n}"));
+            return Err(("missing name", format!("{what}: no joint {n}")));
         };
         if found.next().is_some() {
-            return Err(format!("{what}: joint {n} twice"));
+            return Err(("duplicate name", format!("{what}: joint {n} twice")));
         }
         for (k, (c, v)) in columns.iter().enumerate() {
             if !v[j].is_finite() {
-                return Err(format!("{what}: {c} of {n} is {}", v[j]));
+                return Err(("not finite", format!("{what}: {c} of {n} is {}", v[j])));
             }
             out[k][i] = v[j];
         }
@@ -124,8 +120,13 @@ fn pick7(
     Ok(out)
 }
 
-/// θ and θ̇ of the arm's joints (chain order) from a joint-state message.
-pub fn pick_joints(names: &[String; 7], js: &JointState) -> Result<([f64; 7], [f64; 7]), String> {
+/// θ and θ̇ of the arm's joints (chain order) from a joint-state message, within the arm's
+/// plausibility limits.
+pub fn pick_joints(
+    names: &[String; 7],
+    limits: &Plausibility,
+    js: &JointState,
+) -> Result<([f64; 7], [f64; 7]), Rejected> {
     let v = pick7(
         "joint state",
         names,
@@ -135,6 +136,9 @@ pub fn pick_joints(names: &[String; 7], js: &JointState) -> Result<([f64; 7], [f
             ("velocities", js.velocity.as_slice()),
         ],
     )?;
+    let implausible = |e| ("implausible", format!("joint state: {e}"));
+    limits.joint_angles(&v[0]).map_err(implausible)?;
+    limits.joint_rates(&v[1]).map_err(implausible)?;
     Ok((v[0], v[1]))
 }
 
@@ -146,8 +150,9 @@ pub type PerJoint = [f64; 7];
 /// published by hand without it.
 pub fn pick_targets(
     names: &[String; 7],
+    limits: &Plausibility,
     s: &ImpedanceState,
-) -> Result<(PerJoint, PerJoint, PerJoint), String> {
+) -> Result<(PerJoint, PerJoint, PerJoint), Rejected> {
     let mut fields = vec![
         ("theta_m", s.theta_m.as_slice()),
         ("theta_m_dot", s.theta_m_dot.as_slice()),
@@ -159,7 +164,12 @@ pub fn pick_targets(
         ));
     }
     let v = pick7("impedance state", names, &s.joint_names, &fields)?;
-    Ok((v[0], v[1], v.get(2).copied().unwrap_or([0.0; 7])))
+    let tau = v.get(2).copied().unwrap_or([0.0; 7]);
+    let implausible = |e| ("implausible", format!("impedance state: {e}"));
+    limits.joint_angles(&v[0]).map_err(implausible)?;
+    limits.joint_rates(&v[1]).map_err(implausible)?;
+    limits.joint_torques(&tau).map_err(implausible)?;
+    Ok((v[0], v[1], tau))
 }
 
 /// The arm's chamber names in plant order (`{side}_s{j}_p{k}`): twin cylinder c owns chambers

@@ -1,0 +1,227 @@
+//! The exact-time synchroniser every node uses for inputs that must share a stamp (the
+//! plant's `/joint_states` and `wrench` of one period, the impedance controller's output for
+//! it, both arms' pressure commands for it): `message_filters`' ExactTime policy, bounded, with
+//! one rule for bad stamps.
+//!
+//! The rule, for every node:
+//! - a stamp not after the last one stepped is **stale**: refused and counted (a late message,
+//!   or a second writer replaying old stamps);
+//! - a stamp more than `max_ahead_s` after the node's clock now is from the **future**:
+//!   refused and counted, so that one message stamped 1000 s ahead cannot make every real one
+//!   stale afterwards (before the first `/clock` under sim time, nothing is judged future);
+//! - when a newer stamp becomes complete, the older ones still waiting will never be, and are
+//!   dropped as **incomplete** and counted;
+//! - at most `capacity` stamps wait; beyond it the oldest are dropped as **overflow**.
+//!
+//! A message whose content is unusable is the node's to reject before it reaches a slot (it
+//! counts it by kind); the stamp then still completes or not as the node decides (the
+//! impedance controller fills the slot with the rejection, so the period is answered with a
+//! hold).
+
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
+
+use pneumarm_interfaces::builtin_interfaces::Time;
+
+/// A stamp as an exact key: (sec, nanosec), ordered in time.
+pub type Stamp = (i32, u32);
+
+/// The key of a message stamp.
+pub fn stamp_key(t: &Time) -> Stamp {
+    (t.sec, t.nanosec)
+}
+
+/// The message stamp of a key.
+pub fn stamp_time(k: Stamp) -> Time {
+    Time {
+        sec: k.0,
+        nanosec: k.1,
+    }
+}
+
+fn secs(k: Stamp) -> f64 {
+    k.0 as f64 + k.1 as f64 * 1e-9
+}
+
+/// Why a stamp was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refused {
+    /// Not after the last stamp stepped.
+    Stale,
+    /// Too far after the node's clock.
+    Future,
+}
+
+impl Refused {
+    /// As the counters and logs name it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Refused::Stale => "stale stamp",
+            Refused::Future => "stamp in the future",
+        }
+    }
+}
+
+/// What the synchroniser refused or dropped, by reason.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct SyncCounts {
+    /// Messages stamped not after the last stamp stepped.
+    pub stale: u64,
+    /// Messages stamped more than `max_ahead_s` after the node's clock.
+    pub future: u64,
+    /// Stamps dropped unfinished because a newer one completed.
+    pub incomplete: u64,
+    /// Stamps dropped because `capacity` were waiting.
+    pub overflow: u64,
+}
+
+/// Slots of inputs by exact stamp. `S` is the node's slot: one `Option` per input.
+#[derive(Debug)]
+pub struct ExactTime<S> {
+    slots: BTreeMap<Stamp, (S, Instant)>,
+    last: Option<Stamp>,
+    capacity: usize,
+    max_ahead_s: f64,
+    counts: SyncCounts,
+}
+
+impl<S: Default> ExactTime<S> {
+    /// At most `capacity` stamps wait (at least one); stamps more than `max_ahead_s` after
+    /// the node's clock are refused.
+    pub fn new(capacity: usize, max_ahead_s: f64) -> Self {
+        ExactTime {
+            slots: BTreeMap::new(),
+            last: None,
+            capacity: capacity.max(1),
+            max_ahead_s,
+            counts: SyncCounts::default(),
+        }
+    }
+
+    /// The slot of stamp `t` (made if new), or why `t` is refused (counted). `now`: the
+    /// node's clock, None when it has no time yet.
+    pub fn slot(&mut self, t: Stamp, now: Option<Stamp>) -> Result<&mut S, Refused> {
+        if self.last.is_some_and(|l| t <= l) {
+            self.counts.stale += 1;
+            return Err(Refused::Stale);
+        }
+        if now.is_some_and(|n| secs(t) > secs(n) + self.max_ahead_s) {
+            self.counts.future += 1;
+            return Err(Refused::Future);
+        }
+        if !self.slots.contains_key(&t) {
+            while self.slots.len() >= self.capacity {
+                self.slots.pop_first();
+                self.counts.overflow += 1;
+            }
+        }
+        Ok(&mut self
+            .slots
+            .entry(t)
+            .or_insert_with(|| (S::default(), Instant::now()))
+            .0)
+    }
+
+    /// The oldest stamp whose slot is `complete`, taken out with its slot; it becomes the
+    /// last stamp stepped, and the older ones still waiting are dropped (counted incomplete).
+    pub fn take_complete(&mut self, complete: impl Fn(&S) -> bool) -> Option<(Stamp, S)> {
+        let t = *self.slots.iter().find(|(_, (s, _))| complete(s))?.0;
+        let newer = self.slots.split_off(&t);
+        self.counts.incomplete += self.slots.len() as u64;
+        self.slots = newer;
+        let (s, _) = self.slots.remove(&t).expect("found above");
+        self.last = Some(t);
+        Some((t, s))
+    }
+
+    /// The last stamp stepped.
+    pub fn last(&self) -> Option<Stamp> {
+        self.last
+    }
+
+    /// The oldest stamp waiting, its slot and how long it has waited.
+    pub fn oldest_waiting(&self) -> Option<(Stamp, &S, Duration)> {
+        self.slots
+            .iter()
+            .next()
+            .map(|(t, (s, since))| (*t, s, since.elapsed()))
+    }
+
+    /// Whether any stamp is waiting.
+    pub fn is_waiting(&self) -> bool {
+        !self.slots.is_empty()
+    }
+
+    /// Forgets the slots and the last stamp (the clock went back: a restart of the plant).
+    pub fn restart(&mut self) {
+        self.slots.clear();
+        self.last = None;
+    }
+
+    /// The counts so far.
+    pub fn counts(&self) -> SyncCounts {
+        self.counts
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Default, Debug)]
+    struct Two {
+        a: Option<u8>,
+        b: Option<u8>,
+    }
+
+    fn full(s: &Two) -> bool {
+        s.a.is_some() && s.b.is_some()
+    }
+
+    const NOW: Option<Stamp> = Some((10, 0));
+
+    #[test]
+    fn pairs_by_exact_stamp_and_drops_older_incomplete_ones() {
+        let mut x: ExactTime<Two> = ExactTime::new(10, 1.0);
+        x.slot((9, 0), NOW).unwrap().a = Some(1);
+        x.slot((9, 10), NOW).unwrap().a = Some(2);
+        x.slot((9, 20), NOW).unwrap().a = Some(3);
+        assert!(x.take_complete(full).is_none());
+        x.slot((9, 10), NOW).unwrap().b = Some(20);
+        let (t, s) = x.take_complete(full).unwrap();
+        assert_eq!((t, s.a, s.b), ((9, 10), Some(2), Some(20)));
+        // (9, 0) will never complete now.
+        assert_eq!(x.counts().incomplete, 1);
+        assert_eq!(x.last(), Some((9, 10)));
+        assert_eq!(x.oldest_waiting().map(|w| w.0), Some((9, 20)));
+    }
+
+    #[test]
+    fn stale_and_future_stamps_are_refused_and_counted() {
+        let mut x: ExactTime<Two> = ExactTime::new(10, 1.0);
+        x.slot((9, 0), NOW).unwrap().a = Some(1);
+        x.slot((9, 0), NOW).unwrap().b = Some(1);
+        x.take_complete(full).unwrap();
+        assert_eq!(x.slot((9, 0), NOW).unwrap_err(), Refused::Stale);
+        assert_eq!(x.slot((8, 0), NOW).unwrap_err(), Refused::Stale);
+        // 1000 s ahead of the clock: refused, and the real stamps after it still pass.
+        assert_eq!(x.slot((1010, 0), NOW).unwrap_err(), Refused::Future);
+        assert!(x.slot((10, 500_000_000), NOW).is_ok());
+        // Before the node has a time, nothing is judged future.
+        assert!(x.slot((1010, 0), None).is_ok());
+        let c = x.counts();
+        assert_eq!((c.stale, c.future), (2, 1));
+    }
+
+    #[test]
+    fn at_most_capacity_stamps_wait() {
+        let mut x: ExactTime<Two> = ExactTime::new(3, 1.0);
+        for k in 0..5u32 {
+            x.slot((9, k), NOW).unwrap().a = Some(k as u8);
+        }
+        assert_eq!(x.counts().overflow, 2);
+        assert_eq!(x.oldest_waiting().map(|w| w.0), Some((9, 2)));
+        x.restart();
+        assert!(!x.is_waiting() && x.last().is_none());
+    }
+}
