@@ -546,7 +546,7 @@ fn bad_inputs_are_rejected_and_held_without_nan_and_old_stamps_are_ignored() {
     let previous = first_exchange(&peer, &mut s, &mut child, &t0);
     let r = moving(&s.start, 0.0, s.f_star);
 
-    let stamps: Vec<Time> = (1..=5)
+    let stamps: Vec<Time> = (1..=10)
         .map(|k| time_from_secs(10.0 + k as f64 * dt))
         .collect();
     let good_js = |t: &Time| joint_state(t, &s.q);
@@ -609,15 +609,62 @@ fn bad_inputs_are_rejected_and_held_without_nan_and_old_stamps_are_ignored() {
         child.log_text()
     );
 
+    // Finite nonsense, one kind per stamp, each implausible for this arm (its description's
+    // limits, the sensor's range, the workspace): held like the NaNs. t6: a joint at 1e6 rad;
+    // t7: a 1e12 N force; t8: a reference 1e6 m away; t9: a quaternion of norm 2.
+    let mut js = good_js(&stamps[5]);
+    js.position[i] = 1e6;
+    peer.send(js, good_w(&stamps[5]), good_r(&stamps[5]));
+    let mut wm = good_w(&stamps[6]);
+    wm.wrench.force.x = 1e12;
+    peer.send(good_js(&stamps[6]), wm, good_r(&stamps[6]));
+    let mut rm = good_r(&stamps[7]);
+    rm.pose.position.x = 1e6;
+    peer.send(good_js(&stamps[7]), good_w(&stamps[7]), rm);
+    let mut rm = good_r(&stamps[8]);
+    rm.pose.orientation.w *= 2.0;
+    rm.pose.orientation.x *= 2.0;
+    rm.pose.orientation.y *= 2.0;
+    rm.pose.orientation.z *= 2.0;
+    peer.send(good_js(&stamps[8]), good_w(&stamps[8]), rm);
+    for (k, t) in stamps[5..9].iter().enumerate() {
+        let got = peer
+            .state_at(t, Duration::from_secs(5))
+            .unwrap_or_else(|| panic!("no hold for nonsense {k}:\n{}", child.log_text()));
+        assert!(all_finite(&got), "{got:?}");
+        assert!(got.theta_m_dot.iter().all(|v| *v == 0.0));
+    }
+    // A complete set stamped 1000 s after the node's clock: refused as from the future (no
+    // answer), and it does not make the real stamps after it stale.
+    let future = time_from_secs(secs_from_time(&pneumarm_node::time::wall_now()) + 1000.0);
+    peer.send(good_js(&future), good_w(&future), good_r(&future));
+    assert!(peer.state_at(&future, Duration::from_millis(500)).is_none());
+    let t10 = &stamps[9];
+    peer.send(good_js(t10), good_w(t10), good_r(t10));
+    assert!(
+        peer.state_at(t10, Duration::from_secs(5)).is_some(),
+        "no state after the future stamp:\n{}",
+        child.log_text()
+    );
+
     let (status, log) = child.terminate();
     eprintln!("impedance_controller's log:\n{log}");
     assert!(status.success(), "exited with {status}:\n{log}");
-    assert!(log.contains("holds 3,"), "{log}");
+    assert!(log.contains("holds 7,"), "{log}");
     assert!(
-        log.contains("rejected joint_states 2 wrench 1 reference 1,"),
+        log.contains("rejected joint_states 3 wrench 2 reference 3,"),
         "{log}"
     );
-    assert!(log.contains("out of order 3,"), "{log}");
+    assert!(log.contains("out of order 3, future 3,"), "{log}");
+    for kind in [
+        "(not finite)",
+        "(missing name)",
+        "(implausible)",
+        "(not a rotation)",
+        "(stamp in the future)",
+    ] {
+        assert!(log.contains(kind), "{kind}: {log}");
+    }
     no_own_errors(&log);
 }
 

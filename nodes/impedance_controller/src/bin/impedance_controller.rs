@@ -42,7 +42,9 @@ use io::{Io, JointPicker};
 use pneumarm_impedance::{ImpedanceController, Reference, SensorWrench};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::ImpedanceState;
+use pneumarm_model::plausible::Plausibility;
 use pneumarm_model::{ArmModel, JointVector};
+use pneumarm_node::diagnostics::{Diagnostics, Rejections};
 use pneumarm_node::time::secs_from_time;
 use pneumarm_node::{Clock, Node, ParamRules, ParamServer, RosArgs, Shutdown, WaitSet};
 
@@ -55,6 +57,9 @@ const STALL_WARNING: Duration = Duration::from_secs(3);
 
 /// In lock-step, at most this many stamps are buffered; the oldest go first.
 const MAX_BUFFERED_STAMPS: usize = 200;
+
+/// A stamp more than this after the node's clock is refused as from the future, s.
+const MAX_AHEAD_S: f64 = 1.0;
 
 fn main() -> ExitCode {
     match run() {
@@ -95,6 +100,7 @@ fn run() -> Result<(), Failure> {
     let cfg = config::load(pending.parameters()).map_err(config_error)?;
     let side = cfg.side();
     let model = ArmModel::from_description(side).map_err(|e| (1, format!("arm model: {e}")))?;
+    let limits = Plausibility::of(&model);
     let sensor_frame = side.sensor_frame();
     let controller = ImpedanceController::new(cfg.core.clone(), model, &sensor_frame)
         .map_err(|e| (1, format!("controller: {e}")))?;
@@ -140,8 +146,11 @@ fn run() -> Result<(), Failure> {
         cfg.core.null_space_gain_per_s,
     );
 
+    let diagnostics = Diagnostics::new(&node).map_err(|e| (1, e.to_string()))?;
     let mut shell = Shell {
-        picker: JointPicker::new(side),
+        picker: JointPicker::new(side, limits),
+        rejections: Rejections::new(),
+        diagnostics,
         sensor_frame,
         impedance_axis: cfg.core.impedance_axis,
         cfg,
@@ -152,7 +161,7 @@ fn run() -> Result<(), Failure> {
         counts: Counts::default(),
     };
     let result = match own.mode {
-        Mode::LockStep => shell.run_lock_step(&shutdown),
+        Mode::LockStep => shell.run_lock_step(&shutdown, &clock),
         Mode::RealTime => shell.run_real_time(&shutdown, &clock),
     };
     shell.report();
@@ -172,11 +181,10 @@ struct Counts {
     repeats: u64,
     /// Periods (real time) or stamps (lock-step) without a step.
     holds: u64,
-    rejected_joints: u64,
-    rejected_wrench: u64,
-    rejected_reference: u64,
     /// Lock-step: stamped before the last step; real time: older than the newest had.
     out_of_order: u64,
+    /// Lock-step: stamped more than MAX_AHEAD_S after the node's clock.
+    future: u64,
     /// Lock-step: stamps dropped from a full buffer.
     dropped: u64,
     damped_steps: u64,
@@ -205,7 +213,7 @@ impl Input {
 }
 
 /// An input's content, or the reason it was rejected.
-type Checked<T> = Result<T, String>;
+type Checked<T> = Result<T, io::Rejected>;
 
 /// The inputs stamped alike (lock-step).
 #[derive(Debug)]
@@ -261,6 +269,8 @@ struct Latest<T> {
 struct Shell<'n> {
     cfg: Config,
     picker: JointPicker,
+    rejections: Rejections,
+    diagnostics: Diagnostics<'n>,
     sensor_frame: String,
     impedance_axis: [bool; 6],
     controller: ImpedanceController,
@@ -272,7 +282,7 @@ struct Shell<'n> {
     counts: Counts,
 }
 
-impl Shell<'_> {
+impl<'n> Shell<'n> {
     /// Applies the newest accepted parameter change, if any, between two steps: the
     /// impedance model's state carries over (`ImpedanceController::set_params`), so θ_m does
     /// not jump.
@@ -294,19 +304,30 @@ impl Shell<'_> {
         }
     }
 
-    fn reject(&mut self, input: Input, why: &str) {
-        let n = match input {
-            Input::Joints => &mut self.counts.rejected_joints,
-            Input::Wrench => &mut self.counts.rejected_wrench,
-            Input::Reference => &mut self.counts.rejected_reference,
-        };
-        *n += 1;
-        if *n == 1 {
-            log::warn!(
-                "rejected a message on {}: {why} (further ones are counted)",
-                input.name()
-            );
+    fn reject(&mut self, input: Input, (kind, why): &io::Rejected) {
+        self.rejections.reject(input.name(), kind, why);
+    }
+
+    /// The counters on `/diagnostics`, once a second.
+    fn publish_diagnostics(&mut self, clock: &Clock<'_>) {
+        if !self.diagnostics.due() {
+            return;
         }
+        let c = &self.counts;
+        let mut values = vec![
+            ("steps".to_string(), c.steps),
+            ("holds".to_string(), c.holds),
+            ("stale stamps".to_string(), c.out_of_order),
+            ("future stamps".to_string(), c.future),
+            ("dropped stamps".to_string(), c.dropped),
+            ("undecodable".to_string(), self.io.decode_errors()),
+        ];
+        values.extend(self.rejections.values());
+        let rejected =
+            self.rejections.total() + c.out_of_order + c.future + self.io.decode_errors();
+        let message = format!("{} steps, {rejected} inputs rejected", c.steps);
+        self.diagnostics
+            .publish(clock.now(), message, rejected, &values);
     }
 
     /// One step of the core, published stamped `stamp`.
@@ -352,17 +373,18 @@ impl Shell<'_> {
         let c = &self.counts;
         log::info!(
             "stopping: steps {}, published {}, repeated {}, holds {}, rejected joint_states {} \
-             wrench {} reference {}, out of order {}, dropped {}, pinv damped steps {} (max \
+             wrench {} reference {}, out of order {}, future {}, dropped {}, pinv damped steps {} (max \
              lambda^2 {:.3e}), limit holds {}, undecodable {}, unpublished {}, parameter \
              changes {}",
             c.steps,
             c.published,
             c.repeats,
             c.holds,
-            c.rejected_joints,
-            c.rejected_wrench,
-            c.rejected_reference,
+            self.rejections.of(Input::Joints.name()),
+            self.rejections.of(Input::Wrench.name()),
+            self.rejections.of(Input::Reference.name()),
             c.out_of_order,
+            c.future,
             c.dropped,
             c.damped_steps,
             c.max_damping,
@@ -373,7 +395,7 @@ impl Shell<'_> {
         );
     }
 
-    fn run_lock_step(&mut self, shutdown: &Shutdown) -> Result<(), String> {
+    fn run_lock_step(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
         let mut waitset = WaitSet::new().map_err(|e| format!("wait set: {e}"))?;
         for r in [
             waitset.add(&mut self.io.joint_states),
@@ -387,7 +409,10 @@ impl Shell<'_> {
         let mut warned_stall = false;
         while !shutdown.requested() {
             self.apply_parameter_changes();
-            self.buffer(&mut slots, last_done);
+            let now = clock.now();
+            let now = (!(clock.is_sim() && now.sec == 0 && now.nanosec == 0))
+                .then(|| secs_from_time(&now));
+            self.buffer(&mut slots, last_done, now);
             // The complete stamps, oldest first (normally one).
             while let Some(t) = slots.iter().find(|(_, s)| s.complete()).map(|(t, _)| *t) {
                 let slot = slots.remove(&t).expect("found above");
@@ -425,6 +450,7 @@ impl Shell<'_> {
                     }
                 }
             }
+            self.publish_diagnostics(clock);
             waitset
                 .wait(Duration::from_millis(50))
                 .map_err(|e| format!("wait: {e}"))?;
@@ -432,18 +458,46 @@ impl Shell<'_> {
         Ok(())
     }
 
-    /// Takes every received input into the slot of its stamp (lock-step).
-    fn buffer(&mut self, slots: &mut BTreeMap<Stamp, Slot>, last_done: Option<Stamp>) {
-        let fresh = |t: Stamp, c: &mut Counts| {
-            let ok = last_done.is_none_or(|l| t >= l);
-            if !ok {
+    /// Takes every received input into the slot of its stamp (lock-step); `now` is the
+    /// node's clock (None before it has a time). The rule of pneumarm_node::sync: stamps
+    /// before the last step are stale, stamps more than MAX_AHEAD_S after now are from the
+    /// future; both are refused and counted (the last step's stamp again is the plant's
+    /// start-up heartbeat, answered with the same state).
+    fn buffer(
+        &mut self,
+        slots: &mut BTreeMap<Stamp, Slot>,
+        last_done: Option<Stamp>,
+        now: Option<f64>,
+    ) {
+        let fresh = |t: Stamp, c: &mut Counts, r: &mut Rejections, input: Input| {
+            if last_done.is_some_and(|l| t < l) {
                 c.out_of_order += 1;
+                r.warn(
+                    input.name(),
+                    "stale stamp",
+                    &format!("stamped {}.{:09}", t.0, t.1),
+                );
+                false
+            } else if now.is_some_and(|n| t.0 as f64 + t.1 as f64 * 1e-9 > n + MAX_AHEAD_S) {
+                c.future += 1;
+                r.warn(
+                    input.name(),
+                    "stamp in the future",
+                    &format!(
+                        "stamped {}.{:09}, clock {:.6}",
+                        t.0,
+                        t.1,
+                        now.unwrap_or(0.0)
+                    ),
+                );
+                false
+            } else {
+                true
             }
-            ok
         };
         while let Some(m) = self.io.joint_states.take() {
             let t = key(&m.header.stamp);
-            if !fresh(t, &mut self.counts) {
+            if !fresh(t, &mut self.counts, &mut self.rejections, Input::Joints) {
                 continue;
             }
             let v = self.picker.pick(&m);
@@ -454,7 +508,7 @@ impl Shell<'_> {
         }
         while let Some(m) = self.io.wrench.take() {
             let t = key(&m.header.stamp);
-            if !fresh(t, &mut self.counts) {
+            if !fresh(t, &mut self.counts, &mut self.rejections, Input::Wrench) {
                 continue;
             }
             let v = io::sensor_wrench(&m, &self.sensor_frame);
@@ -465,10 +519,10 @@ impl Shell<'_> {
         }
         while let Some(m) = self.io.reference.take() {
             let t = key(&m.header.stamp);
-            if !fresh(t, &mut self.counts) {
+            if !fresh(t, &mut self.counts, &mut self.rejections, Input::Reference) {
                 continue;
             }
-            let v = io::reference(&m);
+            let v = io::reference(&m, self.picker.limits());
             if let Err(e) = &v {
                 self.reject(Input::Reference, e);
             }
@@ -584,7 +638,7 @@ impl Shell<'_> {
             }
         }
         while let Some(m) = self.io.reference.take() {
-            match io::reference(&m) {
+            match io::reference(&m, self.picker.limits()) {
                 Ok(r) => keep(
                     reference,
                     r,

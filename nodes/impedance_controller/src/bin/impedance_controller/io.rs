@@ -8,6 +8,7 @@ use pneumarm_interfaces::geometry_msgs::WrenchStamped;
 use pneumarm_interfaces::pneumarm_msgs::{ImpedanceReference, ImpedanceState};
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::Header;
+use pneumarm_model::plausible::{self, Plausibility};
 use pneumarm_model::{JointVector, Pose, Side};
 use pneumarm_node::{qos, Node, NodeError, Publisher, Subscription};
 
@@ -80,18 +81,28 @@ impl<'n> Io<'n> {
     }
 }
 
+/// Why a message was rejected: its kind (counted, e.g. `not finite`) and the detail (logged).
+pub type Rejected = (&'static str, String);
+
 /// Picks one arm's seven joint angles out of a joint-state message by name.
 #[derive(Debug, Clone)]
 pub struct JointPicker {
     names: [String; 7],
+    limits: Plausibility,
 }
 
 impl JointPicker {
-    /// For the joints of `side`.
-    pub fn new(side: Side) -> JointPicker {
+    /// For the joints of `side`, within `limits`.
+    pub fn new(side: Side, limits: Plausibility) -> JointPicker {
         JointPicker {
             names: side.joint_names(),
+            limits,
         }
+    }
+
+    /// The arm's plausibility limits.
+    pub fn limits(&self) -> &Plausibility {
+        &self.limits
     }
 
     /// The arm's joint names, in chain order.
@@ -99,30 +110,38 @@ impl JointPicker {
         &self.names
     }
 
-    /// The arm's angles, or why not: every joint must be there once, with a finite position.
-    pub fn pick(&self, msg: &JointState) -> Result<JointVector, String> {
+    /// The arm's angles, or why not: every joint must be there once, with a finite position
+    /// within the arm's limits (plausibility).
+    pub fn pick(&self, msg: &JointState) -> Result<JointVector, Rejected> {
         if msg.position.len() != msg.name.len() {
-            return Err(format!(
-                "{} names but {} positions",
-                msg.name.len(),
-                msg.position.len()
+            return Err((
+                "wrong length",
+                format!(
+                    "{} names but {} positions",
+                    msg.name.len(),
+                    msg.position.len()
+                ),
             ));
         }
         let mut out = JointVector::zeros();
         for (i, n) in self.names.iter().enumerate() {
             let mut found = msg.name.iter().enumerate().filter(|(_, m)| *m == n);
             let Some((j, _)) = found.next() else {
-                return Err(format!("no joint {n}"));
+                return Err(("missing name", format!("no joint {n}")));
             };
             if found.next().is_some() {
-                return Err(format!("joint {n} twice"));
+                return Err(("duplicate name", format!("joint {n} twice")));
             }
             let v = msg.position[j];
             if !v.is_finite() {
-                return Err(format!("joint {n} at {v}"));
+                return Err(("not finite", format!("joint {n} at {v}")));
             }
             out[i] = v;
         }
+        let q: [f64; 7] = std::array::from_fn(|i| out[i]);
+        self.limits
+            .joint_angles(&q)
+            .map_err(|e| ("implausible", e))?;
         Ok(out)
     }
 }
@@ -133,30 +152,48 @@ fn finite(v: &[f64]) -> bool {
 
 /// The sensor's reading, or why not: finite, and in `frame` (an empty frame_id is taken as
 /// that frame).
-pub fn sensor_wrench(msg: &WrenchStamped, frame: &str) -> Result<SensorWrench, String> {
+pub fn sensor_wrench(msg: &WrenchStamped, frame: &str) -> Result<SensorWrench, Rejected> {
     if !msg.header.frame_id.is_empty() && msg.header.frame_id != frame {
-        return Err(format!(
-            "wrench in frame {:?}, expected {frame:?}",
-            msg.header.frame_id
+        return Err((
+            "wrong frame",
+            format!(
+                "wrench in frame {:?}, expected {frame:?}",
+                msg.header.frame_id
+            ),
         ));
     }
     let (f, t) = (&msg.wrench.force, &msg.wrench.torque);
     let force = Vector3::new(f.x, f.y, f.z);
     let torque = Vector3::new(t.x, t.y, t.z);
     if !(finite(force.as_slice()) && finite(torque.as_slice())) {
-        return Err(format!("wrench not finite: {force:?}, {torque:?}"));
+        return Err((
+            "not finite",
+            format!("wrench not finite: {force:?}, {torque:?}"),
+        ));
     }
+    plausible::bounded("force", &force, plausible::MAX_FORCE_N, "N")
+        .and_then(|()| plausible::bounded("torque", &torque, plausible::MAX_TORQUE_NM, "N m"))
+        .map_err(|e| ("implausible", format!("wrench: {e}")))?;
     Ok(SensorWrench { force, torque })
 }
 
 /// The reference as the core's, F* from the message (never the `force_ref` parameter), or
 /// why not: in the base frame (an empty frame_id is taken as it), finite, with a quaternion
 /// of norm within 1 ± 1e-3 (normalised here).
-pub fn reference(msg: &ImpedanceReference) -> Result<Reference, String> {
+pub fn reference(msg: &ImpedanceReference, limits: &Plausibility) -> Result<Reference, Rejected> {
     if !msg.header.frame_id.is_empty() && msg.header.frame_id != BASE_FRAME {
-        return Err(format!(
-            "reference in frame {:?}, expected {BASE_FRAME:?}",
-            msg.header.frame_id
+        return Err((
+            "wrong frame",
+            format!(
+                "reference in frame {:?}, expected {BASE_FRAME:?}",
+                msg.header.frame_id
+            ),
+        ));
+    }
+    if msg.accel.len() != 6 {
+        return Err((
+            "wrong length",
+            format!("reference accel of {} values, not 6", msg.accel.len()),
         ));
     }
     let p = &msg.pose.position;
@@ -177,14 +214,73 @@ pub fn reference(msg: &ImpedanceReference) -> Result<Reference, String> {
         && finite(load_wrench.as_slice())
         && finite(accel.as_slice()))
     {
-        return Err("reference not finite".to_string());
+        return Err(("not finite", "reference not finite".to_string()));
     }
-    let norm = quat.norm();
-    if (norm - 1.0).abs() > 1e-3 {
-        return Err(format!(
-            "reference orientation not a unit quaternion (norm {norm})"
-        ));
-    }
+    plausible::unit_quaternion([o.x, o.y, o.z, o.w])
+        .map_err(|e| ("not a rotation", format!("reference orientation: {e}")))?;
+    let v3 = |t: &TaskVector, k: usize| Vector3::new(t[k], t[k + 1], t[k + 2]);
+    limits
+        .hand_position(&Vector3::new(p.x, p.y, p.z))
+        .and_then(|()| {
+            plausible::bounded("speed", &v3(&twist, 0), plausible::MAX_SPEED_M_PER_S, "m/s")
+        })
+        .and_then(|()| {
+            plausible::bounded(
+                "rate",
+                &v3(&twist, 3),
+                plausible::MAX_RATE_RAD_PER_S,
+                "rad/s",
+            )
+        })
+        .and_then(|()| {
+            plausible::bounded(
+                "acceleration",
+                &v3(&accel, 0),
+                plausible::MAX_ACCELERATION,
+                "m/s^2",
+            )
+        })
+        .and_then(|()| {
+            plausible::bounded(
+                "angular acceleration",
+                &v3(&accel, 3),
+                plausible::MAX_ACCELERATION,
+                "rad/s^2",
+            )
+        })
+        .and_then(|()| {
+            plausible::bounded(
+                "force_ref force",
+                &v3(&force_ref, 0),
+                plausible::MAX_FORCE_N,
+                "N",
+            )
+        })
+        .and_then(|()| {
+            plausible::bounded(
+                "force_ref torque",
+                &v3(&force_ref, 3),
+                plausible::MAX_TORQUE_NM,
+                "N m",
+            )
+        })
+        .and_then(|()| {
+            plausible::bounded(
+                "load force",
+                &v3(&load_wrench, 0),
+                plausible::MAX_FORCE_N,
+                "N",
+            )
+        })
+        .and_then(|()| {
+            plausible::bounded(
+                "load torque",
+                &v3(&load_wrench, 3),
+                plausible::MAX_TORQUE_NM,
+                "N m",
+            )
+        })
+        .map_err(|e| ("implausible", format!("reference: {e}")))?;
     let rotation = UnitQuaternion::from_quaternion(quat).to_rotation_matrix();
     Ok(Reference {
         pose: Pose::from_parts(Translation3::new(p.x, p.y, p.z), rotation),
