@@ -302,18 +302,14 @@ fn lock_step_set_points_follow_merged_commands_and_bad_ones_are_refused() {
         assert_eq!(s.mode, BridgeState::ACTIVE);
         assert_eq!(s.accepted, k as u64 + 1);
     }
-    // NaN and out of range: refused whole, the set points held.
+    // NaN, out of range, names and values of different lengths: each message refused whole
+    // before it is merged, so stamps 21, 22 and 23 never complete; stamp 24 does.
     let mut bad = dp_at(21);
     bad[9] = f64::NAN;
-    let (m, s) = step(21, &bad, &mut core);
-    assert_close(&in_plant_order(&m), &from_delta_p(p0, &dp_at(20)), "held");
-    assert_eq!(s.rejected, 1);
+    fake.command(&stamp_of(21), &bad);
     let mut bad = dp_at(22);
     bad[3] = 1.0e6;
-    let (_, s) = step(22, &bad, &mut core);
-    assert_eq!(s.rejected, 2);
-    // Names and values of different lengths: refused before merging, so stamp 23 never
-    // completes; stamp 24 does.
+    fake.command(&stamp_of(22), &bad);
     let names = cylinder_names();
     fake.left
         .publish(PressureCommand {
@@ -334,11 +330,50 @@ fn lock_step_set_points_follow_merged_commands_and_bad_ones_are_refused() {
     assert_eq!(s.mode, BridgeState::ACTIVE);
     assert_eq!(s.setpoints_pa.len(), CHAMBERS);
     assert_eq!(m.header.stamp, stamp_of(24));
+    assert!(
+        fake.setpoints
+            .take_all()
+            .iter()
+            .all(|m| [21, 22, 23].iter().all(|k| m.header.stamp != stamp_of(*k))),
+        "set points for a refused stamp"
+    );
+    // A second writer on the left topic, NaN for the same stamp as the real command (first
+    // and after it): refused alone; the real command goes through (no denial of service).
+    let nan_writer = |k: u32| PressureCommand {
+        header: header(&stamp_of(k)),
+        cylinder: vec!["left_c1".into()],
+        delta_p_pa: vec![f64::NAN],
+    };
+    fake.left.publish(nan_writer(25)).unwrap();
+    let (m, s) = step(25, &dp_at(25), &mut core);
+    assert_close(&in_plant_order(&m), &from_delta_p(p0, &dp_at(25)), "t25");
+    fake.left.publish(nan_writer(26)).unwrap();
+    let (m, s2) = step(26, &dp_at(26), &mut core);
+    assert_close(&in_plant_order(&m), &from_delta_p(p0, &dp_at(26)), "t26");
+    assert_eq!((s.rejected, s2.rejected), (4, 5), "{s2:?}");
+    // The right topic may not command the left arm.
+    fake.right
+        .publish(PressureCommand {
+            header: header(&stamp_of(27)),
+            cylinder: vec!["left_c1".into()],
+            delta_p_pa: vec![0.0],
+        })
+        .unwrap();
+    let (_, s) = step(27, &dp_at(27), &mut core);
+    assert_eq!(s.rejected, 6, "{s:?}");
     assert!(child.exited().is_none(), "{}", child.log_text());
     let (status, log) = child.terminate();
     eprintln!("pressure_bridge's log:\n{log}");
     assert!(status.success(), "{status}: {log}");
     assert!(log.contains("stopping: updates"), "{log}");
+    for kind in [
+        "(not finite)",
+        "(out of range)",
+        "(wrong length)",
+        "(other arm)",
+    ] {
+        assert!(log.contains(kind), "{kind}: {log}");
+    }
     no_own_errors(&log);
 }
 

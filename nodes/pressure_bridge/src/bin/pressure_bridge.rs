@@ -47,6 +47,7 @@ use config::{Backend, Config, Mode, OwnArgs};
 use io::{CylinderMap, DdsBackend, Io};
 use pneumarm_bridge::{CommandError, PressureBridge, CHAMBERS, CYLINDERS};
 use pneumarm_interfaces::builtin_interfaces::Time;
+use pneumarm_node::diagnostics::{Diagnostics, Rejections};
 use pneumarm_node::time::secs_from_time;
 use pneumarm_node::{Clock, Node, ParamRules, RosArgs, Shutdown, WaitSet};
 
@@ -55,6 +56,9 @@ const NODE_NAME: &str = "pressure_bridge";
 
 /// A stamp (sec, nanosec), ordered.
 type Stamp = (i32, u32);
+
+/// A command stamped more than this after the node's clock is refused as from the future, s.
+const MAX_AHEAD_S: f64 = 1.0;
 
 /// Lock-step: at most this many incomplete stamps wait; older ones are dropped.
 const MAX_PENDING: usize = 200;
@@ -137,11 +141,13 @@ fn run() -> Result<(), Failure> {
         chambers: io::chamber_names(),
         bridge: None,
         counts: Counts::default(),
+        rejections: Rejections::new(),
+        diagnostics: Diagnostics::new(&node).map_err(|e| (1, e.to_string()))?,
         stop_requested: false,
         release_pending: false,
     };
     let result = match own.mode {
-        Mode::LockStep => shell.run_lock_step(&shutdown),
+        Mode::LockStep => shell.run_lock_step(&shutdown, &clock),
         Mode::RealTime => shell.run_real_time(&shutdown, &clock),
     };
     shell.report();
@@ -161,6 +167,8 @@ struct Counts {
     rejected_pressures: u64,
     /// Lock-step: parts stamped no later than the last processed stamp, or dropped unmatched.
     stale_stamps: u64,
+    /// Commands stamped more than MAX_AHEAD_S after the node's clock.
+    future_stamps: u64,
     /// Updates published.
     updates: u64,
 }
@@ -179,16 +187,57 @@ struct Shell<'n> {
     chambers: Vec<String>,
     bridge: Option<PressureBridge>,
     counts: Counts,
+    rejections: Rejections,
+    diagnostics: Diagnostics<'n>,
     /// The last `/emergency_stop` heard: true = stop.
     stop_requested: bool,
     /// Released while stopped: the next good chamber pressures restart the core.
     release_pending: bool,
 }
 
+/// The node's clock now, s; None before the first `/clock` under sim time.
+fn clock_now(clock: &Clock<'_>) -> Option<f64> {
+    let t = clock.now_secs();
+    (!(clock.is_sim() && t == 0.0)).then_some(t)
+}
+
 impl Shell<'_> {
+    /// The counters on `/diagnostics`, once a second.
+    fn publish_diagnostics(&mut self, clock: &Clock<'_>) {
+        if !self.diagnostics.due() {
+            return;
+        }
+        let core = self
+            .bridge
+            .as_ref()
+            .map(|b| b.counters())
+            .unwrap_or_default();
+        let c = &self.counts;
+        let mut values = vec![
+            ("updates".to_string(), c.updates),
+            ("commands accepted".to_string(), core.accepted),
+            ("commands refused by the core".to_string(), core.rejected),
+            ("holds".to_string(), core.holds),
+            ("vents".to_string(), core.vents),
+            ("emergency stops".to_string(), core.stops),
+            ("stale stamps".to_string(), c.stale_stamps),
+            ("future stamps".to_string(), c.future_stamps),
+            ("undecodable".to_string(), self.io.decode_errors()),
+        ];
+        values.extend(self.rejections.values());
+        let rejected =
+            self.rejections.total() + core.rejected + c.future_stamps + self.io.decode_errors();
+        let mode = self.bridge.as_ref().map_or("not started".to_string(), |b| {
+            format!("{:?}", b.mode()).to_lowercase()
+        });
+        let message = format!("{mode}, {} updates, {rejected} inputs rejected", c.updates);
+        self.diagnostics
+            .publish(clock.now(), message, rejected, &values);
+    }
+
     /// Takes the chamber pressures (the first good one starts the bridge) and every waiting
     /// command: the good ones' stamps and parts.
-    fn take_inputs(&mut self) -> Vec<(Time, Vec<Part>)> {
+    fn take_inputs(&mut self, now: Option<f64>) -> Vec<(Time, Vec<Part>)> {
         while let Some(msg) = self.io.emergency_stop.take() {
             self.emergency_stop(msg.data);
         }
@@ -228,18 +277,25 @@ impl Shell<'_> {
             }
         }
         let mut out = Vec::new();
+        let max_pa = self.cfg.bridge.max_delta_p_pa;
         for arm in 0..2 {
+            let topic = ["left_arm/pressure_command", "right_arm/pressure_command"][arm];
             while let Some(msg) = self.io.commands[arm].take() {
-                match self.map.parts(&msg) {
+                let t = secs_from_time(&msg.header.stamp);
+                if now.is_some_and(|n| t > n + MAX_AHEAD_S) {
+                    self.counts.future_stamps += 1;
+                    self.rejections.warn(
+                        topic,
+                        "stamp in the future",
+                        &format!("stamped {t:.6} s, clock {:.6} s", now.unwrap_or(0.0)),
+                    );
+                    continue;
+                }
+                match self.map.parts(&msg, arm, max_pa) {
                     Ok(parts) => out.push((msg.header.stamp, parts)),
-                    Err(e) => {
+                    Err((kind, e)) => {
                         self.counts.rejected_messages += 1;
-                        if self.counts.rejected_messages == 1 {
-                            log::warn!(
-                                "rejected on {}: {e} (further ones are counted)",
-                                self.io.commands[arm].topic()
-                            );
-                        }
+                        self.rejections.reject(topic, kind, &e);
                     }
                 }
             }
@@ -296,7 +352,7 @@ impl Shell<'_> {
         self.counts.updates += 1;
     }
 
-    fn run_lock_step(&mut self, shutdown: &Shutdown) -> Result<(), String> {
+    fn run_lock_step(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
         let mut waitset = WaitSet::new().map_err(|e| format!("wait set: {e}"))?;
         for r in [
             waitset.add(&mut self.io.pressures),
@@ -310,7 +366,8 @@ impl Shell<'_> {
         let mut pending: Pending = BTreeMap::new();
         let mut last: Option<((i32, u32), f64)> = None;
         while !shutdown.requested() {
-            for (stamp, parts) in self.take_inputs() {
+            self.publish_diagnostics(clock);
+            for (stamp, parts) in self.take_inputs(clock_now(clock)) {
                 let k = (stamp.sec, stamp.nanosec);
                 if last.is_some_and(|(lk, _)| k <= lk) {
                     self.counts.stale_stamps += 1;
@@ -379,7 +436,8 @@ impl Shell<'_> {
         // little late does not meet a tick just before it (two updates in one period).
         let mut tick_after = period;
         while !shutdown.requested() {
-            let inputs = self.take_inputs();
+            self.publish_diagnostics(clock);
+            let inputs = self.take_inputs(clock_now(clock));
             let now = wall0.elapsed().as_secs_f64();
             for (stamp, parts) in inputs {
                 let k = (stamp.sec, stamp.nanosec);

@@ -227,24 +227,57 @@ impl CylinderMap {
         }
     }
 
-    /// The (cylinder index, ΔPc) pairs of `msg`, or why not: one value per name, every name a
-    /// known cylinder, once. The values themselves (finite, in range) are the core's to check.
-    pub fn parts(&self, msg: &PressureCommand) -> Result<Vec<(usize, f64)>, String> {
+    /// The (cylinder index, ΔPc) pairs of `msg` from the topic of arm `arm` (0 left, 1
+    /// right), or why not (kind, detail): one value per name, every name one of that arm's
+    /// cylinders, once, every value finite and within ±`max_pa`. A bad message is refused
+    /// whole here, before it is merged with the other parts of its stamp, so that a second
+    /// writer's nonsense cannot make the bridge refuse the real controller's command too.
+    pub fn parts(
+        &self,
+        msg: &PressureCommand,
+        arm: usize,
+        max_pa: f64,
+    ) -> Result<Vec<(usize, f64)>, (&'static str, String)> {
         if msg.cylinder.len() != msg.delta_p_pa.len() || msg.cylinder.is_empty() {
-            return Err(format!(
-                "command with {} cylinder names and {} values",
-                msg.cylinder.len(),
-                msg.delta_p_pa.len()
+            return Err((
+                "wrong length",
+                format!(
+                    "command with {} cylinder names and {} values",
+                    msg.cylinder.len(),
+                    msg.delta_p_pa.len()
+                ),
             ));
         }
         let mut seen = [false; CYLINDERS];
         let mut out = Vec::with_capacity(msg.cylinder.len());
+        let own = arm * CYLINDERS / 2..(arm + 1) * CYLINDERS / 2;
         for (n, v) in msg.cylinder.iter().zip(&msg.delta_p_pa) {
             let Some(&i) = self.index.get(n) else {
-                return Err(format!("command for unknown cylinder {n:?}"));
+                return Err((
+                    "unknown name",
+                    format!("command for unknown cylinder {n:?}"),
+                ));
             };
+            if !own.contains(&i) {
+                return Err((
+                    "other arm",
+                    format!("command for {n:?} on the other arm's topic"),
+                ));
+            }
             if std::mem::replace(&mut seen[i], true) {
-                return Err(format!("command names cylinder {n:?} twice"));
+                return Err((
+                    "duplicate name",
+                    format!("command names cylinder {n:?} twice"),
+                ));
+            }
+            if !v.is_finite() {
+                return Err(("not finite", format!("command for {n:?} is {v}")));
+            }
+            if v.abs() > max_pa {
+                return Err((
+                    "out of range",
+                    format!("command for {n:?} is {v} Pa, beyond ±{max_pa} Pa"),
+                ));
             }
             out.push((i, *v));
         }
@@ -276,13 +309,20 @@ mod tests {
             delta_p_pa: v.to_vec(),
         };
         assert_eq!(
-            m.parts(&cmd(&["right_c2", "left_c1"], &[1.0, 2.0]))
+            m.parts(&cmd(&["right_c2", "right_c1"], &[1.0, 2.0]), 1, 1e5)
                 .unwrap(),
-            vec![(8, 1.0), (0, 2.0)]
+            vec![(8, 1.0), (7, 2.0)]
         );
-        assert!(m.parts(&cmd(&["left_c1"], &[1.0, 2.0])).is_err());
-        assert!(m.parts(&cmd(&["left_c8"], &[1.0])).is_err());
-        assert!(m.parts(&cmd(&["left_c1", "left_c1"], &[1.0, 1.0])).is_err());
-        assert!(m.parts(&cmd(&[], &[])).is_err());
+        let kind = |c: PressureCommand, arm| m.parts(&c, arm, 1e5).unwrap_err().0;
+        assert_eq!(kind(cmd(&["left_c1"], &[1.0, 2.0]), 0), "wrong length");
+        assert_eq!(kind(cmd(&["left_c8"], &[1.0]), 0), "unknown name");
+        assert_eq!(
+            kind(cmd(&["left_c1", "left_c1"], &[1.0, 1.0]), 0),
+            "duplicate name"
+        );
+        assert_eq!(kind(cmd(&[], &[]), 0), "wrong length");
+        assert_eq!(kind(cmd(&["right_c1"], &[1.0]), 0), "other arm");
+        assert_eq!(kind(cmd(&["left_c1"], &[f64::NAN]), 0), "not finite");
+        assert_eq!(kind(cmd(&["left_c1"], &[2e5]), 0), "out of range");
     }
 }
