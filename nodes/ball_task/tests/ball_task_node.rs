@@ -280,6 +280,12 @@ fn lock_step_answers_every_joint_state_with_references_stamped_alike() {
         let stamp = time_from_secs(k as f64 * dt);
         // The node's time is the stamp's.
         let t = secs_from_time(&stamp);
+        if k == 5 {
+            // One stamped 1000 s after the node's clock: refused (it would jump the task to
+            // DONE), the phases below still come in order.
+            let future = secs_from_time(&pneumarm_node::time::wall_now()) + 1000.0;
+            joints.publish(joint_state(time_from_secs(future))).unwrap();
+        }
         joints.publish(joint_state(stamp.clone())).unwrap();
         let deadline = Instant::now() + Duration::from_secs(5);
         let l = stamped(&refs[0], &stamp, |m| &m.header.stamp, deadline);
@@ -324,6 +330,7 @@ fn lock_step_answers_every_joint_state_with_references_stamped_alike() {
         answered as f64 >= task.duration_s() / dt,
         "{answered} answers"
     );
+    assert!(log.contains(", future 1,"), "{log}");
     no_own_errors(&log);
 }
 

@@ -22,6 +22,7 @@ use config::{Config, Mode, OwnArgs};
 use io::{Io, JointPicker};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::sensor_msgs::JointState;
+use pneumarm_model::plausible::Plausibility;
 use pneumarm_model::ArmModel;
 use pneumarm_node::time::{secs_from_time, time_from_secs};
 use pneumarm_node::{Clock, Node, ParamRules, RosArgs, Shutdown, WaitSet};
@@ -29,6 +30,10 @@ use pneumarm_task::{BallTask, Phase, Side, TaskSample};
 
 /// The node's name unless `-r __node:=` says otherwise.
 const NODE_NAME: &str = "ball_task";
+
+/// A joint state stamped more than this after the node's clock is refused as from the
+/// future, s.
+const MAX_AHEAD_S: f64 = 1.0;
 
 fn main() -> ExitCode {
     match run() {
@@ -117,18 +122,22 @@ fn run() -> Result<(), Failure> {
         io,
         task: None,
         rejected: 0,
+        stale: 0,
+        future: 0,
         published: 0,
         done_since: None,
     };
     let result = match own.mode {
-        Mode::LockStep => shell.run_lock_step(&shutdown),
+        Mode::LockStep => shell.run_lock_step(&shutdown, &clock),
         Mode::RealTime => shell.run_real_time(&shutdown, &clock),
     };
     log::info!(
-        "stopping: references published {}, joint states rejected {}, undecodable {}, \
-         unpublished {}",
+        "stopping: references published {}, joint states rejected {}, stale {}, future {}, \
+         undecodable {}, unpublished {}",
         shell.published,
         shell.rejected,
+        shell.stale,
+        shell.future,
         shell.io.joint_states.decode_errors(),
         shell.io.publish_failures(),
     );
@@ -152,6 +161,9 @@ struct Shell<'n> {
     io: Io<'n>,
     task: Option<Started>,
     rejected: u64,
+    /// Joint states stamped before the last one used, or after the clock by MAX_AHEAD_S.
+    stale: u64,
+    future: u64,
     published: u64,
     /// When DONE was first published: (its stamp, the wall time).
     done_since: Option<(f64, Instant)>,
@@ -171,6 +183,14 @@ impl Shell<'_> {
                 return false;
             }
         };
+        // A start from nonsense would put the whole task there.
+        for (k, q) in q.iter().enumerate() {
+            let a: [f64; 7] = std::array::from_fn(|i| q[i]);
+            if let Err(e) = Plausibility::of(&self.arms[k]).joint_angles(&a) {
+                self.reject(&format!("implausible: {e}"));
+                return false;
+            }
+        }
         let left = self.arms[0].tool_pose(&q[0]);
         let right = self.arms[1].tool_pose(&q[1]);
         match BallTask::new(self.cfg.task.clone(), self.cfg.ball, &left, &right) {
@@ -228,17 +248,38 @@ impl Shell<'_> {
             .is_some_and(|(_, w)| w.elapsed().as_secs_f64() >= self.cfg.shell.done_hold_s)
     }
 
-    fn run_lock_step(&mut self, shutdown: &Shutdown) -> Result<(), String> {
+    fn run_lock_step(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
         let mut waitset = WaitSet::new().map_err(|e| format!("wait set: {e}"))?;
         waitset
             .add(&mut self.io.joint_states)
             .map_err(|e| format!("wait set: {e}"))?;
+        let mut last: Option<f64> = None;
         while !shutdown.requested() {
             while let Some(js) = self.io.joint_states.take() {
                 let t = secs_from_time(&js.header.stamp);
+                // The rule of pneumarm_node::sync: a stamp not after the last one used is
+                // stale, one more than MAX_AHEAD_S after the node's clock is from the future
+                // (it would jump the task to its end).
+                let now = clock.now_secs();
+                if last.is_some_and(|l| t < l) {
+                    self.stale += 1;
+                    continue;
+                }
+                if !(clock.is_sim() && now == 0.0) && t > now + MAX_AHEAD_S {
+                    self.future += 1;
+                    if self.future == 1 {
+                        log::warn!(
+                            "refused a joint state stamped {t:.6} s, {:.3} s after the clock \
+                             (further ones are counted)",
+                            t - now
+                        );
+                    }
+                    continue;
+                }
                 if !self.start(&js, t) {
                     continue;
                 }
+                last = Some(t);
                 if self.publish(t, &js.header.stamp) {
                     return Ok(());
                 }
