@@ -287,8 +287,23 @@ fn lock_step_experiment_over_dds_handles_the_ball_records_readably_and_repeats_e
     // The run ends when the task node exits after DONE; the launcher then stops the others,
     // so the last periods may be in flight in one run and not the other (two, seen once on a
     // loaded machine). Everything before them must be the same, byte for byte.
+    // At the start, the recorder may match a writer a moment after its first message in one
+    // run and not in the other (discovery on a loaded machine; the nodes themselves get every
+    // message, or the lock-step would stall): the two bags are compared from the first log
+    // time both have, with at most three messages before it in either.
     for (topic, x) in &ours {
         let y = &theirs[topic];
+        let (x0, y0) = (x.first().map_or(0, |m| m.0), y.first().map_or(0, |m| m.0));
+        let skip_x = x.iter().take_while(|m| m.0 < y0).count();
+        let skip_y = y.iter().take_while(|m| m.0 < x0).count();
+        assert!(
+            skip_x <= 3 && skip_y <= 3,
+            "{topic}: the bags start {skip_x} and {skip_y} messages apart"
+        );
+        if skip_x + skip_y > 0 {
+            println!("{topic}: compared from log time {}", x0.max(y0));
+        }
+        let (x, y) = (&x[skip_x..], &y[skip_y..]);
         assert!(
             x.len().abs_diff(y.len()) <= 3,
             "{topic}: {} vs {} messages",
@@ -873,5 +888,156 @@ fn a_node_hung_in_its_start_up_is_restarted_once_and_the_run_completes() {
     println!(
         "restarted the hung bridge; run completed in {:.1} s wall",
         run.wall_s
+    );
+}
+
+/// The number after `key` in the node's "stopping:" line of `RUN/logs/NAME.log`.
+fn stopping_count(run: &Run, name: &str, key: &str) -> u64 {
+    let log = std::fs::read_to_string(run.dir.join("logs").join(format!("{name}.log")))
+        .unwrap_or_else(|e| panic!("{name}.log: {e}"));
+    let line = log
+        .lines()
+        .rev()
+        .find(|l| l.contains("stopping:"))
+        .unwrap_or_else(|| panic!("no stopping line in {name}.log:\n{log}"));
+    line.split(key)
+        .nth(1)
+        .and_then(|r| {
+            r.trim_start()
+                .split(|c: char| !c.is_ascii_digit())
+                .next()
+                .and_then(|n| n.parse().ok())
+        })
+        .unwrap_or_else(|| panic!("no `{key}` in {name}'s line: {line}"))
+}
+
+/// A Cyclone DDS peer (tests/python/hostile_peer.py) joins the real-time short run and, from
+/// the end of the grasp into the lift, publishes every kind of bad input on the topics the
+/// nodes subscribe to: on `/joint_states` NaN, infinite rates, arrays of the wrong length, an
+/// empty message, unknown and duplicate names, finite nonsense (1e6 rad), stamps 1000 s in
+/// the future and 5 s in the past, and a writer of another layout under the same type name;
+/// on both wrenches NaN, 1e12 N, the wrong frame, future stamps; on both pressure commands, as
+/// a second writer beside SAC, NaN, out of range, unknown names, the wrong length, the other
+/// arm's cylinders, future stamps. No process exits, every rejected sample is counted where
+/// it arrives, the set points stay finite and within the supply range, and the ball is held
+/// (the launcher's verdict).
+#[test]
+fn bad_input_on_every_topic_is_rejected_and_counted_and_the_ball_is_held() {
+    support::require_python_modules(&["cyclonedds"]);
+    let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
+    let domain = 76;
+    let per_kind = 10u64;
+    let peer = Command::new(support::python())
+        .arg(support::repo_path("tests/python/hostile_peer.py"))
+        .args(["--domain", &domain.to_string(), "--start", "12"])
+        .args(["--per-kind", &per_kind.to_string()])
+        .env_remove("CYCLONEDDS_URI")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start hostile_peer.py");
+    let r = launch(
+        "ball_handling_hostile",
+        domain,
+        &[
+            "--real-time",
+            "--task-params",
+            "params/ball_task_short.yaml",
+        ],
+    );
+    let out = peer.wait_with_output().expect("hostile_peer.py");
+    let text = String::from_utf8_lossy(&out.stdout);
+    println!("{}\nthe peer: {text}", r.stdout);
+    assert!(
+        out.status.success(),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: Value = serde_json::from_str(text.trim()).expect("the peer's JSON");
+    let sent = &report["sent"];
+    let n = |topic: &str, kind: &str| sent[topic][kind].as_u64().unwrap_or(0);
+    assert_eq!(n("/joint_states", "nan"), per_kind, "{report}");
+
+    // The ball held through it all: the launcher says so (exit 0), no node failed.
+    assert_eq!(r.code, Some(0), "{}", r.stdout);
+    assert!(r.stdout.contains("RESULT: passed"), "{}", r.stdout);
+
+    // Every rejected sample counted where it arrived.
+    let bad_js: u64 = [
+        "nan",
+        "inf",
+        "wrong_length",
+        "empty",
+        "unknown_names",
+        "duplicate_names",
+        "huge",
+    ]
+    .iter()
+    .map(|k| n("/joint_states", k))
+    .sum();
+    for sac in ["left_sac", "right_sac"] {
+        assert_eq!(
+            stopping_count(&r, sac, "rejected joint states"),
+            bad_js,
+            "{sac}"
+        );
+        assert_eq!(
+            stopping_count(&r, sac, "future stamps"),
+            n("/joint_states", "future"),
+            "{sac}"
+        );
+        assert!(stopping_count(&r, sac, "stale stamps") >= n("/joint_states", "past"));
+        assert!(stopping_count(&r, sac, "undecodable") >= 1, "{sac}");
+    }
+    let bad_wrench: u64 = ["nan", "huge", "wrong_frame"]
+        .iter()
+        .map(|k| n("wrench", k))
+        .sum();
+    for imp in ["left_impedance", "right_impedance"] {
+        assert_eq!(
+            stopping_count(&r, imp, "rejected joint_states"),
+            bad_js,
+            "{imp}"
+        );
+        assert_eq!(stopping_count(&r, imp, "wrench"), bad_wrench, "{imp}");
+        assert_eq!(
+            stopping_count(&r, imp, "future"),
+            n("/joint_states", "future") + n("wrench", "future"),
+            "{imp}"
+        );
+    }
+    let bad_commands: u64 = [
+        "nan",
+        "out_of_range",
+        "unknown_names",
+        "wrong_length",
+        "other_arm",
+    ]
+    .iter()
+    .map(|k| 2 * n("pressure_command", k))
+    .sum();
+    assert_eq!(
+        stopping_count(&r, "pressure_bridge", "malformed"),
+        bad_commands
+    );
+    assert_eq!(
+        stopping_count(&r, "pressure_bridge", "by the core"),
+        0,
+        "nothing bad reached the bridge's core"
+    );
+    assert!(
+        stopping_count(&r, "ball_task", "future") >= n("/joint_states", "future"),
+        "ball_task"
+    );
+
+    // Nothing non-finite or out of range reached the valves.
+    let sp = &report["setpoints"];
+    assert!(sp["messages"].as_u64().unwrap() > 300, "{sp}");
+    assert_eq!(sp["non_finite"], 0, "{sp}");
+    let bridge = pneumarm_bridge::BridgeParams::shipped();
+    assert!(
+        sp["min_pa"].as_f64().unwrap() >= bridge.atmosphere_pa - 1e-6
+            && sp["max_pa"].as_f64().unwrap() <= bridge.supply_pa + 1e-6,
+        "{sp}"
     );
 }

@@ -889,11 +889,12 @@ fn experiment_failure(summary: &Path) -> Result<Option<String>, String> {
     let s: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", summary.display()))?;
     let ball = &s["ball"];
-    if ball["verdict"] != "held" {
+    let verdict = ball["verdict"].as_str().unwrap_or("without a verdict");
+    if verdict != "held" {
         let v = &ball["first_violation"];
         return Ok(Some(match (v["t_s"].as_f64(), v["reason"].as_str()) {
-            (Some(t), Some(r)) => format!("ball {} at t = {t:.2} s: {r}", ball["verdict"]),
-            _ => format!("ball {}", ball["verdict"]),
+            (Some(t), Some(r)) => format!("ball {verdict} at t = {t:.2} s: {r}"),
+            _ => format!("ball {verdict}"),
         }));
     }
     let last = s["phases"]

@@ -14,7 +14,8 @@
 //! - at most `capacity` stamps wait; beyond it the oldest are dropped as **overflow**.
 //!
 //! A message whose content is unusable is the node's to reject before it reaches a slot (it
-//! counts it by kind); the stamp then still completes or not as the node decides (the
+//! counts it by kind; content first, then the stamp, so that each sample is counted once, by
+//! its first fault); the stamp then still completes or not as the node decides (the
 //! impedance controller fills the slot with the rejection, so the period is answered with a
 //! hold).
 

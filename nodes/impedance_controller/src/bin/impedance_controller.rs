@@ -253,6 +253,14 @@ impl Slot {
     }
 }
 
+/// Puts an input into its slot, unless it was rejected and the slot already holds a good one
+/// for the stamp (a second writer's bad message must not undo the plant's good one).
+fn keep_good<T>(slot: &mut Option<Checked<T>>, v: Checked<T>) {
+    if v.is_ok() || !matches!(slot, Some(Ok(_))) {
+        *slot = Some(v);
+    }
+}
+
 /// A stamp as a key: exact (sec, nanosec).
 type Stamp = (i32, u32);
 
@@ -495,38 +503,67 @@ impl<'n> Shell<'n> {
                 true
             }
         };
+        // A rejected sample still fills its stamp's slot (a hold) if the stamp is usable.
+        let usable = |t: Stamp| {
+            last_done.is_none_or(|l| t >= l)
+                && now.is_none_or(|n| t.0 as f64 + t.1 as f64 * 1e-9 <= n + MAX_AHEAD_S)
+        };
         while let Some(m) = self.io.joint_states.take() {
             let t = key(&m.header.stamp);
-            if !fresh(t, &mut self.counts, &mut self.rejections, Input::Joints) {
-                continue;
-            }
+            // The content first, then the stamp: each sample counted once, by its first fault.
             let v = self.picker.pick(&m);
-            if let Err(e) = &v {
-                self.reject(Input::Joints, e);
+            match &v {
+                Err(e) => {
+                    self.reject(Input::Joints, e);
+                    if !usable(t) {
+                        continue;
+                    }
+                }
+                Ok(_) => {
+                    if !fresh(t, &mut self.counts, &mut self.rejections, Input::Joints) {
+                        continue;
+                    }
+                }
             }
-            slots.entry(t).or_insert_with(Slot::new).joints = Some(v);
+            keep_good(&mut slots.entry(t).or_insert_with(Slot::new).joints, v);
         }
         while let Some(m) = self.io.wrench.take() {
             let t = key(&m.header.stamp);
-            if !fresh(t, &mut self.counts, &mut self.rejections, Input::Wrench) {
-                continue;
-            }
+            // The content first, then the stamp: each sample counted once, by its first fault.
             let v = io::sensor_wrench(&m, &self.sensor_frame);
-            if let Err(e) = &v {
-                self.reject(Input::Wrench, e);
+            match &v {
+                Err(e) => {
+                    self.reject(Input::Wrench, e);
+                    if !usable(t) {
+                        continue;
+                    }
+                }
+                Ok(_) => {
+                    if !fresh(t, &mut self.counts, &mut self.rejections, Input::Wrench) {
+                        continue;
+                    }
+                }
             }
-            slots.entry(t).or_insert_with(Slot::new).wrench = Some(v);
+            keep_good(&mut slots.entry(t).or_insert_with(Slot::new).wrench, v);
         }
         while let Some(m) = self.io.reference.take() {
             let t = key(&m.header.stamp);
-            if !fresh(t, &mut self.counts, &mut self.rejections, Input::Reference) {
-                continue;
-            }
+            // The content first, then the stamp: each sample counted once, by its first fault.
             let v = io::reference(&m, self.picker.limits());
-            if let Err(e) = &v {
-                self.reject(Input::Reference, e);
+            match &v {
+                Err(e) => {
+                    self.reject(Input::Reference, e);
+                    if !usable(t) {
+                        continue;
+                    }
+                }
+                Ok(_) => {
+                    if !fresh(t, &mut self.counts, &mut self.rejections, Input::Reference) {
+                        continue;
+                    }
+                }
             }
-            slots.entry(t).or_insert_with(Slot::new).reference = Some(v);
+            keep_good(&mut slots.entry(t).or_insert_with(Slot::new).reference, v);
         }
         while slots.len() > MAX_BUFFERED_STAMPS {
             slots.pop_first();

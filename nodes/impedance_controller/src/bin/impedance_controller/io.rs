@@ -136,6 +136,10 @@ impl JointPicker {
             if !v.is_finite() {
                 return Err(("not finite", format!("joint {n} at {v}")));
             }
+            // Rates are not used here, but a message with non-finite ones is not a reading.
+            if let Some(w) = msg.velocity.get(j).filter(|w| !w.is_finite()) {
+                return Err(("not finite", format!("joint {n} moving at {w}")));
+            }
             out[i] = v;
         }
         let q: [f64; 7] = std::array::from_fn(|i| out[i]);
