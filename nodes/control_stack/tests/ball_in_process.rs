@@ -26,6 +26,19 @@ fn runs(seeds: std::ops::Range<u64>, plant: &PlantParams) -> Vec<(u64, BallRunRe
     runs_with_delay(seeds, plant, 0.0)
 }
 
+/// Prints each run's summary; asserts that every run met every criterion.
+fn assert_every_criterion(results: &[(u64, BallRunResult)]) {
+    for (seed, r) in results {
+        println!("seed {seed}: {}", r.summary_line());
+    }
+    let failed: Vec<String> = results
+        .iter()
+        .filter(|(_, r)| !r.failures().is_empty())
+        .map(|(seed, r)| format!("seed {seed}: {:?}", r.failures()))
+        .collect();
+    assert!(failed.is_empty(), "{failed:#?}");
+}
+
 /// Runs over `seeds`, each with a loop delay drawn per period from 0 to `max_delay_s` (seeded
 /// by the noise seed).
 fn runs_with_delay(
@@ -81,15 +94,7 @@ fn runs_with_delay(
 #[test]
 fn the_hands_carry_the_ball_up_and_down_and_put_it_back_for_20_noise_seeds() {
     let results = runs(1..21, &PlantParams::shipped());
-    for (seed, r) in &results {
-        println!("seed {seed}: {}", r.summary_line());
-    }
-    let failed: Vec<String> = results
-        .iter()
-        .filter(|(_, r)| !r.failures().is_empty())
-        .map(|(seed, r)| format!("seed {seed}: {:?}", r.failures()))
-        .collect();
-    assert!(failed.is_empty(), "{failed:#?}");
+    assert_every_criterion(&results);
 }
 
 /// The friction compensation assumes the seals' catalogue friction; the robot's seals differ.
@@ -126,15 +131,7 @@ fn the_ball_is_held_with_seals_at_either_end_of_the_catalogues() {
 #[test]
 fn with_a_loop_delay_of_up_to_10_ms_every_criterion_holds_for_8_noise_seeds() {
     let results = runs_with_delay(1..9, &PlantParams::shipped(), 0.010);
-    for (seed, r) in &results {
-        println!("seed {seed}: {}", r.summary_line());
-    }
-    let failed: Vec<String> = results
-        .iter()
-        .filter(|(_, r)| !r.failures().is_empty())
-        .map(|(seed, r)| format!("seed {seed}: {:?}", r.failures()))
-        .collect();
-    assert!(failed.is_empty(), "{failed:#?}");
+    assert_every_criterion(&results);
 }
 
 /// The delay is what the real-time runs lacked when each node ran on its own timer: a
