@@ -74,12 +74,17 @@ pub fn wall_now() -> Time {
 /// (zero until the first one arrives, as in ROS 2).
 pub struct Clock<'n> {
     sim: Option<(Subscription<'n, ClockMsg>, RefCell<Time>)>,
+    /// The newest time shown so far, s.
+    high: std::cell::Cell<f64>,
 }
 
 impl<'n> Clock<'n> {
     /// The system clock.
     pub fn wall() -> Clock<'static> {
-        Clock { sim: None }
+        Clock {
+            sim: None,
+            high: Default::default(),
+        }
     }
 
     /// Simulated time from `/clock` (resolved and remapped for `node`), with
@@ -88,6 +93,7 @@ impl<'n> Clock<'n> {
         let sub = node.subscription::<ClockMsg>("/clock", qos::clock())?;
         Ok(Clock {
             sim: Some((sub, RefCell::new(Time::default()))),
+            high: Default::default(),
         })
     }
 
@@ -96,7 +102,7 @@ impl<'n> Clock<'n> {
         if node.use_sim_time() {
             Clock::sim(node)
         } else {
-            Ok(Clock { sim: None })
+            Ok(Clock::wall())
         }
     }
 
@@ -121,6 +127,17 @@ impl<'n> Clock<'n> {
     /// The time now, in seconds.
     pub fn now_secs(&self) -> f64 {
         secs_from_time(&self.now())
+    }
+
+    /// The newest time this clock has shown, s; None under sim time before the first
+    /// `/clock`. What the nodes judge "from the future" by: a second writer of `/clock` that
+    /// goes back cannot make the real stamps look like the future (one that goes ahead only
+    /// makes the check more lenient).
+    pub fn high_water_secs(&self) -> Option<f64> {
+        let now = self.now_secs();
+        let high = self.high.get().max(now);
+        self.high.set(high);
+        (!(self.is_sim() && high == 0.0)).then_some(high)
     }
 }
 

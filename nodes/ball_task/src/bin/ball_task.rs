@@ -260,12 +260,12 @@ impl Shell<'_> {
                 // The rule of pneumarm_node::sync: a stamp not after the last one used is
                 // stale, one more than MAX_AHEAD_S after the node's clock is from the future
                 // (it would jump the task to its end).
-                let now = clock.now_secs();
+                let now = clock.high_water_secs().unwrap_or(f64::INFINITY);
                 if last.is_some_and(|l| t < l) {
                     self.stale += 1;
                     continue;
                 }
-                if !(clock.is_sim() && now == 0.0) && t > now + MAX_AHEAD_S {
+                if t > now + MAX_AHEAD_S {
                     self.future += 1;
                     if self.future == 1 {
                         log::warn!(

@@ -417,9 +417,7 @@ impl<'n> Shell<'n> {
         let mut warned_stall = false;
         while !shutdown.requested() {
             self.apply_parameter_changes();
-            let now = clock.now();
-            let now = (!(clock.is_sim() && now.sec == 0 && now.nanosec == 0))
-                .then(|| secs_from_time(&now));
+            let now = clock.high_water_secs();
             self.buffer(&mut slots, last_done, now);
             // The complete stamps, oldest first (normally one).
             while let Some(t) = slots.iter().find(|(_, s)| s.complete()).map(|(t, _)| *t) {

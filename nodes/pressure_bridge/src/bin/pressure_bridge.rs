@@ -195,10 +195,9 @@ struct Shell<'n> {
     release_pending: bool,
 }
 
-/// The node's clock now, s; None before the first `/clock` under sim time.
+/// The newest time of the node's clock, s; None before the first `/clock` under sim time.
 fn clock_now(clock: &Clock<'_>) -> Option<f64> {
-    let t = clock.now_secs();
-    (!(clock.is_sim() && t == 0.0)).then_some(t)
+    clock.high_water_secs()
 }
 
 impl Shell<'_> {

@@ -194,10 +194,12 @@ impl Pair {
     }
 }
 
-/// The node's clock now as a stamp, None before the first `/clock` under sim time.
+/// The newest time of the node's clock as a stamp, None before the first `/clock` under sim
+/// time.
 fn clock_now(clock: &Clock<'_>) -> Option<Stamp> {
-    let t = clock.now();
-    (!(clock.is_sim() && t.sec == 0 && t.nanosec == 0)).then(|| stamp_key(&t))
+    clock
+        .high_water_secs()
+        .map(|t| stamp_key(&pneumarm_node::time::time_from_secs(t)))
 }
 
 /// The three inputs, for "waiting" warnings.
