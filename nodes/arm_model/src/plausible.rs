@@ -9,8 +9,8 @@
 //! | quantity | bound | why |
 //! | --- | --- | --- |
 //! | joint angle | the URDF limits ± 0.2 rad | the cylinders' end stops are the limits; 0.2 rad covers the stops' compliance, the sensors' noise and offset |
-//! | joint rate | 10 × the URDF velocity limit | far above what the valves' flow can drive |
-//! | joint torque feedforward | 10 × the URDF effort | likewise |
+//! | joint rate | 100 × the URDF velocity limit (200 rad/s) | the plant's wildest reading, the wrist flung when the ball fell in a paper-structure run, was 23.5 rad/s (10 × the limit refused it and stalled that run) |
+//! | joint torque feedforward | 100 × the URDF effort | likewise generous |
 //! | hand position (references) | within reach + 0.5 m of the arm's shoulder | the hand cannot be further |
 //! | orientation | unit quaternion within 1e-3 | not a rotation otherwise |
 //! | hand speed, rate, acceleration | 5 m/s, 20 rad/s, 50 m/s² or rad/s² | ten times the task's |
@@ -23,7 +23,7 @@ use crate::{ArmModel, DOF};
 /// Beyond a joint's limits by more than this: not a reading of this arm, rad.
 pub const JOINT_MARGIN_RAD: f64 = 0.2;
 /// Joint rates and torques: this many times the URDF's velocity and effort limits.
-pub const RATE_FACTOR: f64 = 10.0;
+pub const RATE_FACTOR: f64 = 100.0;
 /// A reference further than this beyond the arm's reach from its shoulder, m.
 pub const REACH_MARGIN_M: f64 = 0.5;
 /// | |q| − 1 | above this: not a rotation.

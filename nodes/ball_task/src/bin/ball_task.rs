@@ -126,6 +126,7 @@ fn run() -> Result<(), Failure> {
         future: 0,
         published: 0,
         done_since: None,
+        last_answer: None,
     };
     let result = match own.mode {
         Mode::LockStep => shell.run_lock_step(&shutdown, &clock),
@@ -167,6 +168,8 @@ struct Shell<'n> {
     published: u64,
     /// When DONE was first published: (its stamp, the wall time).
     done_since: Option<(f64, Instant)>,
+    /// When the last joint state was answered (wall time).
+    last_answer: Option<Instant>,
 }
 
 impl Shell<'_> {
@@ -230,6 +233,7 @@ impl Shell<'_> {
             return false;
         };
         let sample: TaskSample = started.task.sample(t_s - started.t0_s);
+        self.last_answer = Some(Instant::now());
         self.io.publish(&sample, stamp, started.t0_s);
         self.published += 1;
         if sample.phase == Phase::Done {
@@ -244,8 +248,12 @@ impl Shell<'_> {
 
     /// Whether DONE has been held long enough in wall time (when no more time comes).
     fn held_in_wall_time(&self) -> bool {
-        self.done_since
-            .is_some_and(|(_, w)| w.elapsed().as_secs_f64() >= self.cfg.shell.done_hold_s)
+        // Only once the plant has stopped sending: while it sends, the hold is counted in
+        // simulated time alone, so that the run ends at the same stamp however fast it goes.
+        self.done_since.is_some()
+            && self
+                .last_answer
+                .is_none_or(|w| w.elapsed().as_secs_f64() >= self.cfg.shell.done_hold_s)
     }
 
     fn run_lock_step(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
