@@ -632,13 +632,17 @@ class StateLog:
 
 
 class Commander:
-    """Plays both SAC controllers: ΔPc for every cylinder at 100 Hz, default QoS."""
+    """Plays both SAC controllers: ΔPc for every cylinder at 100 Hz, default QoS, stamped as
+    they stamp: with the newest `/clock` when the suite runs on simulated time (the nodes
+    refuse stamps more than 1 s after their clock), else with the system time."""
 
     def __init__(self, peer: Peer, delta_p_pa: float):
         self.writers = [
             peer.writer("/left_arm/pressure_command", PressureCommand),
             peer.writer("/right_arm/pressure_command", PressureCommand),
         ]
+        self.clock = peer.reader("/clock", Clock, qos(reliable=False, depth=1))
+        self.sim_now = None
         self.delta = delta_p_pa
         self.sent = 0
         self.stop = threading.Event()
@@ -647,8 +651,11 @@ class Commander:
 
     def _run(self):
         while not self.stop.is_set():
-            now = time.time()
-            h = Header(stamp=Time(sec=int(now), nanosec=int((now % 1) * 1e9)))
+            for c in self.clock.take(N=100):
+                t = c.clock.sec + c.clock.nanosec * 1e-9
+                self.sim_now = t if self.sim_now is None else max(self.sim_now, t)
+            now = self.sim_now if self.sim_now is not None else time.time()
+            h = Header(stamp=Time(sec=int(now), nanosec=int(round((now % 1) * 1e9)) % 1_000_000_000))
             for arm, w in enumerate(self.writers):
                 names = CYLINDERS[7 * arm : 7 * arm + 7]
                 w.write(PressureCommand(header=h, cylinder=names, delta_p_pa=[self.delta] * 7))

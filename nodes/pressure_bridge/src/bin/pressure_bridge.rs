@@ -21,9 +21,9 @@
 //! control_period_s of the node's clock without that (then every period), the newest command (every cylinder
 //! heard from within the core's hold_timeout_s) goes to the core if a part of it is new, and
 //! the core updates; when commands stop, its watchdog holds, then vents to P0. In real time
-//! the watchdog and the rate limit run on the wall clock, whatever `/clock` does (a frozen
-//! plant stops both `/clock` and the commands); the set points are stamped with the node's
-//! clock. Bad commands (names and
+//! the watchdog runs on the wall clock, whatever `/clock` does (a frozen plant stops both
+//! `/clock` and the commands); the rate limit runs on the set points' stamps (the plant's
+//! seconds). Bad commands (names and
 //! values of different lengths, unknown cylinders, NaN, out of range) are refused and counted.
 //!
 //! Emergency stop: `/emergency_stop` (std_msgs/Bool, reliable) true latches the core's stop
@@ -431,6 +431,11 @@ impl Shell<'_> {
         // The newest stamp whose command went to the core.
         let mut commanded: Option<Stamp> = None;
         let mut last_update: Option<f64> = None;
+        // The stamp of the last update, s: the rate limit's dt is the time between the stamps
+        // of the set points (the plant's seconds, sim time when it is simulated: a plant
+        // running slower than the wall clock sees the ramps of its own seconds); the
+        // watchdog's is the wall clock.
+        let mut last_stamp: Option<f64> = None;
         // The tick after a forwarded command waits half a period more, so that a command a
         // little late does not meet a tick just before it (two updates in one period).
         let mut tick_after = period;
@@ -446,6 +451,7 @@ impl Shell<'_> {
                         Some((_, old, _)) if k < old && old.0 - k.0 > 1 => {
                             newest = [None; CYLINDERS];
                             commanded = None;
+                            last_stamp = None;
                             newest[i] = Some((v, k, now));
                         }
                         Some((_, old, _)) if k < old => self.counts.stale_stamps += 1,
@@ -455,9 +461,9 @@ impl Shell<'_> {
             }
             let running = !(clock.is_sim() && clock.now_secs() == 0.0) && self.bridge.is_some();
             if running {
-                let dt = match last_update {
-                    Some(l) if now > l => now - l,
-                    _ => period,
+                let dt_to = |stamp_s: f64| match last_stamp {
+                    Some(l) => (stamp_s - l).max(0.0),
+                    None => period,
                 };
                 // Every cylinder's command for one new stamp: to the valves at once, so the
                 // loop's delay is the transport's, not up to a period of this node's tick.
@@ -471,7 +477,9 @@ impl Shell<'_> {
                         sec: k.0,
                         nanosec: k.1,
                     };
-                    self.update(Some(&command), &stamp, now, dt);
+                    let stamp_s = secs_from_time(&stamp);
+                    self.update(Some(&command), &stamp, now, dt_to(stamp_s));
+                    last_stamp = Some(stamp_s);
                     commanded = Some(k);
                     last_update = Some(now);
                     tick_after = 1.5 * period;
@@ -488,7 +496,10 @@ impl Shell<'_> {
                     if command.is_some() {
                         commanded = latest;
                     }
-                    self.update(command.as_ref(), &clock.now(), now, dt);
+                    let stamp = clock.now();
+                    let stamp_s = secs_from_time(&stamp);
+                    self.update(command.as_ref(), &stamp, now, dt_to(stamp_s));
+                    last_stamp = Some(stamp_s.max(last_stamp.unwrap_or(f64::MIN)));
                     last_update = Some(now);
                     tick_after = period;
                 }
