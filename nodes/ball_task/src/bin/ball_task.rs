@@ -166,8 +166,8 @@ struct Shell<'n> {
     stale: u64,
     future: u64,
     published: u64,
-    /// When DONE was first published: (its stamp, the wall time).
-    done_since: Option<(f64, Instant)>,
+    /// The stamp DONE was first published with.
+    done_since: Option<f64>,
     /// When the last joint state was answered (wall time).
     last_answer: Option<Instant>,
 }
@@ -239,9 +239,9 @@ impl Shell<'_> {
         if sample.phase == Phase::Done {
             let since = *self.done_since.get_or_insert_with(|| {
                 log::info!("done at t = {t_s:.3} s");
-                (t_s, Instant::now())
+                t_s
             });
-            return t_s - since.0 >= self.cfg.shell.done_hold_s;
+            return t_s - since >= self.cfg.shell.done_hold_s;
         }
         false
     }

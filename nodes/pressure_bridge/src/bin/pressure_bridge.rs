@@ -48,14 +48,12 @@ use io::{CylinderMap, DdsBackend, Io};
 use pneumarm_bridge::{CommandError, PressureBridge, CHAMBERS, CYLINDERS};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_node::diagnostics::{Diagnostics, Rejections};
+use pneumarm_node::sync::{stamp_key, stamp_time, Stamp};
 use pneumarm_node::time::secs_from_time;
 use pneumarm_node::{Clock, Node, ParamRules, RosArgs, Shutdown, WaitSet};
 
 /// The node's name unless `-r __node:=` says otherwise.
 const NODE_NAME: &str = "pressure_bridge";
-
-/// A stamp (sec, nanosec), ordered.
-type Stamp = (i32, u32);
 
 /// A command stamped more than this after the node's clock is refused as from the future, s.
 const MAX_AHEAD_S: f64 = 1.0;
@@ -351,7 +349,8 @@ impl Shell<'_> {
         self.counts.updates += 1;
     }
 
-    fn run_lock_step(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
+    /// A wait set on every input (both modes wait on the same four).
+    fn inputs_waitset(&mut self) -> Result<WaitSet, String> {
         let mut waitset = WaitSet::new().map_err(|e| format!("wait set: {e}"))?;
         for r in [
             waitset.add(&mut self.io.pressures),
@@ -361,13 +360,18 @@ impl Shell<'_> {
         ] {
             r.map_err(|e| format!("wait set: {e}"))?;
         }
+        Ok(waitset)
+    }
+
+    fn run_lock_step(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
+        let mut waitset = self.inputs_waitset()?;
         let period = self.cfg.shell.control_period_s;
         let mut pending: Pending = BTreeMap::new();
         let mut last: Option<((i32, u32), f64)> = None;
         while !shutdown.requested() {
             self.publish_diagnostics(clock);
             for (stamp, parts) in self.take_inputs(clock_now(clock)) {
-                let k = (stamp.sec, stamp.nanosec);
+                let k = stamp_key(&stamp);
                 if last.is_some_and(|(lk, _)| k <= lk) {
                     self.counts.stale_stamps += 1;
                     continue;
@@ -411,15 +415,7 @@ impl Shell<'_> {
     }
 
     fn run_real_time(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
-        let mut waitset = WaitSet::new().map_err(|e| format!("wait set: {e}"))?;
-        for r in [
-            waitset.add(&mut self.io.pressures),
-            waitset.add(&mut self.io.commands[0]),
-            waitset.add(&mut self.io.commands[1]),
-            waitset.add(&mut self.io.emergency_stop),
-        ] {
-            r.map_err(|e| format!("wait set: {e}"))?;
-        }
+        let mut waitset = self.inputs_waitset()?;
         let period = self.cfg.shell.control_period_s;
         let fresh_s = self.cfg.bridge.hold_timeout_s;
         // The watchdog and the rate limit run on the wall clock, whatever /clock does (a
@@ -444,7 +440,7 @@ impl Shell<'_> {
             let inputs = self.take_inputs(clock_now(clock));
             let now = wall0.elapsed().as_secs_f64();
             for (stamp, parts) in inputs {
-                let k = (stamp.sec, stamp.nanosec);
+                let k = stamp_key(&stamp);
                 for (i, v) in parts {
                     match newest[i] {
                         // Stamps a second older than the last: the plant restarted.
@@ -473,10 +469,7 @@ impl Shell<'_> {
                 });
                 if let Some(k) = stamp_of_all {
                     let command = newest.map(|c| c.map_or(f64::NAN, |(v, _, _)| v));
-                    let stamp = Time {
-                        sec: k.0,
-                        nanosec: k.1,
-                    };
+                    let stamp = stamp_time(k);
                     let stamp_s = secs_from_time(&stamp);
                     self.update(Some(&command), &stamp, now, dt_to(stamp_s));
                     last_stamp = Some(stamp_s);
