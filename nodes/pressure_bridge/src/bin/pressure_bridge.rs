@@ -457,8 +457,10 @@ impl Shell<'_> {
             }
             let running = !(clock.is_sim() && clock.now_secs() == 0.0) && self.bridge.is_some();
             if running {
+                // At most one period: after a skipped stamp the ramps go on from where they
+                // were, never a double step at once (a bumpless release stays bumpless).
                 let dt_to = |stamp_s: f64| match last_stamp {
-                    Some(l) => (stamp_s - l).max(0.0),
+                    Some(l) => (stamp_s - l).clamp(0.0, period),
                     None => period,
                 };
                 // Every cylinder's command for one new stamp: to the valves at once, so the
