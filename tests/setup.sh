@@ -3,7 +3,7 @@
 # against. Idempotent: a second run only verifies. Fails loudly when something cannot be had.
 #   Debian: liburdfdom-tools (check_urdf, the ROS URDF parser), fonts-dejavu-core (plots),
 #   iproute2 (ip)
-#   PyPI, in .venv/: pin (Pinocchio), numpy, rosbags, mcap, cyclonedds, and the C++ headers of
+#   PyPI, in .venv/: pin (Pinocchio), numpy, rosbags, mcap, cyclonedds, websockets, and the C++ headers of
 #   the Pinocchio bench
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -66,6 +66,6 @@ if [ "$(cat .venv/requirements.sha256 2>/dev/null)" != "$want" ]; then
   .venv/bin/python -m pip install -q -r tests/python/requirements.txt || die "pip install failed"
   echo "$want" > .venv/requirements.sha256
 fi
-.venv/bin/python -c 'import pinocchio, numpy, rosbags, mcap, mcap_ros2, cyclonedds.domain; print("setup: pinocchio", pinocchio.__version__, "rosbags, mcap, cyclonedds ok")' \
+.venv/bin/python -c 'import pinocchio, numpy, rosbags, mcap, mcap_ros2, cyclonedds.domain, websockets.sync.client; print("setup: pinocchio", pinocchio.__version__, "rosbags, mcap, cyclonedds, websockets ok")' \
   || die "the Python references do not import"
 say "ready"

@@ -71,6 +71,12 @@ Runs the paper's ball-handling experiment on the simulated plant, every node a p
   --bin-dir DIR        where the node binaries are (default: beside this one)
   --stall-timeout S    lock-step: fail when simulated time stands still this long (default 10)
   --no-report          skip the plots and the summary
+  --foxglove [PORT]    also start the Foxglove bridge: the whole graph live in Foxglove or
+                       Lichtblick at ws://127.0.0.1:PORT (default 8765; layout
+                       launch_scripts/foxglove_layout.json); it subscribes only to what a
+                       Foxglove client asks for, and nothing before the plant's first state
+  --foxglove-address ADDR
+                       the address the bridge listens on (default 127.0.0.1, this host only)
   --verbose            also print the DDS layer's log messages (RustDDS, ros2-client) here;
                        they always go to RUN/logs/pneumarm_launch.log (RUST_LOG=rustdds=debug,
                        TARGET=LEVEL comma separated, prints those targets at those levels)
@@ -84,6 +90,9 @@ the task did not complete: RESULT: FAILED and why; summary.json has the details)
 node failed, the chain stalled or the run was interrupted; 2 for bad usage or a bad
 --plant-params file (before any node starts). With --no-report there is no verdict: 0.
 ";
+
+/// The Foxglove bridge's default port (Foxglove's default for a WebSocket connection).
+const FOXGLOVE_PORT: u16 = 8765;
 
 /// The node binaries, in start order; the plant comes last, once the graph stands.
 const NODES: &[&str] = &[
@@ -108,6 +117,9 @@ struct Options {
     stall_timeout: Duration,
     report: bool,
     verbose: bool,
+    /// `--foxglove [PORT]`: the Foxglove bridge's port.
+    foxglove: Option<u16>,
+    foxglove_address: String,
     help: bool,
 }
 
@@ -124,9 +136,11 @@ fn parse(args: &[String]) -> Result<Options, String> {
         stall_timeout: Duration::from_secs(10),
         report: true,
         verbose: false,
+        foxglove: None,
+        foxglove_address: "127.0.0.1".to_string(),
         help: false,
     };
-    let mut it = args.iter();
+    let mut it = args.iter().peekable();
     while let Some(a) = it.next() {
         let mut value = |what: &str| {
             it.next()
@@ -169,6 +183,20 @@ fn parse(args: &[String]) -> Result<Options, String> {
             }
             "--no-report" => o.report = false,
             "--verbose" => o.verbose = true,
+            "--foxglove" => {
+                // The port is optional: a number next, or the default.
+                let port = it.peek().and_then(|v| v.parse::<u16>().ok());
+                if port.is_some() {
+                    it.next();
+                }
+                o.foxglove = Some(port.unwrap_or(FOXGLOVE_PORT));
+            }
+            "--foxglove-address" => {
+                let v = value("an IP address")?;
+                v.parse::<std::net::IpAddr>()
+                    .map_err(|_| format!("--foxglove-address {v:?}: expected an IP address"))?;
+                o.foxglove_address = v;
+            }
             "-h" | "--help" => o.help = true,
             other => return Err(format!("unknown argument {other:?} (see --help)")),
         }
@@ -979,6 +1007,27 @@ fn experiment(
         &with(&bridge_mode, &[]),
     )?;
     debug_assert_eq!(launch.procs.len(), NODES.len());
+    if let Some(port) = o.foxglove {
+        // Not part of the chain: it subscribes to nothing before the plant's first /clock,
+        // so the plant's --await-subscribers never counts it.
+        let mut args = vec![
+            "--port".to_string(),
+            port.to_string(),
+            "--address".to_string(),
+            o.foxglove_address.clone(),
+        ];
+        args.extend(with(&None, &[]));
+        launch.spawn("foxglove_bridge", "foxglove_bridge", &args)?;
+        let host = if o.foxglove_address.contains(':') {
+            format!("[{}]", o.foxglove_address)
+        } else {
+            o.foxglove_address.clone()
+        };
+        println!(
+            "Foxglove: open ws://{host}:{port} (Open connection, Foxglove WebSocket; layout \
+             launch_scripts/foxglove_layout.json)"
+        );
+    }
 
     // The launcher's own participant watches the graph and the chain.
     let dds = DdsConfig::localhost(launch.domain);
@@ -1123,6 +1172,22 @@ mod tests {
         assert!(parse(&args("--verbose")).unwrap().verbose);
         assert!(parse(&args("--plant-params")).is_err());
         assert!(USAGE.contains("--paper-structure") && USAGE.contains("--plant-params FILE"));
+    }
+
+    /// `--foxglove` takes an optional port; the bridge listens on this host only unless told.
+    #[test]
+    fn foxglove_port_is_optional() {
+        let args = |s: &str| s.split_whitespace().map(String::from).collect::<Vec<_>>();
+        assert_eq!(parse(&args("")).unwrap().foxglove, None);
+        let o = parse(&args("--foxglove --real-time")).unwrap();
+        assert_eq!(o.foxglove, Some(8765));
+        assert!(o.real_time);
+        assert_eq!(o.foxglove_address, "127.0.0.1");
+        let o = parse(&args("--foxglove 9001 --foxglove-address 0.0.0.0")).unwrap();
+        assert_eq!(o.foxglove, Some(9001));
+        assert_eq!(o.foxglove_address, "0.0.0.0");
+        assert!(parse(&args("--foxglove-address localhost")).is_err());
+        assert!(parse(&args("--foxglove 70000")).is_err(), "not a port: an unknown argument");
     }
 
     /// Each node program gets its crate's list, as `-p` overrides that the node's own

@@ -9,6 +9,7 @@
 //! - [`qos`]: QoS presets named for what they are;
 //! - [`time`]: `builtin_interfaces/Time` conversions and the wall or simulated [`Clock`];
 //! - [`node`]: the [`Node`] with typed [`Publisher`]s and [`Subscription`]s;
+//! - [`raw`]: subscriptions that hand out each sample's CDR bytes as they came, by type name;
 //! - [`graph`]: the nodes and topics on the domain, as `ros2 node list` / `topic list` see them;
 //! - [`sync`]: the exact-time synchroniser, with the one rule for stale and future stamps;
 //! - [`diagnostics`]: a node's counters on `/diagnostics`, and throttled warnings;
@@ -44,6 +45,7 @@ pub mod node;
 pub mod param_service;
 pub mod params;
 pub mod qos;
+pub mod raw;
 pub mod shutdown;
 pub mod sync;
 pub mod time;

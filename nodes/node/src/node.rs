@@ -325,12 +325,24 @@ impl Node {
         name: &str,
         qos: &QosProfile,
     ) -> Result<(ros2_client::dds::rustdds::Topic, String), NodeError> {
+        self.untyped_topic(name, T::PACKAGE, T::NAME, qos)
+    }
+
+    /// The DDS topic of `name` (resolved and remapped) for the ROS type `package/msg/type_name`,
+    /// for the untyped endpoints of [`crate::raw`].
+    pub(crate) fn untyped_topic(
+        &self,
+        name: &str,
+        package: &str,
+        type_name: &str,
+        qos: &QosProfile,
+    ) -> Result<(ros2_client::dds::rustdds::Topic, String), NodeError> {
         let resolved = self.resolver.resolve(name)?;
         let ros_name =
             Name::parse(&resolved).map_err(|e| NodeError::Dds(format!("topic {resolved}: {e}")))?;
         let inner = self.lock();
         let topic = inner
-            .create_topic(&ros_name, MessageTypeName::new(T::PACKAGE, T::NAME), qos)
+            .create_topic(&ros_name, MessageTypeName::new(package, type_name), qos)
             .map_err(|e| NodeError::Dds(format!("topic {resolved}: {e}")))?;
         Ok((topic, resolved))
     }
@@ -552,6 +564,17 @@ impl WaitSet {
     pub fn add<T: RosMessage>(&mut self, sub: &mut Subscription<'_, T>) -> io::Result<()> {
         self.poll.registry().register(
             &mut sub.inner,
+            mio1::Token(self.count),
+            mio1::Interest::READABLE,
+        )?;
+        self.count += 1;
+        Ok(())
+    }
+
+    /// Wakes [`WaitSet::wait`] when `sub` receives data.
+    pub fn add_raw(&mut self, sub: &mut crate::raw::RawSubscription<'_>) -> io::Result<()> {
+        self.poll.registry().register(
+            sub.reader_mut(),
             mio1::Token(self.count),
             mio1::Interest::READABLE,
         )?;

@@ -1,0 +1,365 @@
+//! The Foxglove bridge end to end: `pneumarm_launch --foxglove PORT` runs the shortened ball
+//! task (lock-step) with the bridge, and a Foxglove WebSocket protocol client of its own
+//! (tests/python/foxglove_client.py, Python `websockets`, written from the protocol's
+//! specification) connects during the run. It must be offered `foxglove.websocket.v1`, get
+//! serverInfo then the advertisements of the suite's topics (`cdr`, `ros2msg` schemas named
+//! after the ROS types), receive `/joint_states` and `/tf` after subscribing, and both outside
+//! decoders (mcap-ros2-support from the advertised schema, rosbags from its Jazzy type store)
+//! must read the same 14 named joints and the TF tree of the URDF's moving joints. After it
+//! unsubscribes from `/joint_states`, no more of it comes while `/tf` goes on. The run itself
+//! must still pass: the bridge does not disturb the lock-step chain.
+//!
+//! Needs the release binaries (tests/run.sh builds them, `-p pneumarm_foxglove` among them).
+
+mod support;
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::ffi::OsStr;
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+use serde_json::Value;
+
+fn bin_dir() -> PathBuf {
+    if let Ok(d) = std::env::var("PNEUMARM_BIN_DIR") {
+        return PathBuf::from(d);
+    }
+    let target = std::env::var("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| support::repo_path("target"));
+    let target = if target.is_absolute() {
+        target
+    } else {
+        support::repo_root().join(target)
+    };
+    target.join("release")
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .expect("a free TCP port")
+}
+
+/// The topics the client must see advertised, with their ROS types (docs/TOPICS.md).
+const EXPECTED: &[(&str, &str)] = &[
+    ("/joint_states", "sensor_msgs/msg/JointState"),
+    ("/tf", "tf2_msgs/msg/TFMessage"),
+    ("/tf_static", "tf2_msgs/msg/TFMessage"),
+    ("/robot_description", "std_msgs/msg/String"),
+    ("/clock", "rosgraph_msgs/msg/Clock"),
+    ("/ball/pose", "geometry_msgs/msg/PoseStamped"),
+    ("/left_arm/wrench", "geometry_msgs/msg/WrenchStamped"),
+    ("/right_arm/wrench", "geometry_msgs/msg/WrenchStamped"),
+    ("/chamber_pressures", "pneumarm_msgs/msg/ChamberPressures"),
+    ("/pressure_setpoints", "pneumarm_msgs/msg/ChamberPressures"),
+    ("/left_arm/impedance_state", "pneumarm_msgs/msg/ImpedanceState"),
+    (
+        "/right_arm/impedance_state",
+        "pneumarm_msgs/msg/ImpedanceState",
+    ),
+    (
+        "/left_arm/impedance_reference",
+        "pneumarm_msgs/msg/ImpedanceReference",
+    ),
+    ("/left_arm/pressure_command", "pneumarm_msgs/msg/PressureCommand"),
+    ("/task_phase", "pneumarm_msgs/msg/TaskPhase"),
+];
+
+/// (parent, child) of every moving joint of the URDF, and base_link → ball.
+fn urdf_moving_edges() -> BTreeSet<(String, String)> {
+    let robot = urdf_rs::read_from_string(pneumarm_description::URDF).expect("the URDF parses");
+    let mut edges: BTreeSet<(String, String)> = robot
+        .joints
+        .iter()
+        .filter(|j| !matches!(j.joint_type, urdf_rs::JointType::Fixed))
+        .map(|j| (j.parent.link.clone(), j.child.link.clone()))
+        .collect();
+    edges.insert(("base_link".into(), "ball".into()));
+    edges
+}
+
+#[test]
+fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
+    support::require_python_modules(&["websockets.sync.client", "mcap_ros2.decoder", "rosbags"]);
+    let exe = bin_dir().join("pneumarm_launch");
+    assert!(
+        exe.is_file() && bin_dir().join("foxglove_bridge").is_file(),
+        "{} or foxglove_bridge is missing: build the nodes first (tests/run.sh does)",
+        exe.display()
+    );
+    let port = free_port();
+    let dir = support::scratch_dir("foxglove").join("run");
+    let launcher = Command::new(&exe)
+        .args(["--domain", "91", "--no-report", "--task-params"])
+        .arg(support::repo_path("params/ball_task_short.yaml"))
+        .arg("--run-dir")
+        .arg(&dir)
+        .args(["--foxglove", &port.to_string()])
+        .current_dir(support::repo_root())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start pneumarm_launch");
+
+    let required: Vec<&str> = EXPECTED.iter().map(|(t, _)| *t).collect();
+    let url = format!("ws://127.0.0.1:{port}");
+    let client = Command::new(support::python())
+        .arg(support::repo_path("tests/python/foxglove_client.py"))
+        .args([
+            OsStr::new("--url"),
+            OsStr::new(&url),
+            OsStr::new("--require"),
+            OsStr::new(&required.join(",")),
+            OsStr::new("--subscribe"),
+            OsStr::new("/joint_states,/tf"),
+            OsStr::new("--samples"),
+            OsStr::new("20"),
+            OsStr::new("--timeout"),
+            OsStr::new("90"),
+        ])
+        .output()
+        .expect("run the Foxglove client");
+    let run = launcher.wait_with_output().expect("wait for pneumarm_launch");
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    let client_out = String::from_utf8_lossy(&client.stdout);
+    let client_err = String::from_utf8_lossy(&client.stderr);
+    let logs = dir.join("logs");
+    let bridge_log = std::fs::read_to_string(logs.join("foxglove_bridge.log")).unwrap_or_default();
+    let context = format!(
+        "client ({}):\n{client_out}\n{client_err}\nlauncher ({}):\n{stdout}\n{}\nbridge log:\n{bridge_log}",
+        client.status,
+        run.status,
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(client.status.success(), "the client failed\n{context}");
+    // The run with the bridge and a subscribed client still completes and passes.
+    assert_eq!(run.status.code(), Some(0), "{context}");
+    assert!(
+        stdout.contains(&format!("ws://127.0.0.1:{port}")),
+        "the launcher prints the URL\n{context}"
+    );
+    let c: Value = serde_json::from_str(client_out.trim()).expect("the client prints JSON");
+
+    // The handshake and the first messages.
+    assert_eq!(c["subprotocol"], "foxglove.websocket.v1", "{c}");
+    assert_eq!(c["first_ops"], serde_json::json!(["serverInfo", "advertise"]));
+    let caps = c["server_info"]["capabilities"].as_array().unwrap();
+    assert!(caps.iter().any(|v| v == "time"), "simulated time: {caps:?}");
+    assert!(c["time_messages"].as_u64().unwrap() > 0 && c["time_monotonic"] == true, "{c}");
+    assert_eq!(c["statuses"], serde_json::json!([]), "no warnings from the server");
+    assert_eq!(c["unknown_subscription_messages"], 0);
+
+    // Every expected topic advertised once, with the protocol's fields for ROS 2.
+    let channels: BTreeMap<String, &Value> = c["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|ch| (ch["topic"].as_str().unwrap().to_string(), ch))
+        .collect();
+    for (topic, ty) in EXPECTED {
+        let ch = channels
+            .get(*topic)
+            .unwrap_or_else(|| panic!("{topic} not advertised: {c}"));
+        assert_eq!(ch["encoding"], "cdr", "{topic}");
+        assert_eq!(ch["schemaEncoding"], "ros2msg", "{topic}");
+        assert_eq!(ch["schemaName"], *ty, "{topic}");
+        assert!(ch["schema_bytes"].as_u64().unwrap() > 0, "{topic}");
+    }
+    println!(
+        "{} channels advertised: {}",
+        channels.len(),
+        channels.keys().cloned().collect::<Vec<_>>().join(" ")
+    );
+
+    // /joint_states: 14 named joints, read alike by both outside decoders.
+    let js = &c["decoded"]["/joint_states"];
+    assert_eq!(js["decoders_agree"], true, "{js}");
+    let msgs = js["messages"].as_array().unwrap();
+    assert!(msgs.len() >= 20, "{} joint states received", msgs.len());
+    let expected_joints: BTreeSet<String> = ["left", "right"]
+        .iter()
+        .flat_map(|side| {
+            [
+                "shoulder_rot",
+                "shoulder_bend",
+                "shoulder_roll",
+                "elbow_bend",
+                "elbow_roll",
+                "wrist_bend",
+                "wrist_roll",
+            ]
+            .map(|j| format!("{side}_{j}"))
+        })
+        .collect();
+    let mut last_stamp = -1.0;
+    for m in msgs {
+        let msg = &m["message"];
+        let names: Vec<String> = msg["name"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n.as_str().unwrap().to_string())
+            .collect();
+        assert_eq!(names.len(), 14, "{msg}");
+        assert_eq!(names.iter().cloned().collect::<BTreeSet<_>>(), expected_joints);
+        let pos = msg["position"].as_array().unwrap();
+        assert_eq!(pos.len(), 14);
+        assert!(pos.iter().all(|p| p.as_f64().is_some_and(f64::is_finite)));
+        let stamp = msg["header"]["stamp"]["sec"].as_f64().unwrap()
+            + msg["header"]["stamp"]["nanosec"].as_f64().unwrap() * 1e-9;
+        assert!(stamp > last_stamp, "stamps increase: {stamp} after {last_stamp}");
+        last_stamp = stamp;
+        // The Message Data timestamp is simulated time (the newest /clock), near the stamp.
+        let ts = m["timestamp_ns"].as_f64().unwrap() * 1e-9;
+        assert!((ts - stamp).abs() < 1.0, "timestamp {ts} s for stamp {stamp} s");
+    }
+
+    // /tf: the URDF's moving joints as parent → child, and the ball; read alike by both.
+    let tf = &c["decoded"]["/tf"];
+    assert_eq!(tf["decoders_agree"], true, "{tf}");
+    let mut edges = BTreeSet::new();
+    for m in tf["messages"].as_array().unwrap() {
+        for t in m["message"]["transforms"].as_array().unwrap() {
+            edges.insert((
+                t["header"]["frame_id"].as_str().unwrap().to_string(),
+                t["child_frame_id"].as_str().unwrap().to_string(),
+            ));
+            let q = &t["transform"]["rotation"];
+            let n: f64 = ["x", "y", "z", "w"]
+                .iter()
+                .map(|k| q[*k].as_f64().unwrap().powi(2))
+                .sum();
+            assert!((n - 1.0).abs() < 1e-6, "a unit quaternion: {t}");
+        }
+    }
+    assert_eq!(edges, urdf_moving_edges(), "the TF tree of /tf");
+    // A tree: each child has one parent, and every frame leads up to base_link.
+    let parent: BTreeMap<&str, &str> = edges
+        .iter()
+        .map(|(p, c)| (c.as_str(), p.as_str()))
+        .collect();
+    assert_eq!(parent.len(), edges.len(), "one parent per frame");
+    for child in parent.keys() {
+        let (mut f, mut hops) = (*child, 0);
+        while let Some(p) = parent.get(f) {
+            f = p;
+            hops += 1;
+            assert!(hops <= edges.len(), "a cycle through {child}");
+        }
+        assert_eq!(f, "base_link", "{child} hangs off {f}");
+    }
+
+    // Unsubscribing stops that topic and only that one.
+    assert_eq!(c["unsubscribed"], "/joint_states");
+    assert_eq!(c["received_after_unsubscribe"]["/joint_states"], 0, "{c}");
+    assert!(
+        c["received_after_unsubscribe"]["/tf"].as_u64().unwrap() > 0,
+        "the run was still going: /tf goes on: {c}"
+    );
+
+    // The bridge subscribed in DDS only to what the client asked for.
+    assert!(bridge_log.contains("subscribed to /joint_states"), "{bridge_log}");
+    assert!(bridge_log.contains("subscribed to /tf "), "{bridge_log}");
+    assert!(!bridge_log.contains("subscribed to /chamber_pressures"), "{bridge_log}");
+}
+
+/// Every message path of the shipped layout names a topic of the suite with its type's field
+/// (and an index within a fixed array), or the output of one of the layout's own user
+/// scripts, whose inputs are topics of the suite: a renamed topic or field shows up here, not
+/// as an empty plot in Foxglove.
+#[test]
+fn the_foxglove_layout_refers_to_the_suites_topics_and_fields() {
+    let text = std::fs::read_to_string(support::repo_path("launch_scripts/foxglove_layout.json"))
+        .expect("launch_scripts/foxglove_layout.json");
+    let layout: Value = serde_json::from_str(&text).expect("the layout is JSON");
+    let types: BTreeMap<&str, &str> = EXPECTED.iter().copied().collect();
+    let field_type = |ty: &str, field: &str| -> Option<&'static str> {
+        pneumarm_interfaces::type_info(ty)?
+            .fields
+            .iter()
+            .find(|f| f.name == field)
+            .map(|f| f.ros_type)
+    };
+
+    // The user scripts: their inputs are the suite's topics, their outputs what plots use.
+    let mut outputs = BTreeSet::new();
+    for (id, script) in layout["userNodes"].as_object().expect("userNodes") {
+        let src = script["sourceCode"].as_str().unwrap();
+        let quoted = |key: &str| -> Vec<String> {
+            let line = src
+                .lines()
+                .find(|l| l.starts_with(&format!("export const {key} =")))
+                .unwrap_or_else(|| panic!("{id}: no `export const {key}`"));
+            line.split('"')
+                .skip(1)
+                .step_by(2)
+                .map(String::from)
+                .collect()
+        };
+        for input in quoted("inputs") {
+            let ty = types
+                .get(input.as_str())
+                .unwrap_or_else(|| panic!("{id}: input {input} is not a topic of the suite"));
+            // The fields the script reads off event.message.
+            for part in src.split("event.message.").skip(1) {
+                let field: String = part
+                    .chars()
+                    .take_while(|c| c.is_alphanumeric() || *c == '_')
+                    .collect();
+                assert!(field_type(ty, &field).is_some(), "{id}: {ty} has no field {field}");
+            }
+            for part in src.split("const { ").skip(1) {
+                let names = part.split(" }").next().unwrap();
+                if part.contains("} = event.message") {
+                    for field in names.split(',').map(str::trim) {
+                        assert!(field_type(ty, field).is_some(), "{id}: {ty} has no {field}");
+                    }
+                }
+            }
+        }
+        outputs.extend(quoted("output"));
+    }
+    assert!(outputs.contains("/studio_script/ball"));
+
+    let mut plotted = 0;
+    for (panel, config) in layout["configById"].as_object().unwrap() {
+        if let Some(topics) = config["topics"].as_object() {
+            for t in topics.keys() {
+                assert!(
+                    types.contains_key(t.as_str()) || outputs.contains(t),
+                    "{panel}: {t} is neither a topic of the suite nor a script's output"
+                );
+            }
+        }
+        for p in config["paths"].as_array().into_iter().flatten() {
+            let value = p["value"].as_str().unwrap();
+            let (topic, rest) = value.split_once('.').expect("a path is /topic.field");
+            plotted += 1;
+            if outputs.contains(topic) {
+                continue;
+            }
+            let ty = types
+                .get(topic)
+                .unwrap_or_else(|| panic!("{panel}: {topic} is not a topic of the suite"));
+            let (field, index) = match rest.split_once('[') {
+                Some((f, i)) => (f, Some(i.trim_end_matches(']').parse::<usize>().unwrap())),
+                None => (rest, None),
+            };
+            let ros_type = field_type(ty, field)
+                .unwrap_or_else(|| panic!("{panel}: {ty} has no field {field}"));
+            if let (Some(i), Some(len)) = (
+                index,
+                ros_type
+                    .strip_suffix(']')
+                    .and_then(|t| t.rsplit_once('['))
+                    .and_then(|(_, n)| n.parse::<usize>().ok()),
+            ) {
+                assert!(i < len, "{panel}: {value} beyond {ros_type}");
+            }
+        }
+    }
+    assert!(plotted >= 20, "{plotted} plotted paths");
+}

@@ -1,0 +1,209 @@
+#!/usr/bin/env python3
+"""A Foxglove WebSocket protocol client (subprotocol foxglove.websocket.v1), written from the
+protocol's published specification, for tests/foxglove.rs.
+
+It connects to the server (retrying until --timeout while the server is not up yet), reads
+serverInfo and the advertisements until every --require topic is advertised, subscribes to
+--subscribe topics, collects their binary Message Data (opcode 0x01: u32 subscription id,
+u64 timestamp ns, payload; little endian) and Time (0x02) messages, decodes the payloads with
+two outside decoders, mcap-ros2-support (from the schema the server advertised) and rosbags
+(its own ROS 2 Jazzy type store), then unsubscribes one topic and counts what still comes.
+It prints one JSON object on stdout; the test asserts on it.
+"""
+
+import argparse
+import dataclasses
+import json
+import struct
+import sys
+import time
+
+from mcap.records import Schema
+from mcap_ros2.decoder import DecoderFactory
+from rosbags.typesys import Stores, get_typestore
+from websockets.sync.client import connect
+
+SUBPROTOCOL = "foxglove.websocket.v1"
+
+
+class Deadline(Exception):
+    """The --timeout ran out."""
+
+
+def to_plain(v):
+    """A decoded message (either decoder's objects) as plain JSON-able values."""
+    if isinstance(v, (str, int, float, bool)) or v is None:
+        return v
+    if isinstance(v, (list, tuple)):
+        return [to_plain(x) for x in v]
+    if hasattr(v, "tolist"):
+        return v.tolist()
+    if dataclasses.is_dataclass(v):
+        return {f.name: to_plain(getattr(v, f.name)) for f in dataclasses.fields(v)
+                if f.name != "__msgtype__"}
+    if hasattr(v, "__slots__"):
+        return {k: to_plain(getattr(v, k)) for k in v.__slots__}
+    if hasattr(v, "__dict__"):
+        return {k: to_plain(x) for k, x in vars(v).items() if not k.startswith("_")}
+    return repr(v)
+
+
+def connect_retrying(url, deadline):
+    last = None
+    while time.monotonic() < deadline:
+        try:
+            return connect(url, subprotocols=[SUBPROTOCOL], open_timeout=2, max_size=None)
+        except (OSError, TimeoutError) as e:
+            last = e
+        except Exception as e:  # the server refusing the handshake: no point retrying
+            raise SystemExit(f"foxglove_client: cannot connect to {url}: {e!r}")
+        time.sleep(0.2)
+    raise SystemExit(f"foxglove_client: no server at {url} before the timeout: {last!r}")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--url", required=True)
+    ap.add_argument("--require", default="", help="comma-separated topics that must be advertised")
+    ap.add_argument("--subscribe", default="/joint_states,/tf")
+    ap.add_argument("--samples", type=int, default=5, help="messages to collect per topic")
+    ap.add_argument("--timeout", type=float, default=60.0)
+    a = ap.parse_args()
+    deadline = time.monotonic() + a.timeout
+    required = [t for t in a.require.split(",") if t]
+    wanted = [t for t in a.subscribe.split(",") if t]
+
+    ws = connect_retrying(a.url, deadline)
+    out = {"subprotocol": ws.subprotocol, "server_info": None, "statuses": []}
+    channels = {}  # id -> channel
+    first_ops = []
+
+    def recv():
+        left = deadline - time.monotonic()
+        if left <= 0:
+            raise Deadline
+        try:
+            return ws.recv(timeout=min(left, 1.0))
+        except TimeoutError:
+            return None  # one slice of silence; the deadline decides
+
+    def handle_text(msg):
+        m = json.loads(msg)
+        if len(first_ops) < 2:
+            first_ops.append(m["op"])
+        if m["op"] == "serverInfo":
+            out["server_info"] = m
+        elif m["op"] == "advertise":
+            for ch in m["channels"]:
+                channels[ch["id"]] = ch
+        elif m["op"] == "unadvertise":
+            for i in m["channelIds"]:
+                channels.pop(i, None)
+        elif m["op"] == "status":
+            out["statuses"].append(m)
+
+    # 1. The advertisements.
+    def advertised():
+        return {ch["topic"] for ch in channels.values()}
+
+    try:
+        while not set(required + wanted) <= advertised():
+            msg = recv()
+            if isinstance(msg, str):
+                handle_text(msg)
+    except Deadline:
+        pass
+    out["first_ops"] = first_ops
+    out["channels"] = sorted(
+        (
+            {k: ch.get(k) for k in ("id", "topic", "encoding", "schemaName", "schemaEncoding")}
+            | {"schema_bytes": len(ch.get("schema", ""))}
+            for ch in channels.values()
+        ),
+        key=lambda c: c["topic"],
+    )
+    missing = sorted(set(required + wanted) - advertised())
+    out["missing"] = missing
+    if missing:
+        print(json.dumps(out))
+        return 1
+
+    # 2. Subscribe, one subscription id per topic.
+    by_topic = {ch["topic"]: ch for ch in channels.values()}
+    subs = {}
+    for i, topic in enumerate(wanted):
+        subs[100 + i] = by_topic[topic]
+    ws.send(json.dumps({
+        "op": "subscribe",
+        "subscriptions": [{"id": s, "channelId": ch["id"]} for s, ch in subs.items()],
+    }))
+    received = {ch["topic"]: [] for ch in subs.values()}
+    times = []
+    unknown_subscription = 0
+    try:
+        while any(len(v) < a.samples for v in received.values()):
+            msg = recv()
+            if isinstance(msg, str):
+                handle_text(msg)
+            elif isinstance(msg, bytes):
+                op = msg[0]
+                if op == 0x01:
+                    sub, ts = struct.unpack_from("<IQ", msg, 1)
+                    if sub not in subs:
+                        unknown_subscription += 1
+                        continue
+                    received[subs[sub]["topic"]].append((ts, msg[13:]))
+                elif op == 0x02:
+                    (ts,) = struct.unpack_from("<Q", msg, 1)
+                    times.append(ts)
+    except Deadline:
+        pass
+    out["received"] = {t: len(v) for t, v in received.items()}
+    out["unknown_subscription_messages"] = unknown_subscription
+    out["time_messages"] = len(times)
+    out["time_monotonic"] = all(b >= a_ for a_, b in zip(times, times[1:]))
+
+    # 3. Decode with both outside decoders.
+    factory = DecoderFactory()
+    store = get_typestore(Stores.ROS2_JAZZY)
+    decoded = {}
+    for sid, ch in subs.items():
+        schema = Schema(id=ch["id"], name=ch["schemaName"], encoding=ch["schemaEncoding"],
+                        data=ch["schema"].encode())
+        decoder = factory.decoder_for(ch["encoding"], schema)
+        rows = []
+        agree = True
+        for ts, payload in received[ch["topic"]]:
+            via_schema = to_plain(decoder(payload))
+            via_rosbags = to_plain(store.deserialize_cdr(payload, ch["schemaName"]))
+            agree = agree and json.dumps(via_schema, sort_keys=True) == json.dumps(via_rosbags, sort_keys=True)
+            rows.append({"timestamp_ns": ts, "message": via_schema})
+        decoded[ch["topic"]] = {"messages": rows, "decoders_agree": agree}
+    out["decoded"] = decoded
+
+    # 4. Unsubscribe the first topic: after a grace period nothing more of it comes.
+    first_sid, first = next(iter(subs.items()))
+    ws.send(json.dumps({"op": "unsubscribe", "subscriptionIds": [first_sid]}))
+    grace_end = time.monotonic() + 0.5
+    count_end = grace_end + 1.0
+    after = {ch["topic"]: 0 for ch in subs.values()}
+    deadline = max(deadline, count_end + 1.0)
+    while time.monotonic() < count_end:
+        try:
+            msg = ws.recv(timeout=max(0.01, count_end - time.monotonic()))
+        except TimeoutError:
+            break
+        if isinstance(msg, bytes) and msg[0] == 0x01 and time.monotonic() >= grace_end:
+            sub, _ = struct.unpack_from("<IQ", msg, 1)
+            if sub in subs:
+                after[subs[sub]["topic"]] += 1
+    out["unsubscribed"] = first["topic"]
+    out["received_after_unsubscribe"] = after
+    ws.close()
+    print(json.dumps(out))
+    return 0
+
+
+
+if __name__ == "__main__":
+    sys.exit(main())
