@@ -20,6 +20,8 @@ use ros2_client::dds::rustdds::dds::adapters::no_key::{
 use ros2_client::dds::rustdds::no_key::SimpleDataReader;
 use ros2_client::dds::rustdds::{QosPolicies, RepresentationIdentifier, Subscriber};
 
+use ros2_client::QosProfile;
+
 use crate::node::{Node, NodeError};
 
 /// A sample's bytes: the encapsulation header, then the CDR body.
@@ -85,8 +87,6 @@ impl<'de> Decode<'de, RawCdr> for RawDecoder {
 pub struct RawSample {
     /// The encapsulation header and the CDR body.
     pub cdr: Vec<u8>,
-    /// The writer's source timestamp, ns since the Unix epoch, if it sent one.
-    pub source_timestamp_ns: Option<i64>,
 }
 
 /// A subscription that yields CDR bytes; it lives no longer than its node.
@@ -107,7 +107,7 @@ impl Node {
         &self,
         topic: &str,
         type_name: &str,
-        qos: QosPolicies,
+        qos: QosProfile,
     ) -> Result<RawSubscription<'_>, NodeError> {
         let bad = || NodeError::Dds(format!("{topic}: type name {type_name:?} is not pkg/msg/Type"));
         let (package, rest) = type_name.split_once('/').ok_or_else(bad)?;
@@ -121,7 +121,7 @@ impl Node {
             .create_subscriber(&QosPolicies::qos_none())
             .map_err(|e| NodeError::Dds(format!("subscriber for {resolved}: {e}")))?;
         let reader = subscriber
-            .create_simple_datareader_no_key::<RawCdr, RawAdapter>(&t, Some(qos))
+            .create_simple_datareader_no_key::<RawCdr, RawAdapter>(&t, Some(QosPolicies::from(qos)))
             .map_err(|e| NodeError::Dds(format!("raw reader of {resolved}: {e}")))?;
         Ok(RawSubscription {
             reader,
@@ -141,11 +141,9 @@ impl RawSubscription<'_> {
         loop {
             match self.reader.try_take_one() {
                 Ok(Some(change)) => {
-                    let source_timestamp_ns = change.source_timestamp().map(|t| t.to_nanos() as i64);
                     return Some(RawSample {
                         cdr: change.into_value().0,
-                        source_timestamp_ns,
-                    });
+                    })
                 }
                 Ok(None) => return None,
                 Err(e) => {
