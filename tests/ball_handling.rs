@@ -50,6 +50,27 @@ struct Run {
 }
 
 fn launch(tag: &str, domain: u16, extra: &[&str]) -> Run {
+    launch_with_faults(tag, domain, extra, &[], &[0, 3])
+}
+
+/// What a fault test does to a node, and when: `signal` (as `kill -SIGNAL` takes it) to the
+/// newest process of `node` `at_s` seconds of wall time after the launcher started the plant
+/// (real time: about as many simulated seconds).
+struct Fault {
+    at_s: f64,
+    node: &'static str,
+    signal: &'static str,
+}
+
+/// Runs the launcher with `extra`, sending each of `faults` on time; asserts that it exits
+/// with one of `codes` and keeps the console quiet.
+fn launch_with_faults(
+    tag: &str,
+    domain: u16,
+    extra: &[&str],
+    faults: &[Fault],
+    codes: &[i32],
+) -> Run {
     let exe = bin_dir().join("pneumarm_launch");
     assert!(
         exe.is_file(),
@@ -58,10 +79,12 @@ fn launch(tag: &str, domain: u16, extra: &[&str]) -> Run {
          -p pneumarm_bridge -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch)",
         exe.display()
     );
-    let dir = support::scratch_dir(tag).join("run");
+    let scratch = support::scratch_dir(tag);
+    let dir = scratch.join("run");
     let _ = std::fs::remove_dir_all(&dir);
+    let (out_path, err_path) = (scratch.join("stdout.txt"), scratch.join("stderr.txt"));
     let start = Instant::now();
-    let out = Command::new(&exe)
+    let mut child = Command::new(&exe)
         .arg("--run-dir")
         .arg(&dir)
         .arg("--domain")
@@ -69,15 +92,61 @@ fn launch(tag: &str, domain: u16, extra: &[&str]) -> Run {
         .args(extra)
         .current_dir(support::repo_root())
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .output()
+        .stdout(std::fs::File::create(&out_path).expect("stdout file"))
+        .stderr(std::fs::File::create(&err_path).expect("stderr file"))
+        .spawn()
         .expect("run pneumarm_launch");
+    let mut pending: Vec<&Fault> = faults.iter().collect();
+    let mut plant_started: Option<Instant> = None;
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait for pneumarm_launch") {
+            break status;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        if pending.is_empty() {
+            continue;
+        }
+        let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
+        let pids = started_pids(&stderr);
+        if plant_started.is_none() && pids.iter().any(|(n, _)| n == "plant") {
+            plant_started = Some(Instant::now());
+        }
+        let Some(t0) = plant_started else { continue };
+        while let Some(f) = pending.first() {
+            if t0.elapsed().as_secs_f64() < f.at_s {
+                break;
+            }
+            let (_, pid) = pids
+                .iter()
+                .rev()
+                .find(|(n, _)| n == f.node)
+                .unwrap_or_else(|| panic!("no pid of {} in:\n{stderr}", f.node));
+            let ok = Command::new("kill")
+                .args([format!("-{}", f.signal), pid.to_string()])
+                .status()
+                .expect("kill")
+                .success();
+            println!(
+                "fault: SIG{} to {} (pid {pid}) {:.2} s after the plant started: {}",
+                f.signal,
+                f.node,
+                t0.elapsed().as_secs_f64(),
+                if ok { "sent" } else { "not sent" }
+            );
+            assert!(ok, "kill -{} {pid} failed", f.signal);
+            pending.remove(0);
+        }
+    };
     let wall_s = start.elapsed().as_secs_f64();
-    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    let stdout = std::fs::read_to_string(&out_path).unwrap_or_default();
+    let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
     assert!(
-        matches!(out.status.code(), Some(0 | 3)),
-        "pneumarm_launch failed ({}):\n{stdout}\n{stderr}\nlogs in {}",
-        out.status,
+        pending.is_empty(),
+        "the run ended before every fault was sent:\n{stdout}\n{stderr}"
+    );
+    assert!(
+        status.code().is_some_and(|c| codes.contains(&c)),
+        "pneumarm_launch exited {status}, expected one of {codes:?}:\n{stdout}\n{stderr}\nlogs in {}",
         dir.join("logs").display()
     );
     assert_quiet_console(&stdout, &stderr, &dir);
@@ -94,7 +163,7 @@ fn launch(tag: &str, domain: u16, extra: &[&str]) -> Run {
         "{stdout}"
     );
     Run {
-        code: out.status.code(),
+        code: status.code(),
         dir,
         wall_s,
         stdout,
@@ -1039,5 +1108,379 @@ fn bad_input_on_every_topic_is_rejected_and_counted_and_the_ball_is_held() {
         sp["min_pa"].as_f64().unwrap() >= bridge.atmosphere_pa - 1e-6
             && sp["max_pa"].as_f64().unwrap() <= bridge.supply_pa + 1e-6,
         "{sp}"
+    );
+}
+
+/// The real-time short task's carry: the ball is gripped from about 8 s (the grasp's force
+/// ramp) and lifted from 13 s to 18 s (params/ball_task_short.yaml); a fault at 16 s of the
+/// plant's time strikes with the ball in the air.
+const MID_CARRY_S: f64 = 16.0;
+
+/// The bridge's modes over the run, from its recorded `/pressure_bridge/state`: (stamp s,
+/// mode) at each change.
+fn bridge_modes(bag: &Path) -> Vec<(f64, u8)> {
+    use pneumarm_interfaces::pneumarm_msgs::BridgeState;
+    let bag = Bag::open(bag).expect("bag opens");
+    let mut out: Vec<(f64, u8)> = Vec::new();
+    let mut states: Vec<(f64, u8)> = bag
+        .topic_messages("/pressure_bridge/state")
+        .map(|m| {
+            let s: BridgeState = pneumarm_interfaces::from_cdr(&m.data).expect("BridgeState");
+            (
+                f64::from(s.header.stamp.sec) + f64::from(s.header.stamp.nanosec) * 1e-9,
+                s.mode,
+            )
+        })
+        .collect();
+    states.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (t, m) in states {
+        if out.last().is_none_or(|l| l.1 != m) {
+            out.push((t, m));
+        }
+    }
+    out
+}
+
+/// The stamps, s, of a topic's messages carrying a header (the first 8 bytes after the CDR
+/// encapsulation are `builtin_interfaces/Time`).
+fn header_stamps(bag: &Bag, topic: &str) -> Vec<f64> {
+    let mut t: Vec<f64> = bag
+        .topic_messages(topic)
+        .map(|m| {
+            let sec = i32::from_le_bytes(m.data[4..8].try_into().unwrap());
+            let ns = u32::from_le_bytes(m.data[8..12].try_into().unwrap());
+            f64::from(sec) + f64::from(ns) * 1e-9
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t
+}
+
+/// The longest gap between consecutive stamps of `topic` and where it starts, s.
+fn longest_gap(bag: &Bag, topic: &str) -> (f64, f64) {
+    header_stamps(bag, topic)
+        .windows(2)
+        .map(|w| (w[1] - w[0], w[0]))
+        .fold((0.0, f64::NAN), |a, b| if b.0 > a.0 { b } else { a })
+}
+
+/// What the bridge and the task did about a controller that went silent at `silent_from`
+/// (the stamp of its last command before the gap): the bridge HOLDING within its
+/// hold_timeout_s (5 periods) and a period of tick, never VENTING, and ACTIVE again; the task
+/// waiting while it held. Returns the seconds from the last command to ACTIVE again.
+fn assert_held_through(run: &Run, silent_from: f64, gap: f64) -> f64 {
+    use pneumarm_interfaces::pneumarm_msgs::BridgeState;
+    let modes = bridge_modes(&run.dir.join("bag"));
+    println!("bridge modes (stamp s, mode): {modes:?}");
+    let holding = modes
+        .iter()
+        .find(|(t, m)| *m == BridgeState::HOLDING && *t > silent_from - 0.005)
+        .unwrap_or_else(|| panic!("the bridge never held after {silent_from} s: {modes:?}"));
+    let to_hold = holding.0 - silent_from;
+    println!(
+        "HOLDING {:.0} ms ({:.1} periods) after the last command",
+        to_hold * 1e3,
+        to_hold / 0.01
+    );
+    // hold_timeout_s 0.05 s, plus up to 1.5 periods of the bridge's tick and the stamp's
+    // period.
+    assert!(
+        to_hold <= 0.05 + 0.03,
+        "HOLDING only after {to_hold} s: {modes:?}"
+    );
+    assert!(
+        !modes.iter().any(|(_, m)| *m == BridgeState::VENTING),
+        "the bridge vented: {modes:?}"
+    );
+    let active = modes
+        .iter()
+        .find(|(t, m)| *m == BridgeState::ACTIVE && *t > holding.0)
+        .unwrap_or_else(|| panic!("the bridge did not follow again: {modes:?}"));
+    let back = active.0 - silent_from;
+    println!(
+        "ACTIVE again {back:.2} s ({:.0} periods) after the last command; the commands' gap \
+         {gap:.2} s",
+        back / 0.01
+    );
+    let task = std::fs::read_to_string(run.dir.join("logs").join("ball_task.log")).unwrap();
+    assert!(task.contains("waiting at t = "), "{task}");
+    assert!(task.contains("going on at t = "), "{task}");
+    back
+}
+
+/// kill -9 of the left arm's SAC controller mid-carry, real time: the bridge holds the last
+/// set points (the ball stays gripped), the task waits, the launcher starts the controller
+/// again (`--respawn`), it takes over, and the run passes with the ball held.
+#[test]
+fn a_controller_killed_mid_carry_is_started_again_and_the_ball_is_held() {
+    let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
+    let r = launch_with_faults(
+        "fault_kill_sac",
+        81,
+        &[
+            "--real-time",
+            "--task-params",
+            "params/ball_task_short.yaml",
+        ],
+        &[Fault {
+            at_s: MID_CARRY_S,
+            node: "left_sac",
+            signal: "KILL",
+        }],
+        &[0, 3],
+    );
+    println!("{}", r.stdout);
+    assert!(
+        r.stdout.contains("respawned: left_sac at t = "),
+        "{}",
+        r.stdout
+    );
+    let faults: Value =
+        serde_json::from_str(&std::fs::read_to_string(r.dir.join("faults.json")).unwrap()).unwrap();
+    assert_eq!(faults["respawned"][0]["node"], "left_sac", "{faults}");
+    assert!(faults["node_failure"].is_null(), "{faults}");
+    let log = std::fs::read_to_string(r.dir.join("logs").join("left_sac.log")).unwrap();
+    assert!(
+        log.contains("--- pneumarm_launch: left_sac exited (signal: 9"),
+        "{log}"
+    );
+    let bag = Bag::open(r.dir.join("bag")).unwrap();
+    let (gap, from) = longest_gap(&bag, "/left_arm/pressure_command");
+    assert!(gap > 0.1, "no gap in the left commands: {gap}");
+    assert_held_through(&r, from, gap);
+    let s = summary(&r);
+    print_paper_comparison(&s);
+    assert_ball_handled(&s, None);
+    assert_eq!(r.code, Some(0), "{}", r.stdout);
+    assert!(r.stdout.contains("RESULT: passed"), "{}", r.stdout);
+}
+
+/// SIGSTOP, then SIGCONT a second later, of the left impedance controller mid-carry: its DDS
+/// layer does not survive the stop (RustDDS's threads end on EINTR), so it says so and exits
+/// (75), and the launcher starts it again; meanwhile the bridge holds. The ball is held.
+#[test]
+fn a_controller_stopped_and_continued_is_started_again_and_the_ball_is_held() {
+    let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
+    let r = launch_with_faults(
+        "fault_stop_impedance",
+        82,
+        &[
+            "--real-time",
+            "--task-params",
+            "params/ball_task_short.yaml",
+        ],
+        &[
+            Fault {
+                at_s: MID_CARRY_S,
+                node: "left_impedance",
+                signal: "STOP",
+            },
+            Fault {
+                at_s: MID_CARRY_S + 1.0,
+                node: "left_impedance",
+                signal: "CONT",
+            },
+        ],
+        &[0, 3],
+    );
+    println!("{}", r.stdout);
+    let log = std::fs::read_to_string(r.dir.join("logs").join("left_impedance.log")).unwrap();
+    assert!(
+        log.contains(pneumarm_node::shutdown::DDS_LOST),
+        "no word of the lost DDS layer:\n{log}"
+    );
+    assert!(
+        log.contains("--- pneumarm_launch: left_impedance exited (exit status: 75)"),
+        "{log}"
+    );
+    let bag = Bag::open(r.dir.join("bag")).unwrap();
+    let (gap, from) = longest_gap(&bag, "/left_arm/impedance_state");
+    assert!(gap > 0.9, "the stop left no gap: {gap}");
+    assert_held_through(&r, from, gap);
+    let s = summary(&r);
+    assert_ball_handled(&s, None);
+    assert_eq!(r.code, Some(0), "{}", r.stdout);
+}
+
+/// SIGSTOP of the plant for a second mid-carry, then SIGCONT: the plant keeps its state and
+/// joins DDS again with a new participant (its old one's threads ended on EINTR); the bridge
+/// holds meanwhile (its watchdog on the wall clock), the simulation goes on from where it
+/// stood (no jump of /clock) and the ball is held.
+#[test]
+fn the_plant_frozen_for_a_second_goes_on_and_the_ball_is_held() {
+    let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
+    let r = launch_with_faults(
+        "fault_stop_plant",
+        83,
+        &[
+            "--real-time",
+            "--task-params",
+            "params/ball_task_short.yaml",
+        ],
+        &[
+            Fault {
+                at_s: MID_CARRY_S,
+                node: "plant",
+                signal: "STOP",
+            },
+            Fault {
+                at_s: MID_CARRY_S + 1.0,
+                node: "plant",
+                signal: "CONT",
+            },
+        ],
+        &[0, 3],
+    );
+    println!("{}", r.stdout);
+    let log = std::fs::read_to_string(r.dir.join("logs").join("plant.log")).unwrap();
+    assert!(log.contains("stopped and continued at t = "), "{log}");
+    assert!(log.contains("again, with a new DDS participant"), "{log}");
+    let bag = Bag::open(r.dir.join("bag")).unwrap();
+    let (gap, from) = longest_gap(&bag, "/left_arm/pressure_command");
+    println!("the commands' longest gap: {gap:.3} s from {from:.3} s");
+    // The plant's own time did not jump: its states every period, the gap one of wall time.
+    let (js_gap, _) = longest_gap(&bag, "/joint_states");
+    assert!(js_gap < 0.05, "the plant's states skip {js_gap} s");
+    let s = summary(&r);
+    assert_eq!(s["clock"]["jumped"], false, "{}", s["clock"]);
+    assert_ball_handled(&s, None);
+    assert_eq!(r.code, Some(0), "{}", r.stdout);
+}
+
+/// kill -9 of the recorder mid-run: the run fails (its record is incomplete), naming it; the
+/// launcher rebuilds the bag's metadata.yaml from the MCAP file as `bag reindex` does, and
+/// the outside readers (mcap's streaming reader, rosbags) read every message the recorder
+/// had flushed: each topic's count as in metadata.yaml, the plant's states one every period
+/// from the start to within a second of the kill.
+#[test]
+fn the_recorder_killed_mid_run_leaves_a_bag_the_outside_readers_read() {
+    let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
+    support::require_python_modules(&["mcap", "mcap_ros2", "rosbags"]);
+    let kill_at = 12.0;
+    let r = launch_with_faults(
+        "fault_kill_recorder",
+        84,
+        &[
+            "--real-time",
+            "--task-params",
+            "params/ball_task_short.yaml",
+        ],
+        &[Fault {
+            at_s: kill_at,
+            node: "recorder",
+            signal: "KILL",
+        }],
+        &[1],
+    );
+    println!("{}", r.stdout);
+    assert!(
+        r.stdout
+            .contains("RESULT: FAILED: recorder exited (signal: 9"),
+        "{}",
+        r.stdout
+    );
+    let bag_dir = r.dir.join("bag");
+    let meta = std::fs::read_to_string(bag_dir.join("metadata.yaml")).expect("metadata.yaml");
+    let bag = Bag::open(&bag_dir).unwrap();
+    assert!(
+        !bag.is_complete(),
+        "a killed recorder's file has no summary"
+    );
+    let js = header_stamps(&bag, "/joint_states");
+    let gaps = js.windows(2).filter(|w| w[1] - w[0] > 0.015).count();
+    let last = *js.last().unwrap();
+    println!(
+        "{} joint states from {:.2} to {last:.2} s, {gaps} gaps; killed at about {kill_at} s",
+        js.len(),
+        js[0]
+    );
+    assert_eq!(gaps, 0, "a gap in the plant's states");
+    // Flushed every 0.5 s (the recorder's flush_period_s), the plant's clock a little behind
+    // the wall clock.
+    assert!(
+        last > kill_at - 1.5 && last < kill_at + 0.5,
+        "the bag ends at {last} s"
+    );
+    let mcap = std::fs::read_dir(&bag_dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .expect("an .mcap file");
+    let script = "tests/python/recorder_bags.py";
+    let stream = support::run_python_script(script, &["stream".as_ref(), mcap.as_os_str()]);
+    let rosbags = support::run_python_script(script, &["rosbags".as_ref(), bag_dir.as_os_str()]);
+    let stream: Value = serde_json::from_slice(&stream.stdout).expect("stream JSON");
+    let rosbags: Value = serde_json::from_slice(&rosbags.stdout).expect("rosbags JSON");
+    assert_eq!(rosbags["opened"], true, "{rosbags}");
+    let topics = bag.topics();
+    let mut ours: BTreeMap<String, u64> = BTreeMap::new();
+    for m in bag.messages() {
+        *ours.entry(topics[m.topic].name.clone()).or_default() += 1;
+    }
+    for (topic, n) in &ours {
+        assert_eq!(stream["counts"][topic].as_u64(), Some(*n), "mcap, {topic}");
+        assert_eq!(
+            rosbags["counts"][topic].as_u64(),
+            Some(*n),
+            "rosbags, {topic}"
+        );
+        assert!(
+            meta.contains(&format!("name: {topic}\n")),
+            "{topic} not in metadata.yaml"
+        );
+    }
+    println!(
+        "the killed recorder's bag: {} messages on {} topics, read alike by mcap and rosbags",
+        bag.messages().len(),
+        ours.len()
+    );
+}
+
+/// A second writer of `/clock` (tests/python/foreign_clock.py) publishes 1000 s into the
+/// real-time run: the report finds the jump and the launcher's verdict is FAILED, saying so.
+#[test]
+fn a_foreign_clock_jump_fails_the_run() {
+    let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
+    support::require_python_modules(&["cyclonedds"]);
+    let domain = 85u16;
+    let peer = std::thread::spawn(move || {
+        support::run_python_script(
+            "tests/python/foreign_clock.py",
+            &[
+                "--domain".as_ref(),
+                domain.to_string().as_ref(),
+                "--start".as_ref(),
+                "15".as_ref(),
+            ],
+        )
+    });
+    let r = launch_with_faults(
+        "fault_foreign_clock",
+        domain,
+        &[
+            "--real-time",
+            "--task-params",
+            "params/ball_task_short.yaml",
+        ],
+        &[],
+        &[3],
+    );
+    let out = peer.join().unwrap();
+    println!(
+        "{}\npeer: {}",
+        r.stdout,
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = summary(&r);
+    assert_eq!(s["clock"]["jumped"], true, "{}", s["clock"]);
+    assert!(
+        r.stdout.contains("RESULT: FAILED: the clock jumped"),
+        "{}",
+        r.stdout
     );
 }

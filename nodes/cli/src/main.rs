@@ -69,6 +69,14 @@ fn main() -> ExitCode {
         pneumarm_node::logging::set_log_file(path);
     }
     match run(command, ros) {
+        Ok(()) if pneumarm_node::shutdown::continued() => {
+            eprintln!(
+                "pneumarm: error: {}",
+                pneumarm_node::shutdown::DDS_LOST
+                    .replace("exiting to be started again", "run the command again")
+            );
+            ExitCode::from(1)
+        }
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Runtime(m)) => {
             eprintln!("pneumarm: error: {m}");

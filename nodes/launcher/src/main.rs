@@ -70,6 +70,10 @@ Runs the paper's ball-handling experiment on the simulated plant, every node a p
   --domain N           ROS_DOMAIN_ID for the run (default: $ROS_DOMAIN_ID or 0)
   --bin-dir DIR        where the node binaries are (default: beside this one)
   --stall-timeout S    lock-step: fail when simulated time stands still this long (default 10)
+  --respawn N          real time: start a controller or the bridge that exits (killed,
+                       crashed, or stopped and continued) again, up to N times per node, as
+                       ros2 launch's respawn does (default 3; 0: a node that exits fails
+                       the run)
   --no-report          skip the plots and the summary
   --verbose            also print the DDS layer's log messages (RustDDS, ros2-client) here;
                        they always go to RUN/logs/pneumarm_launch.log (RUST_LOG=rustdds=debug,
@@ -81,9 +85,36 @@ and into summary.json. Exit status: 0 when the run completed and the experiment 
 task reached DONE, the ball was held: the last line says RESULT: passed); 3 when the run
 completed but the experiment failed (the ball fell or left the hands during the carry, or
 the task did not complete: RESULT: FAILED and why; summary.json has the details); 1 when a
-node failed, the chain stalled or the run was interrupted; 2 for bad usage or a bad
+node failed for good (RESULT: FAILED names it; the plots and the summary are still made;
+RUN/faults.json lists the nodes started again and the failure), the chain stalled or the
+run was interrupted; 2 for bad usage or a bad
 --plant-params file (before any node starts). With --no-report there is no verdict: 0.
 ";
+
+/// The nodes `--respawn` starts again when they exit during a real-time run: each takes up
+/// from the measurements and references it receives (the task and the plant carry the
+/// experiment's state and are not; the recorder's bag would end).
+const RESPAWNABLE: &[&str] = &[
+    "left_impedance",
+    "right_impedance",
+    "left_sac",
+    "right_sac",
+    "pressure_bridge",
+];
+
+/// How long a real-time suite runs on after a node failed for good: the bridge's watchdog
+/// holds, then vents (params/pressure_bridge.yaml), and the bag records it.
+const SAFE_STOP: Duration = Duration::from_secs(4);
+
+/// How a run that went to its end, or lost a node for good, ended.
+struct Outcome {
+    wall_s: f64,
+    sim_s: f64,
+    /// The node that exited and was not started again, and how.
+    node_failure: Option<String>,
+    /// The nodes started again during the run (`--respawn`).
+    respawned: Vec<serde_json::Value>,
+}
 
 /// The node binaries, in start order; the plant comes last, once the graph stands.
 const NODES: &[&str] = &[
@@ -106,6 +137,7 @@ struct Options {
     domain: Option<u16>,
     bin_dir: Option<PathBuf>,
     stall_timeout: Duration,
+    respawn: u32,
     report: bool,
     verbose: bool,
     help: bool,
@@ -122,6 +154,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
         domain: None,
         bin_dir: None,
         stall_timeout: Duration::from_secs(10),
+        respawn: 3,
         report: true,
         verbose: false,
         help: false,
@@ -157,6 +190,12 @@ fn parse(args: &[String]) -> Result<Options, String> {
                     .filter(|d| d.is_finite() && *d > 0.0)
                     .ok_or(format!("--stall-timeout {v:?}: expected seconds > 0"))?;
                 o.stall_timeout = Duration::from_secs_f64(s);
+            }
+            "--respawn" => {
+                let v = value("a count")?;
+                o.respawn = v
+                    .parse::<u32>()
+                    .map_err(|_| format!("--respawn {v:?}: expected a count >= 0"))?;
             }
             "--domain" => {
                 let v = value("a domain id")?;
@@ -361,6 +400,8 @@ struct Proc {
     status: Option<std::process::ExitStatus>,
     /// Restarted once already because it hung in its start-up.
     restarted: bool,
+    /// Times it was started again after it exited during the run (`--respawn`).
+    respawns: u32,
     /// The CPU it used, once reaped.
     cpu: Option<cpu::Cpu>,
 }
@@ -400,7 +441,7 @@ struct Launch {
 
 impl Launch {
     fn spawn(&mut self, name: &'static str, program: &str, args: &[String]) -> Result<(), String> {
-        let child = self.start(name, program, args)?;
+        let child = self.start(name, program, args, None)?;
         self.procs.push(Proc {
             name,
             program: program.to_string(),
@@ -408,6 +449,7 @@ impl Launch {
             child,
             status: None,
             restarted: false,
+            respawns: 0,
             cpu: None,
         });
         Ok(())
@@ -425,11 +467,27 @@ impl Launch {
         let _ = killpg(p.pgid(), Signal::SIGKILL);
         let _ = p.child.wait();
         let (name, program, args) = (p.name, p.program.clone(), p.args.clone());
-        let child = self.start(name, &program, &args)?;
+        let child = self.start(name, &program, &args, None)?;
         let p = &mut self.procs[i];
         p.child = child;
         p.status = None;
         p.restarted = true;
+        Ok(())
+    }
+
+    /// Starts process `i`, which exited during the run (`why`), again with the same
+    /// arguments; its log goes on in the same file after a line that says why.
+    fn respawn(&mut self, i: usize, why: &str) -> Result<(), String> {
+        let p = &mut self.procs[i];
+        if p.status.is_none() {
+            p.reap();
+        }
+        let (name, program, args) = (p.name, p.program.clone(), p.args.clone());
+        let child = self.start(name, &program, &args, Some(why))?;
+        let p = &mut self.procs[i];
+        p.child = child;
+        p.status = None;
+        p.respawns += 1;
         Ok(())
     }
 
@@ -438,6 +496,7 @@ impl Launch {
         name: &'static str,
         program: &str,
         args: &[String],
+        respawned_after: Option<&str>,
     ) -> Result<Child, String> {
         let exe = self.bin_dir.join(program);
         if !exe.is_file() {
@@ -446,8 +505,20 @@ impl Launch {
                 exe.display()
             ));
         }
-        let log =
-            File::create(self.log_path(name)).map_err(|e| format!("log file for {name}: {e}"))?;
+        let path = self.log_path(name);
+        let log = match respawned_after {
+            None => File::create(&path),
+            Some(why) => fs::OpenOptions::new()
+                .append(true)
+                .create(true)
+                .open(&path)
+                .and_then(|mut f| {
+                    use std::io::Write;
+                    writeln!(f, "--- pneumarm_launch: {why}; started again ---")?;
+                    Ok(f)
+                }),
+        }
+        .map_err(|e| format!("log file for {name}: {e}"))?;
         let err = log.try_clone().map_err(|e| e.to_string())?;
         use std::os::unix::process::CommandExt;
         let child = Command::new(&exe)
@@ -838,7 +909,25 @@ fn run() -> Result<(), (u8, String)> {
         .collect();
     used.push(("pneumarm_launch", cpu::Cpu::own()));
     let cpu_line = cpu::summary(&used);
-    let (wall, sim) = result.map_err(|e| (1, e))?;
+    let outcome = result.map_err(|e| (1, e))?;
+    // A recorder that was killed left its bag without metadata.yaml: rebuilt from the MCAP
+    // file up to its last complete chunk, as `ros2 bag reindex` (and `pneumarm bag reindex`)
+    // does, so that the report and the outside readers open it.
+    let bag = run_dir.join("bag");
+    if bag.is_dir() && !bag.join("metadata.yaml").exists() {
+        match pneumarm_recorder::reindex(&bag) {
+            Ok(m) => {
+                let msg = format!(
+                    "the recorder did not finish its bag: metadata.yaml rebuilt from the MCAP \
+                     file's complete chunks ({} messages)",
+                    m.rosbag2_bagfile_information.message_count
+                );
+                log::warn!("{msg}");
+            }
+            Err(e) => log::error!("the recorder did not finish its bag, and reindex failed: {e}"),
+        }
+    }
+    let (wall, sim) = (outcome.wall_s, outcome.sim_s);
     println!(
         "run finished: {sim:.2} s simulated in {wall:.2} s wall ({}); outputs in {}",
         if o.real_time {
@@ -849,6 +938,24 @@ fn run() -> Result<(), (u8, String)> {
         run_dir.display()
     );
     println!("{cpu_line}");
+    let events = serde_json::json!({
+        "respawned": outcome.respawned,
+        "node_failure": outcome.node_failure,
+    });
+    let events_path = run_dir.join("faults.json");
+    fs::write(
+        &events_path,
+        serde_json::to_string_pretty(&events).expect("JSON") + "\n",
+    )
+    .map_err(|e| (1, format!("{}: {e}", events_path.display())))?;
+    for r in &outcome.respawned {
+        println!(
+            "respawned: {} at t = {:.2} s ({})",
+            r["node"].as_str().unwrap_or("?"),
+            r["t_s"].as_f64().unwrap_or(f64::NAN),
+            r["why"].as_str().unwrap_or("?")
+        );
+    }
     if o.report {
         let mut report = Command::new(launch.bin_dir.join("report"));
         report
@@ -869,6 +976,10 @@ fn run() -> Result<(), (u8, String)> {
             run_dir.join("bag").display(),
             run_dir.display()
         );
+        if let Some(why) = &outcome.node_failure {
+            println!("RESULT: FAILED: {why}");
+            return Err((1, format!("a node failed: {why}")));
+        }
         match experiment_failure(&run_dir.join("summary.json")) {
             Ok(None) => println!("RESULT: passed (the task completed, the ball was held)"),
             Ok(Some(why)) => {
@@ -878,16 +989,32 @@ fn run() -> Result<(), (u8, String)> {
             Err(e) => return Err((1, e)),
         }
     }
+    if let Some(why) = &outcome.node_failure {
+        return Err((1, format!("a node failed: {why}")));
+    }
     Ok(())
 }
 
 /// Why the run's summary says the experiment failed, if it does: the ball left the hands
 /// during the carry or fell (the report's drop verdict, which counts falling back onto the
-/// stand while carrying), or the task did not reach DONE.
+/// stand while carrying), `/clock` jumped (the report's clock check), or the task did not
+/// reach DONE.
 fn experiment_failure(summary: &Path) -> Result<Option<String>, String> {
     let text = fs::read_to_string(summary).map_err(|e| format!("{}: {e}", summary.display()))?;
     let s: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", summary.display()))?;
+    let clock = &s["clock"];
+    if clock["jumped"].as_bool() == Some(true) {
+        let first = &clock["first_jump"];
+        return Ok(Some(format!(
+            "the clock jumped ({} steps back, {} forward by more than 1 s; first from {:.3} s \
+             to {:.3} s): a second writer of /clock, or the plant started again",
+            clock["backwards"],
+            clock["jumps_forward"],
+            first[0].as_f64().unwrap_or(f64::NAN),
+            first[1].as_f64().unwrap_or(f64::NAN)
+        )));
+    }
     let ball = &s["ball"];
     let verdict = ball["verdict"].as_str().unwrap_or("without a verdict");
     if verdict != "held" {
@@ -916,7 +1043,7 @@ fn experiment(
     config: &Configuration,
     launch: &mut Launch,
     shutdown: &Shutdown,
-) -> Result<(f64, f64), String> {
+) -> Result<Outcome, String> {
     // The controllers and the task step on each complete stamp of their inputs in both modes
     // (`--lock-step`): in real time, on their own timers, each would add up to a period of
     // delay to the loop (three nodes, up to 30 ms), which is more than SAC's delay margin
@@ -1009,6 +1136,7 @@ fn experiment(
 
     let mut last_t = i128::MIN;
     let mut last_progress = Instant::now();
+    let mut respawned = Vec::new();
     loop {
         std::thread::sleep(Duration::from_millis(20));
         monitor.drain();
@@ -1026,26 +1154,62 @@ fn experiment(
             last_t as f64 * 1e-9
         };
         if shutdown.requested() {
-            return Err(format!("interrupted at t = {sim_s:.2} s"));
-        }
-        for p in launch.procs.iter_mut() {
-            if let Some(status) = p.poll() {
-                let normal = status.success() && (p.name == "ball_task" || p.name == "plant");
-                progress.finish();
-                if normal {
-                    log::info!("{} finished at t = {sim_s:.2} s", p.name);
-                    return Ok((start.elapsed().as_secs_f64(), sim_s));
-                }
+            if !shutdown.stop_requested() && shutdown.take_continued() {
                 return Err(format!(
-                    "{} exited ({status}) at t = {sim_s:.2} s; see {}",
-                    p.name,
-                    launch
-                        .run_dir
-                        .join("logs")
-                        .join(format!("{}.log", p.name))
-                        .display()
+                    "the launcher was stopped and continued at t = {sim_s:.2} s: {}",
+                    "its DDS participant's threads ended on EINTR (pneumarm_node::shutdown); \
+                     stopping the run"
                 ));
             }
+            return Err(format!("interrupted at t = {sim_s:.2} s"));
+        }
+        for i in 0..launch.procs.len() {
+            let p = &mut launch.procs[i];
+            let Some(status) = p.poll() else { continue };
+            let name = p.name;
+            let normal = status.success() && (name == "ball_task" || name == "plant");
+            if normal {
+                progress.finish();
+                log::info!("{name} finished at t = {sim_s:.2} s");
+                return Ok(Outcome {
+                    wall_s: start.elapsed().as_secs_f64(),
+                    sim_s,
+                    node_failure: None,
+                    respawned,
+                });
+            }
+            let why = format!("{name} exited ({status}) at t = {sim_s:.2} s");
+            if o.real_time && RESPAWNABLE.contains(&name) && p.respawns < o.respawn {
+                let n = p.respawns + 1;
+                progress.finish();
+                log::warn!("{why}; starting it again ({n} of at most {})", o.respawn);
+                launch.respawn(i, &why)?;
+                respawned.push(
+                    serde_json::json!({"node": name, "t_s": sim_s, "why": status.to_string()}),
+                );
+                continue;
+            }
+            progress.finish();
+            let why = format!("{why}; see {}", launch.log_path(name).display());
+            if o.real_time {
+                // The rest of the suite goes on for a while, so that the bridge's watchdog
+                // brings the arms to rest as it would on the robot, and the bag shows it.
+                log::error!(
+                    "{why}; the suite runs on {:.0} s for the bridge's safe stop, then stops",
+                    SAFE_STOP.as_secs_f64()
+                );
+                let until = Instant::now() + SAFE_STOP;
+                while Instant::now() < until && !shutdown.requested() {
+                    std::thread::sleep(Duration::from_millis(50));
+                    monitor.drain();
+                }
+            }
+            return Ok(Outcome {
+                wall_s: start.elapsed().as_secs_f64(),
+                sim_s,
+                node_failure: Some(why),
+                respawned,
+            });
         }
         if !o.real_time && last_t != i128::MIN && last_progress.elapsed() > o.stall_timeout {
             return Err(match monitor.silent() {

@@ -3,8 +3,8 @@
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::geometry_msgs::{PoseStamped, TwistStamped, WrenchStamped};
 use pneumarm_interfaces::pneumarm_msgs::{
-    AirSupply, ChamberPressures, ImpedanceReference, ImpedanceState, PressureCommand, SacState,
-    TaskPhase,
+    AirSupply, BridgeState, ChamberPressures, ImpedanceReference, ImpedanceState, PressureCommand,
+    SacState, TaskPhase,
 };
 use pneumarm_interfaces::rosgraph_msgs::Clock;
 use pneumarm_interfaces::sensor_msgs::JointState;
@@ -46,6 +46,7 @@ header_stamped!(
     PressureCommand,
     SacState,
     TaskPhase,
+    BridgeState,
 );
 
 impl Stamped for Clock {

@@ -9,6 +9,7 @@ use std::collections::BTreeMap;
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::geometry_msgs::PoseStamped;
 use pneumarm_interfaces::pneumarm_msgs::{AirSupply, ChamberPressures, ImpedanceState, TaskPhase};
+use pneumarm_interfaces::rosgraph_msgs::Clock;
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::{from_cdr, RosMessage};
 
@@ -33,8 +34,10 @@ pub mod topics {
     pub const JOINT_STATES: &str = "/joint_states";
     /// The air supply: pressure, air drawn since the start (absent from older bags).
     pub const AIR_SUPPLY: &str = "/air_supply";
+    /// The simulated clock.
+    pub const CLOCK: &str = "/clock";
     /// Every topic above.
-    pub const ALL: [&str; 8] = [
+    pub const ALL: [&str; 9] = [
         LEFT_IMPEDANCE_STATE,
         RIGHT_IMPEDANCE_STATE,
         CHAMBER_PRESSURES,
@@ -43,6 +46,7 @@ pub mod topics {
         TASK_PHASE,
         JOINT_STATES,
         AIR_SUPPLY,
+        CLOCK,
     ];
 }
 
@@ -159,6 +163,8 @@ pub struct Recording {
     pub plant_states: Vec<StampRecord>,
     /// The last `/air_supply` message (latest stamp); `None` if the bag has none.
     pub air_supply: Option<AirSupplyRecord>,
+    /// `/clock` values, ns (absolute), in log order.
+    pub clock_ns: Vec<i64>,
     /// Messages read per topic.
     pub counts: BTreeMap<String, usize>,
 }
@@ -245,6 +251,10 @@ impl Recording {
                     let p: PoseStamped = decode(m)?;
                     let q = &p.pose.position;
                     ball.push((stamp_ns(&p.header.stamp), [q.x, q.y, q.z]));
+                }
+                topics::CLOCK => {
+                    let c: Clock = decode(m)?;
+                    rec.clock_ns.push(stamp_ns(&c.clock));
                 }
                 topics::AIR_SUPPLY => {
                     let a: AirSupply = decode(m)?;

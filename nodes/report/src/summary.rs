@@ -228,6 +228,56 @@ pub struct BallSummary {
     pub first_violation: Option<Violation>,
 }
 
+/// `/clock` as recorded, in log order: one clock goes forward in steps of the plant's
+/// publish period. A step back, or one forward by more than [`CLOCK_JUMP_S`], is a jump:
+/// a second writer of `/clock` (a foreign simulator, a bag played with `--clock`), or a plant
+/// restarted. Every node's stamps follow that clock, so a run whose clock jumped is no
+/// experiment, whatever else it shows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClockSummary {
+    /// `/clock` messages read.
+    pub messages: usize,
+    /// Steps back.
+    pub backwards: usize,
+    /// Steps forward by more than [`CLOCK_JUMP_S`].
+    pub jumps_forward: usize,
+    /// The first jump: from and to, s (absolute).
+    pub first_jump: Option<[f64; 2]>,
+    /// Whether the clock jumped (`backwards + jumps_forward > 0`).
+    pub jumped: bool,
+}
+
+/// A forward step of `/clock` larger than this is a jump, s (the plant publishes every
+/// 10 ms; a loaded machine delays a message, it does not skip a second of simulated time).
+pub const CLOCK_JUMP_S: f64 = 1.0;
+
+/// The jumps of `/clock` (see [`ClockSummary`]).
+pub fn clock_summary(rec: &Recording) -> ClockSummary {
+    let (mut backwards, mut forward, mut first) = (0, 0, None);
+    for w in rec.clock_ns.windows(2) {
+        let step = w[1] - w[0];
+        let jump = if step < 0 {
+            backwards += 1;
+            true
+        } else if step as f64 > CLOCK_JUMP_S * 1e9 {
+            forward += 1;
+            true
+        } else {
+            false
+        };
+        if jump && first.is_none() {
+            first = Some([w[0] as f64 / 1e9, w[1] as f64 / 1e9]);
+        }
+    }
+    ClockSummary {
+        messages: rec.clock_ns.len(),
+        backwards,
+        jumps_forward: forward,
+        first_jump: first,
+        jumped: backwards + forward > 0,
+    }
+}
+
 /// Real-time deadline misses from the recorded stamps.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DeadlineSummary {
@@ -313,6 +363,8 @@ pub struct Summary {
     pub ball: BallSummary,
     /// Deadline misses.
     pub deadline: DeadlineSummary,
+    /// Whether `/clock` ran as one clock does.
+    pub clock: ClockSummary,
     /// Air drawn from the supply; `None` (null) for a bag without `/air_supply` (older bags).
     pub air_consumption: Option<AirConsumption>,
     /// The paper's figures beside ours.
@@ -797,6 +849,7 @@ pub fn summarize(rec: &Recording, opt: &Options) -> Summary {
         lift_force_z_n,
         ball: ball_summary(rec, carrying, opt),
         deadline: deadline_summary(rec, opt.control_period_s),
+        clock: clock_summary(rec),
         air_consumption: air_consumption(rec),
         paper_comparison: Vec::new(),
     };
@@ -901,6 +954,16 @@ impl Summary {
             "deadline misses: {} ({} missed periods in {} gaps, {} stale set points; {} set points)",
             d.misses, d.missed_periods, d.gap_events, d.stale_setpoints, d.setpoints
         );
+        let c = &self.clock;
+        let _ = match c.first_jump {
+            Some([from, to]) => writeln!(
+                o,
+                "clock: JUMPED ({} steps back, {} forward by more than {CLOCK_JUMP_S} s; first \
+                 from {from:.3} s to {to:.3} s)",
+                c.backwards, c.jumps_forward
+            ),
+            None => writeln!(o, "clock: steady ({} /clock messages)", c.messages),
+        };
         let _ = match &self.air_consumption {
             Some(a) => writeln!(
                 o,
@@ -927,5 +990,31 @@ impl Summary {
             );
         }
         o
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rec(clock_s: &[f64]) -> Recording {
+        Recording {
+            clock_ns: clock_s.iter().map(|s| (s * 1e9).round() as i64).collect(),
+            ..Recording::default()
+        }
+    }
+
+    #[test]
+    fn a_steady_clock_has_no_jump_and_a_foreign_writer_makes_two() {
+        let steady: Vec<f64> = (0..500).map(|k| k as f64 * 0.01).collect();
+        let c = clock_summary(&rec(&steady));
+        assert_eq!((c.messages, c.jumped, c.first_jump), (500, false, None));
+        // A late message is no jump: 0.9 s of simulated time between two samples.
+        assert!(!clock_summary(&rec(&[1.0, 1.01, 1.91, 1.92])).jumped);
+        // A second writer's 1000 s between the plant's samples: forward, then back.
+        let c = clock_summary(&rec(&[1.0, 1.01, 1000.0, 1.02, 1.03]));
+        assert_eq!((c.jumps_forward, c.backwards), (1, 1));
+        assert_eq!(c.first_jump, Some([1.01, 1000.0]));
+        assert!(c.jumped);
     }
 }

@@ -21,6 +21,7 @@ use std::time::{Duration, Instant};
 use config::{Config, Mode, OwnArgs};
 use io::{Io, JointPicker};
 use pneumarm_interfaces::builtin_interfaces::Time;
+use pneumarm_interfaces::pneumarm_msgs::BridgeState;
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_model::plausible::Plausibility;
 use pneumarm_model::ArmModel;
@@ -127,6 +128,7 @@ fn run() -> Result<(), Failure> {
         published: 0,
         done_since: None,
         last_answer: None,
+        waiting: Waiting::default(),
     };
     let result = match own.mode {
         Mode::LockStep => shell.run_lock_step(&shutdown, &clock),
@@ -134,25 +136,87 @@ fn run() -> Result<(), Failure> {
     };
     log::info!(
         "stopping: references published {}, joint states rejected {}, stale {}, future {}, \
-         undecodable {}, unpublished {}",
+         undecodable {}, unpublished {}; waited for the valves {} times, {:.3} s in all",
         shell.published,
         shell.rejected,
         shell.stale,
         shell.future,
         shell.io.joint_states.decode_errors(),
         shell.io.publish_failures(),
+        shell.waiting.count,
+        shell.task.as_ref().map_or(0.0, |t| t.paused_s),
     );
     drop(shell);
     drop(clock);
     drop(params);
     drop(node);
-    result.map_err(|e| (1, e))
+    shutdown.outcome(result)
 }
 
 /// The task, once started, with its start time on the node's clock.
 struct Started {
     task: BallTask,
     t0_s: f64,
+    /// The time it waited for the valves (see [`Waiting`]), s.
+    paused_s: f64,
+    /// The time of the last references, s.
+    last_s: Option<f64>,
+}
+
+/// The task waits (its references stand still, its time stops) while the pressure bridge
+/// says the valves do not follow the controllers: HOLDING or VENTING (a controller is
+/// silent: killed, restarting, frozen), STOPPED (emergency stop), or no bridge state for
+/// `BRIDGE_SILENT_S` once there was one (the bridge itself is gone). Without this, the
+/// references would run on while the arms stand, and the arms would leap after them when
+/// the controllers take over again. The bridge's first state starts the rule, so the task
+/// needs no bridge to run (tests, the in-process stack).
+#[derive(Debug, Default)]
+struct Waiting {
+    /// The newest bridge state: its stamp, s, and whether it was ACTIVE.
+    newest: Option<(f64, bool)>,
+    /// Whether the task waits now.
+    now: bool,
+    /// Times it began to wait.
+    count: u64,
+}
+
+/// No bridge state for this long of the node's clock: the bridge is gone, s.
+const BRIDGE_SILENT_S: f64 = 0.1;
+
+impl Waiting {
+    fn take(&mut self, sub: &pneumarm_node::Subscription<'_, BridgeState>) {
+        while let Some(s) = sub.take() {
+            let t = secs_from_time(&s.header.stamp);
+            if self.newest.is_none_or(|(n, _)| t >= n) && t.is_finite() {
+                self.newest = Some((t, s.mode == BridgeState::ACTIVE));
+            }
+        }
+    }
+
+    /// Whether the task waits at `t_s`; logs each change.
+    fn update(&mut self, t_s: f64) -> bool {
+        let wait = match self.newest {
+            None => false,
+            Some((stamp, active)) => !active || t_s - stamp > BRIDGE_SILENT_S,
+        };
+        if wait != self.now {
+            self.now = wait;
+            if wait {
+                self.count += 1;
+                log::warn!(
+                    "waiting at t = {t_s:.3} s: the valves do not follow the controllers \
+                     ({}); the references stand still",
+                    match self.newest {
+                        Some((stamp, true)) => format!("no bridge state since t = {stamp:.3} s"),
+                        _ => "the bridge holds, vents or is stopped".to_string(),
+                    }
+                );
+            } else {
+                log::info!("going on at t = {t_s:.3} s: the bridge follows the controllers");
+            }
+        }
+        wait
+    }
 }
 
 struct Shell<'n> {
@@ -170,6 +234,7 @@ struct Shell<'n> {
     done_since: Option<f64>,
     /// When the last joint state was answered (wall time).
     last_answer: Option<Instant>,
+    waiting: Waiting,
 }
 
 impl Shell<'_> {
@@ -209,7 +274,12 @@ impl Shell<'_> {
                     right.translation.z,
                     t0_s + task.duration_s()
                 );
-                self.task = Some(Started { task, t0_s });
+                self.task = Some(Started {
+                    task,
+                    t0_s,
+                    paused_s: 0.0,
+                    last_s: None,
+                });
                 true
             }
             Err(e) => {
@@ -229,12 +299,21 @@ impl Shell<'_> {
     /// Publishes the references for `t_s` stamped `stamp`; whether the hold after DONE is
     /// over.
     fn publish(&mut self, t_s: f64, stamp: &Time) -> bool {
-        let Some(started) = &self.task else {
+        self.waiting.take(&self.io.bridge_state);
+        let wait = self.waiting.update(t_s);
+        let Some(started) = &mut self.task else {
             return false;
         };
-        let sample: TaskSample = started.task.sample(t_s - started.t0_s);
+        if let Some(last) = started.last_s {
+            if wait && t_s > last {
+                started.paused_s += t_s - last;
+            }
+        }
+        started.last_s = Some(t_s);
+        let sample: TaskSample = started.task.sample(t_s - started.t0_s - started.paused_s);
         self.last_answer = Some(Instant::now());
-        self.io.publish(&sample, stamp, started.t0_s);
+        self.io
+            .publish(&sample, stamp, started.t0_s + started.paused_s);
         self.published += 1;
         if sample.phase == Phase::Done {
             let since = *self.done_since.get_or_insert_with(|| {

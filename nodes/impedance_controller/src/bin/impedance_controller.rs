@@ -169,7 +169,7 @@ fn run() -> Result<(), Failure> {
     drop(shell);
     drop(clock);
     drop(node);
-    result.map_err(|e| (1, e))
+    shutdown.outcome(result)
 }
 
 /// What the node counts, for the report at exit.

@@ -81,44 +81,75 @@ fn run() -> Result<(), Failure> {
     let plant = Plant::new(cfg.plant.clone()).map_err(|e| (1, format!("plant: {e}")))?;
     let tree = TfTree::from_urdf(pneumarm_description::URDF, &plant.joint_names())
         .map_err(|e| (1, e.to_string()))?;
-    let node = pending.join().map_err(|e| (1, e.to_string()))?;
-    let io = Io::new(&node, cfg.shell.publish_clock, tree).map_err(|e| (1, e.to_string()))?;
-    // `ros2 param list|get|describe`; nothing here changes online (docs/PARAMETERS.md).
-    let params = node
-        .serve_parameters(ParamRules::all_read_only(), |_| Ok(()))
-        .map_err(|e| (1, e.to_string()))?;
-
-    log::info!(
-        "{} on {}; {}, dt {} s, state every {} s{}",
-        node.fully_qualified_name(),
-        node.dds_config(),
-        match own.mode {
-            Mode::WallClock => "paced by the wall clock",
-            Mode::Stepped => "stepped by set points",
-        },
-        cfg.plant.dt_s,
-        cfg.shell.publish_period_s,
-        own.duration_s
-            .map(|d| format!(", for {d} s"))
-            .unwrap_or_default(),
-    );
-    log::info!(
-        "publishes {}; subscribes {}",
-        io.published_topics().join(" "),
-        io.setpoints.topic()
-    );
-
-    let mut shell = Shell::new(plant, io, &cfg);
-    let result = match own.mode {
-        Mode::WallClock => shell.run_paced(&shutdown, own.duration_s),
-        Mode::Stepped => shell.run_stepped(&node, &shutdown, own.duration_s, own.await_subscribers),
-    };
-    shell.report();
-    // The endpoints go first, then the node and its DDS context.
-    drop(shell);
-    drop(params);
-    drop(node);
-    result.map_err(|e| (1, e))
+    let mut carried = Carried::new(plant, &cfg);
+    let mut first = true;
+    loop {
+        let node = pending.clone().join().map_err(|e| (1, e.to_string()))?;
+        let io = Io::new(&node, cfg.shell.publish_clock, tree.clone())
+            .map_err(|e| (1, e.to_string()))?;
+        // `ros2 param list|get|describe`; nothing here changes online (docs/PARAMETERS.md).
+        let params = node
+            .serve_parameters(ParamRules::all_read_only(), |_| Ok(()))
+            .map_err(|e| (1, e.to_string()))?;
+        if first {
+            log::info!(
+                "{} on {}; {}, dt {} s, state every {} s{}",
+                node.fully_qualified_name(),
+                node.dds_config(),
+                match own.mode {
+                    Mode::WallClock => "paced by the wall clock",
+                    Mode::Stepped => "stepped by set points",
+                },
+                cfg.plant.dt_s,
+                cfg.shell.publish_period_s,
+                own.duration_s
+                    .map(|d| format!(", for {d} s"))
+                    .unwrap_or_default(),
+            );
+            log::info!(
+                "publishes {}; subscribes {}",
+                io.published_topics().join(" "),
+                io.setpoints.topic()
+            );
+        } else {
+            log::info!(
+                "{} on {} again, with a new DDS participant",
+                node.fully_qualified_name(),
+                node.dds_config()
+            );
+        }
+        let mut shell = Shell::from(carried, io);
+        let result = match own.mode {
+            Mode::WallClock => shell.run_paced(&shutdown, own.duration_s),
+            Mode::Stepped => shell.run_stepped(
+                &node,
+                &shutdown,
+                own.duration_s,
+                own.await_subscribers.filter(|_| first),
+            ),
+        };
+        // Stopped and continued (SIGSTOP, a debugger): RustDDS's threads have ended on EINTR
+        // (pneumarm_node::shutdown). The simulation is this process's state: it goes on, on
+        // a new participant, from where it was.
+        if result.is_ok() && !shutdown.stop_requested() && shutdown.take_continued() {
+            log::warn!(
+                "stopped and continued at t = {:.3} s: the DDS layer's threads ended on EINTR; \
+                 joining DDS again, the simulation goes on",
+                shell.plant.time_s()
+            );
+            carried = shell.into_carried();
+            drop(params);
+            drop(node);
+            first = false;
+            continue;
+        }
+        shell.report();
+        // The endpoints go first, then the node and its DDS context.
+        drop(shell);
+        drop(params);
+        drop(node);
+        return result.map_err(|e| (1, e));
+    }
 }
 
 /// Bad set points the node itself rejected (the core counts its own).
@@ -142,12 +173,24 @@ struct Shell<'n> {
     out_of_step: u64,
 }
 
-impl<'n> Shell<'n> {
-    fn new(plant: Plant, io: Io<'n>, cfg: &Config) -> Shell<'n> {
+/// What the node carries over a new DDS participant: everything but its endpoints.
+struct Carried {
+    plant: Plant,
+    map: SetpointMap,
+    buffer: [f64; CHAMBERS],
+    steps_per_publish: u64,
+    timeout_s: f64,
+    rejected: Rejected,
+    accepted: u64,
+    overruns: u64,
+    out_of_step: u64,
+}
+
+impl Carried {
+    fn new(plant: Plant, cfg: &Config) -> Carried {
         let map = SetpointMap::new(plant.chamber_names());
-        Shell {
+        Carried {
             plant,
-            io,
             map,
             buffer: [0.0; CHAMBERS],
             steps_per_publish: cfg.steps_per_publish,
@@ -156,6 +199,37 @@ impl<'n> Shell<'n> {
             accepted: 0,
             overruns: 0,
             out_of_step: 0,
+        }
+    }
+}
+
+impl<'n> Shell<'n> {
+    fn from(c: Carried, io: Io<'n>) -> Shell<'n> {
+        Shell {
+            plant: c.plant,
+            io,
+            map: c.map,
+            buffer: c.buffer,
+            steps_per_publish: c.steps_per_publish,
+            timeout_s: c.timeout_s,
+            rejected: c.rejected,
+            accepted: c.accepted,
+            overruns: c.overruns,
+            out_of_step: c.out_of_step,
+        }
+    }
+
+    fn into_carried(self) -> Carried {
+        Carried {
+            plant: self.plant,
+            map: self.map,
+            buffer: self.buffer,
+            steps_per_publish: self.steps_per_publish,
+            timeout_s: self.timeout_s,
+            rejected: self.rejected,
+            accepted: self.accepted,
+            overruns: self.overruns,
+            out_of_step: self.out_of_step,
         }
     }
 

@@ -45,6 +45,7 @@ use std::time::{Duration, Instant};
 
 use config::{Backend, Config, Mode, OwnArgs};
 use io::{CylinderMap, DdsBackend, Io};
+use pneumarm_bridge::Mode as BridgeMode;
 use pneumarm_bridge::{CommandError, PressureBridge, CHAMBERS, CYLINDERS};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_node::diagnostics::{Diagnostics, Rejections};
@@ -143,6 +144,7 @@ fn run() -> Result<(), Failure> {
         diagnostics: Diagnostics::new(&node).map_err(|e| (1, e.to_string()))?,
         stop_requested: false,
         release_pending: false,
+        last_mode: None,
     };
     let result = match own.mode {
         Mode::LockStep => shell.run_lock_step(&shutdown, &clock),
@@ -153,7 +155,7 @@ fn run() -> Result<(), Failure> {
     drop(clock);
     drop(params);
     drop(node);
-    result.map_err(|e| (1, e))
+    shutdown.outcome(result)
 }
 
 /// What the shell itself refused or dropped, for the report.
@@ -191,6 +193,8 @@ struct Shell<'n> {
     stop_requested: bool,
     /// Released while stopped: the next good chamber pressures restart the core.
     release_pending: bool,
+    /// The mode of the last update, for the log.
+    last_mode: Option<BridgeMode>,
 }
 
 /// The newest time of the node's clock, s; None before the first `/clock` under sim time.
@@ -339,9 +343,25 @@ impl Shell<'_> {
         if counters.backend_errors > before && before == 0 {
             log::warn!("the backend failed to send set points (further failures are counted)");
         }
+        let mode = bridge.mode();
+        if self.last_mode != Some(mode) {
+            let at = format!("t = {:.3} s", secs_from_time(stamp));
+            match mode {
+                BridgeMode::Active if self.last_mode.is_some() => {
+                    log::info!("{at}: ACTIVE again, following the commands")
+                }
+                BridgeMode::Active => {}
+                BridgeMode::Holding => {
+                    log::warn!("{at}: HOLDING the last set points (no command)")
+                }
+                BridgeMode::Venting => log::warn!("{at}: VENTING to P0 (no command)"),
+                BridgeMode::Stopped => log::warn!("{at}: STOPPED (emergency stop)"),
+            }
+            self.last_mode = Some(mode);
+        }
         self.io.publish_state(
             stamp,
-            bridge.mode(),
+            mode,
             counters,
             self.counts.rejected_messages,
             &setpoints,

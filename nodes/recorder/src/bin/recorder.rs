@@ -235,7 +235,10 @@ fn run() -> Result<(), Failure> {
     drop(recs);
     drop(node);
     summary.map_err(|e| (1, e.to_string()))?;
-    result
+    result?;
+    // Stopped and continued: the bag is closed and whole up to here, but this participant
+    // hears nothing any more (pneumarm_node::shutdown); say so rather than record nothing.
+    shutdown.outcome(Ok(()))
 }
 
 /// Logs the counts per topic and returns the JSON report.

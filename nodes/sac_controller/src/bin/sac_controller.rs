@@ -164,7 +164,7 @@ fn run() -> Result<(), Failure> {
     drop(shell);
     drop(clock);
     drop(node);
-    result.map_err(|e| (1, e))
+    shutdown.outcome(result)
 }
 
 /// One checked input: (θ, θ̇, zeros) or (θ_m, θ̇_m, τ_ff), and its stamp.

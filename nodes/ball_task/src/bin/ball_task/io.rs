@@ -3,7 +3,7 @@
 use nalgebra::UnitQuaternion;
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::geometry_msgs::{Point, Pose, Quaternion, Twist, Vector3, Wrench};
-use pneumarm_interfaces::pneumarm_msgs::{ImpedanceReference, TaskPhase};
+use pneumarm_interfaces::pneumarm_msgs::{BridgeState, ImpedanceReference, TaskPhase};
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::Header;
 use pneumarm_model::JointVector;
@@ -24,6 +24,9 @@ pub mod topics {
     pub const TASK_PHASE: &str = "task_phase";
     /// sensor_msgs/JointState (subscribed).
     pub const JOINT_STATES: &str = "joint_states";
+    /// pneumarm_msgs/BridgeState (subscribed): the task waits while the valves do not
+    /// follow the controllers.
+    pub const BRIDGE_STATE: &str = "pressure_bridge/state";
 }
 
 /// The node's publishers and its joint-state subscription; all reliable, keep last 10
@@ -33,6 +36,8 @@ pub struct Io<'n> {
     phase: Publisher<'n, TaskPhase>,
     /// `joint_states`.
     pub joint_states: Subscription<'n, JointState>,
+    /// `pressure_bridge/state`.
+    pub bridge_state: Subscription<'n, BridgeState>,
 }
 
 impl<'n> Io<'n> {
@@ -45,6 +50,7 @@ impl<'n> Io<'n> {
             ],
             phase: node.publisher(topics::TASK_PHASE, qos::ros_default())?,
             joint_states: node.subscription(topics::JOINT_STATES, qos::ros_default())?,
+            bridge_state: node.subscription(topics::BRIDGE_STATE, qos::ros_default())?,
         })
     }
 

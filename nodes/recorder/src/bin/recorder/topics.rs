@@ -5,8 +5,8 @@ use std::collections::HashMap;
 
 use pneumarm_interfaces::geometry_msgs::{PoseStamped, WrenchStamped};
 use pneumarm_interfaces::pneumarm_msgs::{
-    AirSupply, ChamberPressures, ImpedanceReference, ImpedanceState, PressureCommand, SacState,
-    TaskPhase,
+    AirSupply, BridgeState, ChamberPressures, ImpedanceReference, ImpedanceState, PressureCommand,
+    SacState, TaskPhase,
 };
 use pneumarm_interfaces::rosgraph_msgs::Clock;
 use pneumarm_interfaces::sensor_msgs::JointState;
@@ -68,6 +68,7 @@ pub enum Kind {
     ImpedanceState,
     PressureCommand,
     SacState,
+    BridgeState,
 }
 
 /// Every topic of docs/TOPICS.md: name, type, QoS class.
@@ -122,6 +123,11 @@ pub const TOPICS: &[(&str, Kind, QosClass)] = &[
     (
         "/pressure_setpoints",
         Kind::ChamberPressures,
+        QosClass::Default,
+    ),
+    (
+        "/pressure_bridge/state",
+        Kind::BridgeState,
         QosClass::Default,
     ),
 ];
@@ -337,5 +343,6 @@ pub fn subscribe<'n>(
         Kind::ImpedanceState => make::<ImpedanceState>(node, bag, name, class, depth, record),
         Kind::PressureCommand => make::<PressureCommand>(node, bag, name, class, depth, record),
         Kind::SacState => make::<SacState>(node, bag, name, class, depth, record),
+        Kind::BridgeState => make::<BridgeState>(node, bag, name, class, depth, record),
     }
 }
