@@ -6,8 +6,14 @@
 //! after the ROS types), receive `/joint_states` and `/tf` after subscribing, and both outside
 //! decoders (mcap-ros2-support from the advertised schema, rosbags from its Jazzy type store)
 //! must read the same 14 named joints and the TF tree of the URDF's moving joints. After it
-//! unsubscribes from `/joint_states`, no more of it comes while `/tf` goes on. The run itself
-//! must still pass: the bridge does not disturb the lock-step chain.
+//! unsubscribes from `/joint_states`, no more of it comes while `/tf` goes on. Late in the
+//! run it subscribes to `/robot_description` (latched: the plant published it once, at its
+//! start) and `/chamber_pressures`; it must get the URDF as the plant sent it, and so must a
+//! second client that subscribes while the first still is (the bridge keeps a latched
+//! topic's message for later subscribers). The chamber names that come must be the labels of
+//! the layout's pressure plots, index for index. The run itself must still pass: the bridge
+//! does not disturb the lock-step chain. The bridge listens on 127.0.0.1 only unless told
+//! otherwise (checked in the kernel's socket table).
 //!
 //! Needs the release binaries (tests/run.sh builds them, `-p pneumarm_foxglove` among them).
 
@@ -117,6 +123,8 @@ fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
             OsStr::new("/joint_states,/tf"),
             OsStr::new("--samples"),
             OsStr::new("20"),
+            OsStr::new("--late"),
+            OsStr::new("/robot_description,/chamber_pressures"),
             OsStr::new("--timeout"),
             OsStr::new("90"),
         ])
@@ -260,10 +268,143 @@ fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
         "the run was still going: /tf goes on: {c}"
     );
 
-    // The bridge subscribed in DDS only to what the client asked for.
+    // Late: the latched URDF as the plant published it, decoded alike by both decoders, to
+    // the first client (a new DDS reader of the bridge) and to a second one (the bridge's
+    // reader had had it already).
+    for who in ["late", "second_client"] {
+        let rd = &c[who]["/robot_description"];
+        assert_eq!(rd["decoders_agree"], true, "{who}: {rd}");
+        let msgs = rd["messages"].as_array().unwrap_or_else(|| panic!("{who}: {c}"));
+        assert_eq!(msgs.len(), 1, "{who}: /robot_description not delivered: {c}");
+        assert!(
+            msgs[0]["message"]["data"] == pneumarm_description::URDF,
+            "{who}: /robot_description is not the plant's URDF"
+        );
+    }
+    // The chamber names in the layout's pressure plots, index for index.
+    let cp = &c["late"]["/chamber_pressures"];
+    assert_eq!(cp["decoders_agree"], true, "{cp}");
+    let names: Vec<&str> = cp["messages"][0]["message"]["name"]
+        .as_array()
+        .unwrap_or_else(|| panic!("/chamber_pressures not delivered: {c}"))
+        .iter()
+        .map(|n| n.as_str().unwrap())
+        .collect();
+    assert_eq!(names.len(), 28, "{names:?}");
+    let labels = layout_pressure_labels();
+    assert_eq!(labels.len(), 28, "every chamber plotted once: {labels:?}");
+    for (i, label) in &labels {
+        assert_eq!(names.get(*i), Some(&label.as_str()), "pressure_pa[{i}] is labelled {label}");
+    }
+    assert_eq!(c["statuses"], serde_json::json!([]), "no warnings from the server");
+
+    // The bridge subscribed in DDS only to what the client asked for, and only while asked.
+    assert!(
+        bridge_log.contains(&format!("Foxglove WebSocket server on ws://127.0.0.1:{port}")),
+        "{bridge_log}"
+    );
     assert!(bridge_log.contains("subscribed to /joint_states"), "{bridge_log}");
     assert!(bridge_log.contains("subscribed to /tf "), "{bridge_log}");
-    assert!(!bridge_log.contains("subscribed to /chamber_pressures"), "{bridge_log}");
+    assert!(bridge_log.contains("unsubscribed from /joint_states"), "{bridge_log}");
+    assert!(
+        bridge_log.contains("subscribed to /robot_description (std_msgs/msg/String, transient local)"),
+        "{bridge_log}"
+    );
+    for never in ["/air_supply", "/left_arm/sac_state", "/tf_static"] {
+        assert!(!bridge_log.contains(&format!("subscribed to {never} ")), "{bridge_log}");
+    }
+}
+
+/// (index into `pressure_pa`, label) of every path of the layout's pressure plots.
+fn layout_pressure_labels() -> Vec<(usize, String)> {
+    let text = std::fs::read_to_string(support::repo_path("launch_scripts/foxglove_layout.json"))
+        .expect("launch_scripts/foxglove_layout.json");
+    let layout: Value = serde_json::from_str(&text).expect("the layout is JSON");
+    let mut out = Vec::new();
+    for config in layout["configById"].as_object().unwrap().values() {
+        for p in config["paths"].as_array().into_iter().flatten() {
+            let value = p["value"].as_str().unwrap();
+            if let Some(i) = value.strip_prefix("/chamber_pressures.pressure_pa[") {
+                let i: usize = i.trim_end_matches(']').parse().expect("an index");
+                out.push((i, p["label"].as_str().expect("a label").to_string()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Alone, with no `--address`, the bridge listens on 127.0.0.1 only: the kernel's table of
+/// listening TCP sockets (`/proc/net/tcp`, `/proc/net/tcp6`) shows its port on 127.0.0.1 and
+/// nowhere else. SIGINT stops it cleanly.
+#[test]
+fn the_bridge_listens_on_loopback_only_by_default() {
+    use std::io::{BufRead, BufReader};
+    let exe = bin_dir().join("foxglove_bridge");
+    assert!(exe.is_file(), "{} is missing: build the nodes first", exe.display());
+    let mut child = Command::new(&exe)
+        .args(["--port", "0"])
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .env("ROS_DOMAIN_ID", "93")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start foxglove_bridge");
+    // Its start-up line names the address it listens on (with the port the kernel chose).
+    let (tx, rx) = std::sync::mpsc::channel();
+    for stream in [
+        Box::new(child.stderr.take().unwrap()) as Box<dyn std::io::Read + Send>,
+        Box::new(child.stdout.take().unwrap()),
+    ] {
+        let tx = tx.clone();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stream).lines().map_while(Result::ok) {
+                let _ = tx.send(line);
+            }
+        });
+    }
+    let mut seen = Vec::new();
+    let url = loop {
+        match rx.recv_timeout(std::time::Duration::from_secs(30)) {
+            Ok(line) => {
+                if let Some((_, rest)) = line.split_once("Foxglove WebSocket server on ws://") {
+                    break rest.split_whitespace().next().unwrap().to_string();
+                }
+                seen.push(line);
+            }
+            Err(_) => {
+                let _ = child.kill();
+                panic!("no start-up line from foxglove_bridge: {seen:#?}");
+            }
+        }
+    };
+    let (host, port) = url.rsplit_once(':').unwrap();
+    let port: u16 = port.parse().unwrap();
+    assert_eq!(host, "127.0.0.1", "{url}");
+    // /proc/net/tcp: `sl local_address rem_address st …`, the address as hex of the
+    // in-memory u32 (127.0.0.1 on little endian: 0100007F), the port as hex; st 0A = LISTEN.
+    let listening = |file: &str| -> Vec<String> {
+        std::fs::read_to_string(file)
+            .unwrap_or_default()
+            .lines()
+            .skip(1)
+            .filter_map(|l| {
+                let f: Vec<&str> = l.split_whitespace().collect();
+                let (addr, p) = f.get(1)?.rsplit_once(':')?;
+                (f.get(3) == Some(&"0A") && u16::from_str_radix(p, 16).ok()? == port)
+                    .then(|| addr.to_string())
+            })
+            .collect()
+    };
+    let v4 = listening("/proc/net/tcp");
+    let v6 = listening("/proc/net/tcp6");
+    let _ = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    let status = child.wait().expect("wait for foxglove_bridge");
+    assert_eq!(v4, ["0100007F"], "listening on 127.0.0.1 only (IPv4)");
+    assert!(v6.is_empty(), "not listening on IPv6: {v6:?}");
+    assert!(status.success(), "SIGINT stops it cleanly: {status}");
 }
 
 /// Every message path of the shipped layout names a topic of the suite with its type's field

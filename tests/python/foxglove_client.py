@@ -8,6 +8,9 @@ serverInfo and the advertisements until every --require topic is advertised, sub
 u64 timestamp ns, payload; little endian) and Time (0x02) messages, decodes the payloads with
 two outside decoders, mcap-ros2-support (from the schema the server advertised) and rosbags
 (its own ROS 2 Jazzy type store), then unsubscribes one topic and counts what still comes.
+Then, late in the run, it subscribes to --late topics (e.g. the latched /robot_description,
+published once at the plant's start) and takes one message of each; and a second connection
+subscribes to the same --late topics while the first still is, and must get them too.
 It prints one JSON object on stdout; the test asserts on it.
 """
 
@@ -67,12 +70,14 @@ def main():
     ap.add_argument("--require", default="", help="comma-separated topics that must be advertised")
     ap.add_argument("--subscribe", default="/joint_states,/tf")
     ap.add_argument("--samples", type=int, default=5, help="messages to collect per topic")
+    ap.add_argument("--late", default="", help="comma-separated topics to subscribe to late")
     ap.add_argument("--timeout", type=float, default=60.0)
     a = ap.parse_args()
     deadline = time.monotonic() + a.timeout
     required = [t for t in a.require.split(",") if t]
     wanted = [t for t in a.subscribe.split(",") if t]
 
+    late = [t for t in a.late.split(",") if t]
     ws = connect_retrying(a.url, deadline)
     out = {"subprotocol": ws.subprotocol, "server_info": None, "statuses": []}
     channels = {}  # id -> channel
@@ -107,7 +112,7 @@ def main():
         return {ch["topic"] for ch in channels.values()}
 
     try:
-        while not set(required + wanted) <= advertised():
+        while not set(required + wanted + late) <= advertised():
             msg = recv()
             if isinstance(msg, str):
                 handle_text(msg)
@@ -122,7 +127,7 @@ def main():
         ),
         key=lambda c: c["topic"],
     )
-    missing = sorted(set(required + wanted) - advertised())
+    missing = sorted(set(required + wanted + late) - advertised())
     out["missing"] = missing
     if missing:
         print(json.dumps(out))
@@ -164,22 +169,9 @@ def main():
     out["time_monotonic"] = all(b >= a_ for a_, b in zip(times, times[1:]))
 
     # 3. Decode with both outside decoders.
-    factory = DecoderFactory()
-    store = get_typestore(Stores.ROS2_JAZZY)
-    decoded = {}
-    for sid, ch in subs.items():
-        schema = Schema(id=ch["id"], name=ch["schemaName"], encoding=ch["schemaEncoding"],
-                        data=ch["schema"].encode())
-        decoder = factory.decoder_for(ch["encoding"], schema)
-        rows = []
-        agree = True
-        for ts, payload in received[ch["topic"]]:
-            via_schema = to_plain(decoder(payload))
-            via_rosbags = to_plain(store.deserialize_cdr(payload, ch["schemaName"]))
-            agree = agree and json.dumps(via_schema, sort_keys=True) == json.dumps(via_rosbags, sort_keys=True)
-            rows.append({"timestamp_ns": ts, "message": via_schema})
-        decoded[ch["topic"]] = {"messages": rows, "decoders_agree": agree}
-    out["decoded"] = decoded
+    out["decoded"] = {
+        ch["topic"]: decode_all(ch, received[ch["topic"]]) for ch in subs.values()
+    }
 
     # 4. Unsubscribe the first topic: after a grace period nothing more of it comes.
     first_sid, first = next(iter(subs.items()))
@@ -199,9 +191,80 @@ def main():
                 after[subs[sub]["topic"]] += 1
     out["unsubscribed"] = first["topic"]
     out["received_after_unsubscribe"] = after
+
+    # 5. Late subscriptions: one message of each --late topic on this connection (the
+    #    bridge's DDS reader is new: a latched topic's writer sends its last sample), then on
+    #    a second connection while the first is still subscribed (the bridge's reader has
+    #    had that sample already: the server must keep it for later subscribers).
+    def take_one_each(conn, channel_of, topics, first_sid):
+        sids = {first_sid + i: channel_of[t] for i, t in enumerate(topics)}
+        conn.send(json.dumps({
+            "op": "subscribe",
+            "subscriptions": [{"id": s, "channelId": ch["id"]} for s, ch in sids.items()],
+        }))
+        got = {}
+        end = min(deadline, time.monotonic() + 15.0)
+        while len(got) < len(sids) and time.monotonic() < end:
+            try:
+                msg = conn.recv(timeout=max(0.01, end - time.monotonic()))
+            except TimeoutError:
+                break
+            if isinstance(msg, bytes) and msg[0] == 0x01:
+                sub, ts = struct.unpack_from("<IQ", msg, 1)
+                if sub in sids and sids[sub]["topic"] not in got:
+                    got[sids[sub]["topic"]] = (ts, msg[13:])
+            elif isinstance(msg, str):
+                m = json.loads(msg)
+                if m["op"] == "status":
+                    out["statuses"].append(m)
+        return {
+            ch["topic"]: decode_all(ch, [got[ch["topic"]]] if ch["topic"] in got else [])
+            for ch in sids.values()
+        }
+
+    if late:
+        out["late"] = take_one_each(ws, by_topic, late, 200)
+        second = connect_retrying(a.url, deadline)
+        # Its own serverInfo and advertisements first: the channels as told to it.
+        its_channels = {}
+        end = min(deadline, time.monotonic() + 15.0)
+        while not set(late) <= set(its_channels) and time.monotonic() < end:
+            try:
+                msg = second.recv(timeout=max(0.01, end - time.monotonic()))
+            except TimeoutError:
+                break
+            if isinstance(msg, str):
+                m = json.loads(msg)
+                if m["op"] == "advertise":
+                    its_channels.update({ch["topic"]: ch for ch in m["channels"]})
+        if set(late) <= set(its_channels):
+            out["second_client"] = take_one_each(second, its_channels, late, 300)
+        else:
+            out["second_client"] = {"missing": sorted(set(late) - set(its_channels))}
+        second.close()
     ws.close()
     print(json.dumps(out))
     return 0
+
+
+FACTORY = DecoderFactory()
+STORE = get_typestore(Stores.ROS2_JAZZY)
+
+
+def decode_all(ch, messages):
+    """Each (timestamp, payload) of channel ch decoded by mcap-ros2-support (from the
+    advertised schema) and by rosbags (its own type store), and whether the two agree."""
+    schema = Schema(id=ch["id"], name=ch["schemaName"], encoding=ch["schemaEncoding"],
+                    data=ch["schema"].encode())
+    decoder = FACTORY.decoder_for(ch["encoding"], schema)
+    rows = []
+    agree = True
+    for ts, payload in messages:
+        via_schema = to_plain(decoder(payload))
+        via_rosbags = to_plain(STORE.deserialize_cdr(payload, ch["schemaName"]))
+        agree = agree and json.dumps(via_schema, sort_keys=True) == json.dumps(via_rosbags, sort_keys=True)
+        rows.append({"timestamp_ns": ts, "message": via_schema})
+    return {"messages": rows, "decoders_agree": agree}
 
 
 

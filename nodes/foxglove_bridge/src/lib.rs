@@ -207,6 +207,10 @@ pub struct Hub {
     next_channel: u32,
     clients: BTreeMap<u64, Client>,
     next_client: u64,
+    /// Per latched channel (a transient local topic, such as `/robot_description`), the
+    /// newest message its DDS reader received: a client that subscribes after it came gets
+    /// it at once, as a late ROS subscriber would from the latching writer.
+    latched: BTreeMap<u32, (u64, Vec<u8>)>,
 }
 
 impl Hub {
@@ -220,6 +224,7 @@ impl Hub {
             next_channel: 1,
             clients: BTreeMap::new(),
             next_client: 1,
+            latched: BTreeMap::new(),
         }
     }
 
@@ -282,6 +287,7 @@ impl Hub {
         if self.channels.remove(&id).is_none() {
             return;
         }
+        self.latched.remove(&id);
         for c in self.clients.values_mut() {
             c.subscriptions.retain(|_, ch| *ch != id);
         }
@@ -331,6 +337,10 @@ impl Hub {
                         problems.push(format!("subscribe: channel {channel} already subscribed"));
                     } else {
                         client.subscriptions.insert(sub, channel);
+                        if let Some((ts, payload)) = self.latched.get(&channel) {
+                            let m = message_data(sub, *ts, payload);
+                            Hub::send(client, Outgoing::Binary(m));
+                        }
                     }
                 }
             }
@@ -375,6 +385,21 @@ impl Hub {
                 Hub::send(c, Outgoing::Binary(message_data(s, timestamp_ns, payload)));
             }
         }
+    }
+
+    /// [`Hub::publish`] for a latched channel: the message is also kept for the clients that
+    /// subscribe later (until [`Hub::forget_latched`]).
+    pub fn publish_latched(&mut self, channel: u32, timestamp_ns: u64, payload: &[u8]) {
+        self.publish(channel, timestamp_ns, payload);
+        self.latched
+            .insert(channel, (timestamp_ns, payload.to_vec()));
+    }
+
+    /// Drops what [`Hub::publish_latched`] kept for `channel`: for when its DDS reader goes
+    /// (a new reader receives the latched message again, and then every subscriber gets it
+    /// from [`Hub::publish_latched`]).
+    pub fn forget_latched(&mut self, channel: u32) {
+        self.latched.remove(&channel);
     }
 
     /// Sends the server's time to every client (only with the `time` capability).
@@ -512,6 +537,43 @@ mod tests {
         assert!(hub.wanted().is_empty());
         // Ids are not reused.
         assert_ne!(hub.add_channel("/a", "std_msgs/msg/String", "string data\n"), a);
+    }
+
+    #[test]
+    fn a_latched_message_reaches_a_later_subscriber_once() {
+        let mut hub = Hub::new("test", false, "s1");
+        let a = hub.add_channel("/robot_description", "std_msgs/msg/String", "string data\n");
+        let sub = |id: u32| {
+            json!({"op": "subscribe", "subscriptions": [{"id": id, "channelId": a}]}).to_string()
+        };
+        let (tx1, rx1) = sync_channel(16);
+        let c1 = hub.connect(tx1);
+        hub.handle(c1, &sub(1));
+        drain(&rx1);
+        // The first subscriber gets it as it comes.
+        hub.publish_latched(a, 5, &[7, 7]);
+        assert_eq!(drain(&rx1), vec![Outgoing::Binary(message_data(1, 5, &[7, 7]))]);
+        // A second client, later: at once on its subscribe, with its subscription id.
+        let (tx2, rx2) = sync_channel(16);
+        let c2 = hub.connect(tx2);
+        drain(&rx2);
+        hub.handle(c2, &sub(9));
+        assert_eq!(drain(&rx2), vec![Outgoing::Binary(message_data(9, 5, &[7, 7]))]);
+        assert!(drain(&rx1).is_empty(), "nothing again for the first");
+        // Forgotten (its reader went): a new subscriber waits for the new reader's copy.
+        hub.forget_latched(a);
+        let (tx3, rx3) = sync_channel(16);
+        let c3 = hub.connect(tx3);
+        drain(&rx3);
+        hub.handle(c3, &sub(2));
+        assert!(drain(&rx3).is_empty());
+        // A plain publish is not kept.
+        hub.publish(a, 6, &[1]);
+        let (tx4, rx4) = sync_channel(16);
+        let c4 = hub.connect(tx4);
+        drain(&rx4);
+        hub.handle(c4, &sub(3));
+        assert!(drain(&rx4).is_empty());
     }
 
     #[test]

@@ -104,11 +104,16 @@ type Failure = (u8, String);
 fn reader_qos(t: &GraphTopic) -> QosProfile {
     if t.name == "/clock" {
         qos::clock()
-    } else if t.publishers.iter().any(|p| p.transient_local) {
+    } else if is_latched(t) {
         qos::transient_local_latched()
     } else {
         qos::sensor_data().history(History::KeepLast { depth: DEPTH })
     }
+}
+
+/// Whether a topic is latched: a publisher offers transient local durability.
+fn is_latched(t: &GraphTopic) -> bool {
+    t.publishers.iter().any(|p| p.transient_local)
 }
 
 fn wall_ns() -> u64 {
@@ -160,6 +165,8 @@ fn run() -> Result<(), Failure> {
 struct Reader<'n> {
     sub: RawSubscription<'n>,
     channel: u32,
+    /// A transient local topic: its newest message is kept for later subscribers.
+    latched: bool,
 }
 
 fn bridge(node: &Node, hub: &Mutex<Hub>, sim: bool, shutdown: &Shutdown) -> Result<(), Failure> {
@@ -197,7 +204,16 @@ fn bridge(node: &Node, hub: &Mutex<Hub>, sim: bool, shutdown: &Shutdown) -> Resu
             lock(hub).wanted()
         };
         let before = readers.len();
-        readers.retain(|_, r| wanted.contains(&r.channel));
+        readers.retain(|name, r| {
+            let keep = wanted.contains(&r.channel);
+            if !keep {
+                log::info!("unsubscribed from {name}");
+                if r.latched {
+                    lock(hub).forget_latched(r.channel);
+                }
+            }
+            keep
+        });
         let mut changed = readers.len() != before;
         for (name, (t, channel)) in &topics {
             if !wanted.contains(channel) || readers.contains_key(name) || name == "/clock" && sim
@@ -207,12 +223,17 @@ fn bridge(node: &Node, hub: &Mutex<Hub>, sim: bool, shutdown: &Shutdown) -> Resu
             let ty = &t.types[0];
             match node.raw_subscription(name, ty, reader_qos(t)) {
                 Ok(sub) => {
-                    log::info!("subscribed to {name} ({ty})");
+                    let latched = is_latched(t);
+                    log::info!(
+                        "subscribed to {name} ({ty}{})",
+                        if latched { ", transient local" } else { "" }
+                    );
                     readers.insert(
                         name.clone(),
                         Reader {
                             sub,
                             channel: *channel,
+                            latched,
                         },
                     );
                     changed = true;
@@ -257,7 +278,12 @@ fn bridge(node: &Node, hub: &Mutex<Hub>, sim: bool, shutdown: &Shutdown) -> Resu
             let mut h = None;
             while let Some(s) = r.sub.take() {
                 let ts = if sim { latest_clock_ns } else { wall_ns() };
-                h.get_or_insert_with(|| lock(hub)).publish(r.channel, ts, &s.cdr);
+                let h = h.get_or_insert_with(|| lock(hub));
+                if r.latched {
+                    h.publish_latched(r.channel, ts, &s.cdr);
+                } else {
+                    h.publish(r.channel, ts, &s.cdr);
+                }
                 forwarded += 1;
             }
         }
