@@ -1,19 +1,24 @@
-//! The Foxglove bridge end to end: `pneumarm_launch --foxglove PORT` runs the shortened ball
-//! task (lock-step) with the bridge, and a Foxglove WebSocket protocol client of its own
-//! (tests/python/foxglove_client.py, Python `websockets`, written from the protocol's
-//! specification) connects during the run. It must be offered `foxglove.websocket.v1`, get
-//! serverInfo then the advertisements of the suite's topics (`cdr`, `ros2msg` schemas named
-//! after the ROS types), receive `/joint_states` and `/tf` after subscribing, and both outside
-//! decoders (mcap-ros2-support from the advertised schema, rosbags from its Jazzy type store)
-//! must read the same 14 named joints and the TF tree of the URDF's moving joints. After it
-//! unsubscribes from `/joint_states`, no more of it comes while `/tf` goes on. Late in the
-//! run it subscribes to `/robot_description` (latched: the plant published it once, at its
-//! start) and `/chamber_pressures`; it must get the URDF as the plant sent it, and so must a
-//! second client that subscribes while the first still is (the bridge keeps a latched
-//! topic's message for later subscribers). The chamber names that come must be the labels of
-//! the layout's pressure plots, index for index. The run itself must still pass: the bridge
-//! does not disturb the lock-step chain. The bridge listens on 127.0.0.1 only unless told
-//! otherwise (checked in the kernel's socket table).
+//! The Foxglove bridge end to end: `pneumarm_launch --real-time --foxglove PORT` runs the
+//! shortened ball task (about 35 s; in real time, as one watches it, and long enough for the
+//! client's steps whatever the machine's speed) with the bridge, and a Foxglove WebSocket
+//! protocol client of its own (tests/python/foxglove_client.py, Python `websockets`, written
+//! from the protocol's specification) connects during the run. It must be offered
+//! `foxglove.websocket.v1`, get serverInfo then the advertisements of the suite's topics
+//! (`cdr`, `ros2msg` schemas named after the ROS types), receive `/joint_states` and `/tf`
+//! after subscribing, framed as the specification says, and both outside decoders
+//! (mcap-ros2-support from the advertised schema, rosbags from its Jazzy type store and the
+//! suite's .msg files) must read the same 14 named joints and the TF tree of the URDF's
+//! moving joints. After it unsubscribes from `/joint_states`, no more of it comes while `/tf`
+//! goes on. Late in the run it subscribes to `/robot_description` (latched: the plant
+//! published it once, at its start) and `/chamber_pressures`; it must get the URDF as the
+//! plant sent it, and so must a second client that subscribes while the first still is (the
+//! bridge keeps a latched topic's message for later subscribers). The chamber names that
+//! come must be the labels of the layout's pressure plots, index for index. The run itself
+//! must still pass (RESULT: passed) with the viewer subscribed. The bridge listens on
+//! 127.0.0.1 only unless told otherwise (checked in the kernel's socket table). Beside a
+//! plant alone, the client checks the subprotocol negotiation and that the topics of a
+//! publisher that leaves are unadvertised. DDS domains: 91 (the run), 92 (the plant alone),
+//! 93 (the bridge alone).
 //!
 //! Needs the release binaries (tests/run.sh builds them, `-p pneumarm_foxglove` among them).
 
@@ -60,7 +65,10 @@ const EXPECTED: &[(&str, &str)] = &[
     ("/right_arm/wrench", "geometry_msgs/msg/WrenchStamped"),
     ("/chamber_pressures", "pneumarm_msgs/msg/ChamberPressures"),
     ("/pressure_setpoints", "pneumarm_msgs/msg/ChamberPressures"),
-    ("/left_arm/impedance_state", "pneumarm_msgs/msg/ImpedanceState"),
+    (
+        "/left_arm/impedance_state",
+        "pneumarm_msgs/msg/ImpedanceState",
+    ),
     (
         "/right_arm/impedance_state",
         "pneumarm_msgs/msg/ImpedanceState",
@@ -69,7 +77,10 @@ const EXPECTED: &[(&str, &str)] = &[
         "/left_arm/impedance_reference",
         "pneumarm_msgs/msg/ImpedanceReference",
     ),
-    ("/left_arm/pressure_command", "pneumarm_msgs/msg/PressureCommand"),
+    (
+        "/left_arm/pressure_command",
+        "pneumarm_msgs/msg/PressureCommand",
+    ),
     ("/task_phase", "pneumarm_msgs/msg/TaskPhase"),
 ];
 
@@ -98,7 +109,7 @@ fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
     let port = free_port();
     let dir = support::scratch_dir("foxglove").join("run");
     let launcher = Command::new(&exe)
-        .args(["--domain", "91", "--no-report", "--task-params"])
+        .args(["--domain", "91", "--real-time", "--task-params"])
         .arg(support::repo_path("params/ball_task_short.yaml"))
         .arg("--run-dir")
         .arg(&dir)
@@ -115,6 +126,7 @@ fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
     let client = Command::new(support::python())
         .arg(support::repo_path("tests/python/foxglove_client.py"))
         .args([
+            OsStr::new("run"),
             OsStr::new("--url"),
             OsStr::new(&url),
             OsStr::new("--require"),
@@ -130,7 +142,9 @@ fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
         ])
         .output()
         .expect("run the Foxglove client");
-    let run = launcher.wait_with_output().expect("wait for pneumarm_launch");
+    let run = launcher
+        .wait_with_output()
+        .expect("wait for pneumarm_launch");
     let stdout = String::from_utf8_lossy(&run.stdout);
     let client_out = String::from_utf8_lossy(&client.stdout);
     let client_err = String::from_utf8_lossy(&client.stderr);
@@ -145,6 +159,7 @@ fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
     assert!(client.status.success(), "the client failed\n{context}");
     // The run with the bridge and a subscribed client still completes and passes.
     assert_eq!(run.status.code(), Some(0), "{context}");
+    assert!(stdout.contains("RESULT: passed"), "{context}");
     assert!(
         stdout.contains(&format!("ws://127.0.0.1:{port}")),
         "the launcher prints the URL\n{context}"
@@ -153,12 +168,31 @@ fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
 
     // The handshake and the first messages.
     assert_eq!(c["subprotocol"], "foxglove.websocket.v1", "{c}");
-    assert_eq!(c["first_ops"], serde_json::json!(["serverInfo", "advertise"]));
+    assert_eq!(
+        c["first_ops"],
+        serde_json::json!(["serverInfo", "advertise"])
+    );
     let caps = c["server_info"]["capabilities"].as_array().unwrap();
     assert!(caps.iter().any(|v| v == "time"), "simulated time: {caps:?}");
-    assert!(c["time_messages"].as_u64().unwrap() > 0 && c["time_monotonic"] == true, "{c}");
-    assert_eq!(c["statuses"], serde_json::json!([]), "no warnings from the server");
+    assert!(
+        c["time_messages"].as_u64().unwrap() > 0 && c["time_monotonic"] == true,
+        "{c}"
+    );
+    assert_eq!(
+        c["statuses"],
+        serde_json::json!([]),
+        "no warnings from the server"
+    );
     assert_eq!(c["unknown_subscription_messages"], 0);
+    assert_eq!(
+        c["short_binary_messages"], 0,
+        "every binary message framed as the spec says"
+    );
+    assert_eq!(
+        c["second_client_first_ops"],
+        serde_json::json!(["serverInfo", "advertise"]),
+        "{c}"
+    );
 
     // Every expected topic advertised once, with the protocol's fields for ROS 2.
     let channels: BTreeMap<String, &Value> = c["channels"]
@@ -185,6 +219,7 @@ fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
     // /joint_states: 14 named joints, read alike by both outside decoders.
     let js = &c["decoded"]["/joint_states"];
     assert_eq!(js["decoders_agree"], true, "{js}");
+    assert_cdr_le(js, "/joint_states");
     let msgs = js["messages"].as_array().unwrap();
     assert!(msgs.len() >= 20, "{} joint states received", msgs.len());
     let expected_joints: BTreeSet<String> = ["left", "right"]
@@ -212,22 +247,32 @@ fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
             .map(|n| n.as_str().unwrap().to_string())
             .collect();
         assert_eq!(names.len(), 14, "{msg}");
-        assert_eq!(names.iter().cloned().collect::<BTreeSet<_>>(), expected_joints);
+        assert_eq!(
+            names.iter().cloned().collect::<BTreeSet<_>>(),
+            expected_joints
+        );
         let pos = msg["position"].as_array().unwrap();
         assert_eq!(pos.len(), 14);
         assert!(pos.iter().all(|p| p.as_f64().is_some_and(f64::is_finite)));
         let stamp = msg["header"]["stamp"]["sec"].as_f64().unwrap()
             + msg["header"]["stamp"]["nanosec"].as_f64().unwrap() * 1e-9;
-        assert!(stamp > last_stamp, "stamps increase: {stamp} after {last_stamp}");
+        assert!(
+            stamp > last_stamp,
+            "stamps increase: {stamp} after {last_stamp}"
+        );
         last_stamp = stamp;
         // The Message Data timestamp is simulated time (the newest /clock), near the stamp.
         let ts = m["timestamp_ns"].as_f64().unwrap() * 1e-9;
-        assert!((ts - stamp).abs() < 1.0, "timestamp {ts} s for stamp {stamp} s");
+        assert!(
+            (ts - stamp).abs() < 1.0,
+            "timestamp {ts} s for stamp {stamp} s"
+        );
     }
 
     // /tf: the URDF's moving joints as parent → child, and the ball; read alike by both.
     let tf = &c["decoded"]["/tf"];
     assert_eq!(tf["decoders_agree"], true, "{tf}");
+    assert_cdr_le(tf, "/tf");
     let mut edges = BTreeSet::new();
     for m in tf["messages"].as_array().unwrap() {
         for t in m["message"]["transforms"].as_array().unwrap() {
@@ -274,8 +319,14 @@ fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
     for who in ["late", "second_client"] {
         let rd = &c[who]["/robot_description"];
         assert_eq!(rd["decoders_agree"], true, "{who}: {rd}");
-        let msgs = rd["messages"].as_array().unwrap_or_else(|| panic!("{who}: {c}"));
-        assert_eq!(msgs.len(), 1, "{who}: /robot_description not delivered: {c}");
+        let msgs = rd["messages"]
+            .as_array()
+            .unwrap_or_else(|| panic!("{who}: {c}"));
+        assert_eq!(
+            msgs.len(),
+            1,
+            "{who}: /robot_description not delivered: {c}"
+        );
         assert!(
             msgs[0]["message"]["data"] == pneumarm_description::URDF,
             "{who}: /robot_description is not the plant's URDF"
@@ -294,25 +345,56 @@ fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
     let labels = layout_pressure_labels();
     assert_eq!(labels.len(), 28, "every chamber plotted once: {labels:?}");
     for (i, label) in &labels {
-        assert_eq!(names.get(*i), Some(&label.as_str()), "pressure_pa[{i}] is labelled {label}");
+        assert_eq!(
+            names.get(*i),
+            Some(&label.as_str()),
+            "pressure_pa[{i}] is labelled {label}"
+        );
     }
-    assert_eq!(c["statuses"], serde_json::json!([]), "no warnings from the server");
+    assert_eq!(
+        c["statuses"],
+        serde_json::json!([]),
+        "no warnings from the server"
+    );
 
     // The bridge subscribed in DDS only to what the client asked for, and only while asked.
     assert!(
-        bridge_log.contains(&format!("Foxglove WebSocket server on ws://127.0.0.1:{port}")),
+        bridge_log.contains(&format!(
+            "Foxglove WebSocket server on ws://127.0.0.1:{port}"
+        )),
         "{bridge_log}"
     );
-    assert!(bridge_log.contains("subscribed to /joint_states"), "{bridge_log}");
-    assert!(bridge_log.contains("subscribed to /tf "), "{bridge_log}");
-    assert!(bridge_log.contains("unsubscribed from /joint_states"), "{bridge_log}");
     assert!(
-        bridge_log.contains("subscribed to /robot_description (std_msgs/msg/String, transient local)"),
+        bridge_log.contains("subscribed to /joint_states"),
+        "{bridge_log}"
+    );
+    assert!(bridge_log.contains("subscribed to /tf "), "{bridge_log}");
+    assert!(
+        bridge_log.contains("unsubscribed from /joint_states"),
+        "{bridge_log}"
+    );
+    assert!(
+        bridge_log
+            .contains("subscribed to /robot_description (std_msgs/msg/String, transient local)"),
         "{bridge_log}"
     );
     for never in ["/air_supply", "/left_arm/sac_state", "/tf_static"] {
-        assert!(!bridge_log.contains(&format!("subscribed to {never} ")), "{bridge_log}");
+        assert!(
+            !bridge_log.contains(&format!("subscribed to {never} ")),
+            "{bridge_log}"
+        );
     }
+}
+
+/// Every payload of a decoded topic starts with the CDR encapsulation header of little-endian
+/// plain CDR (representation 0x0001, options 0), as a ROS 2 writer sends it and as the
+/// `cdr` message encoding means: the bytes are forwarded as they came.
+fn assert_cdr_le(decoded: &Value, topic: &str) {
+    assert_eq!(
+        decoded["cdr_headers"],
+        serde_json::json!(["00010000"]),
+        "{topic}: encapsulation headers"
+    );
 }
 
 /// (index into `pressure_pa`, label) of every path of the layout's pressure plots.
@@ -341,7 +423,11 @@ fn layout_pressure_labels() -> Vec<(usize, String)> {
 fn the_bridge_listens_on_loopback_only_by_default() {
     use std::io::{BufRead, BufReader};
     let exe = bin_dir().join("foxglove_bridge");
-    assert!(exe.is_file(), "{} is missing: build the nodes first", exe.display());
+    assert!(
+        exe.is_file(),
+        "{} is missing: build the nodes first",
+        exe.display()
+    );
     let mut child = Command::new(&exe)
         .args(["--port", "0"])
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -407,6 +493,204 @@ fn the_bridge_listens_on_loopback_only_by_default() {
     assert!(status.success(), "SIGINT stops it cleanly: {status}");
 }
 
+/// A process of the test's own, stopped on drop (SIGINT, then SIGKILL) if still running.
+struct Proc {
+    child: std::process::Child,
+    log: PathBuf,
+}
+
+impl Proc {
+    fn start(exe: &std::path::Path, args: &[&str], domain: u16, log: PathBuf) -> Proc {
+        let child = Command::new(exe)
+            .args(args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env_remove("ROS_LOCALHOST_ONLY")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(&log).expect("a log file"))
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {}: {e}", exe.display()));
+        Proc { child, log }
+    }
+
+    /// Its exit status within `within` (SIGINT first unless `already_told`), SIGKILL after;
+    /// None if it had to be killed.
+    fn stop(&mut self, already_told: bool, within: std::time::Duration) -> Option<i32> {
+        let running = |c: &mut std::process::Child| c.try_wait().ok().flatten().is_none();
+        if running(&mut self.child) && !already_told {
+            let _ = Command::new("kill")
+                .args(["-INT", &self.child.id().to_string()])
+                .status();
+        }
+        let start = std::time::Instant::now();
+        while running(&mut self.child) && start.elapsed() < within {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        match self.child.try_wait() {
+            Ok(Some(s)) => s.code(),
+            _ => {
+                let _ = self.child.kill();
+                let _ = self.child.wait();
+                None
+            }
+        }
+    }
+
+    fn log(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if self.child.try_wait().ok().flatten().is_none() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+/// The plant's topics in stepped mode with no controller (it re-publishes its state twice a
+/// second until the first set point): two volatile, two latched (transient local).
+const PLANT_TOPICS: &[&str] = &["/joint_states", "/tf", "/robot_description", "/tf_static"];
+
+/// A publisher leaves the graph: the bridge withdraws its topics. The bridge alone (wall
+/// time) and a plant in stepped mode run on a domain of their own; the client (its
+/// `withdraw` mode) first checks the subprotocol negotiation: offered an unknown subprotocol
+/// and then `foxglove.websocket.v1`, the server selects the latter; a handshake that offers
+/// only another one, or none, is refused (HTTP 400). It subscribes to four of the plant's
+/// topics and gets messages of each, stamped with the wall clock (no `time` capability, no
+/// Time messages), then stops the plant with SIGINT: every one of its channels must be
+/// unadvertised (the plant's clean exit takes its DDS endpoints with it), nothing of a
+/// withdrawn channel may come after, and a subscribe to a withdrawn channel id is answered
+/// with a warning status.
+#[test]
+fn the_bridge_withdraws_the_topics_of_a_publisher_that_left() {
+    support::require_python_modules(&["websockets.sync.client", "mcap_ros2.decoder", "rosbags"]);
+    let (bridge_exe, plant_exe) = (bin_dir().join("foxglove_bridge"), bin_dir().join("plant"));
+    assert!(
+        bridge_exe.is_file() && plant_exe.is_file(),
+        "{} or plant is missing: build the nodes first (tests/run.sh does)",
+        bridge_exe.display()
+    );
+    let domain = 92;
+    let dir = support::scratch_dir("foxglove-withdraw");
+    let port = free_port();
+    let port_arg = port.to_string();
+    let mut bridge = Proc::start(
+        &bridge_exe,
+        &["--port", &port_arg],
+        domain,
+        dir.join("foxglove_bridge.log"),
+    );
+    let mut plant = Proc::start(&plant_exe, &["--stepped"], domain, dir.join("plant.log"));
+    let client = Command::new(support::python())
+        .arg(support::repo_path("tests/python/foxglove_client.py"))
+        .args(["withdraw", "--url", &format!("ws://127.0.0.1:{port}")])
+        .args(["--watch", &PLANT_TOPICS.join(",")])
+        .args(["--kill", &plant.child.id().to_string()])
+        .args([
+            "--samples",
+            "1",
+            "--withdraw-timeout",
+            "20",
+            "--timeout",
+            "60",
+        ])
+        .output()
+        .expect("run the Foxglove client");
+    let plant_status = plant.stop(true, std::time::Duration::from_secs(10));
+    let bridge_status = bridge.stop(false, std::time::Duration::from_secs(10));
+    let client_out = String::from_utf8_lossy(&client.stdout);
+    let context = format!(
+        "client ({}):\n{client_out}\n{}\nplant ({plant_status:?}):\n{}\nbridge \
+         ({bridge_status:?}):\n{}",
+        client.status,
+        String::from_utf8_lossy(&client.stderr),
+        plant.log(),
+        bridge.log()
+    );
+    assert!(client.status.success(), "the client failed\n{context}");
+    let c: Value = serde_json::from_str(client_out.trim()).expect("the client prints JSON");
+
+    // Negotiation.
+    assert_eq!(c["subprotocol"], "foxglove.websocket.v1", "{c}");
+    for refused in ["handshake_other_only", "handshake_none"] {
+        assert_eq!(c[refused]["accepted"], false, "{refused}: {c}");
+        assert_eq!(c[refused]["http_status"], 400, "{refused}: {c}");
+    }
+    assert_eq!(
+        c["first_ops"],
+        serde_json::json!(["serverInfo", "advertise"])
+    );
+
+    // Wall time: no `time` capability, no Time messages; the receive timestamps are this
+    // host's clock.
+    assert_eq!(
+        c["server_info"]["capabilities"],
+        serde_json::json!([]),
+        "{c}"
+    );
+    assert_eq!(c["time_messages"], 0, "{c}");
+    let offset = c["max_abs_clock_offset_s"].as_f64().expect("messages came");
+    assert!(
+        offset < 2.0,
+        "receive timestamps {offset} s off the wall clock"
+    );
+    assert_eq!(c["short_binary_messages"], 0);
+
+    // Messages of each topic came, decoded alike by both outside decoders.
+    for topic in PLANT_TOPICS {
+        let d = &c["decoded"][*topic];
+        assert!(
+            !d["messages"].as_array().unwrap().is_empty(),
+            "{topic}: nothing received: {c}"
+        );
+        assert_eq!(d["decoders_agree"], true, "{topic}: {d}");
+        assert_cdr_le(d, topic);
+    }
+    assert_eq!(
+        c["decoded"]["/robot_description"]["messages"][0]["message"]["data"],
+        pneumarm_description::URDF
+    );
+
+    // The plant went: all its channels withdrawn, the watched ones among them, with nothing
+    // of them after; nothing is left advertised (the plant was the only publisher).
+    assert_eq!(
+        plant_status,
+        Some(0),
+        "the plant stops cleanly on SIGINT\n{context}"
+    );
+    for topic in PLANT_TOPICS {
+        let after = c["withdrawn"][*topic]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{topic} not unadvertised: {c}"));
+        println!("{topic} unadvertised {after:.3} s after the plant's SIGINT");
+        assert_eq!(c["received_after_unadvertise"][*topic], 0, "{topic}: {c}");
+    }
+    assert_eq!(c["still_advertised"], serde_json::json!([]), "{c}");
+    assert!(
+        !c["withdrawn_other"].as_array().unwrap().is_empty(),
+        "the plant's other topics too: {c}"
+    );
+    let status = &c["status_for_withdrawn_channel"];
+    assert_eq!(status.as_array().map(Vec::len), Some(1), "{c}");
+    assert_eq!(status[0]["level"], 1, "a warning: {status}");
+    assert_eq!(c["statuses_before"], serde_json::json!([]), "{c}");
+
+    assert_eq!(
+        bridge_status,
+        Some(0),
+        "the bridge stops cleanly on SIGINT\n{context}"
+    );
+    let log = bridge.log();
+    assert!(
+        log.contains("/joint_states: no publisher any more; withdrawn"),
+        "{log}"
+    );
+}
+
 /// Every message path of the shipped layout names a topic of the suite with its type's field
 /// (and an index within a fixed array), or the output of one of the layout's own user
 /// scripts, whose inputs are topics of the suite: a renamed topic or field shows up here, not
@@ -450,7 +734,10 @@ fn the_foxglove_layout_refers_to_the_suites_topics_and_fields() {
                     .chars()
                     .take_while(|c| c.is_alphanumeric() || *c == '_')
                     .collect();
-                assert!(field_type(ty, &field).is_some(), "{id}: {ty} has no field {field}");
+                assert!(
+                    field_type(ty, &field).is_some(),
+                    "{id}: {ty} has no field {field}"
+                );
             }
             for part in src.split("const { ").skip(1) {
                 let names = part.split(" }").next().unwrap();
