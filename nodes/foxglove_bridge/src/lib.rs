@@ -307,7 +307,10 @@ impl Hub {
             Outgoing::Text(server_info(&self.name, self.time, &self.session_id)),
         );
         // The specification: at least one advertise is always sent on connection.
-        Hub::send(&mut client, Outgoing::Text(advertise(self.channels.values())));
+        Hub::send(
+            &mut client,
+            Outgoing::Text(advertise(self.channels.values())),
+        );
         let id = self.next_client;
         self.next_client += 1;
         self.clients.insert(id, client);
@@ -476,10 +479,7 @@ mod tests {
         assert_eq!(hub.wanted(), BTreeSet::from([a]));
         hub.publish(b, 5, &[1]);
         hub.publish(a, 6, &[2]);
-        assert_eq!(
-            drain(&rx),
-            vec![Outgoing::Binary(message_data(7, 6, &[2]))]
-        );
+        assert_eq!(drain(&rx), vec![Outgoing::Binary(message_data(7, 6, &[2]))]);
         // Time only with the capability.
         hub.publish_time(9);
         assert!(drain(&rx).is_empty());
@@ -533,10 +533,16 @@ mod tests {
         drain(&rx);
         hub.remove_channel(a);
         let out = drain(&rx);
-        assert_eq!(json_of(&out[0]), json!({"op": "unadvertise", "channelIds": [a]}));
+        assert_eq!(
+            json_of(&out[0]),
+            json!({"op": "unadvertise", "channelIds": [a]})
+        );
         assert!(hub.wanted().is_empty());
         // Ids are not reused.
-        assert_ne!(hub.add_channel("/a", "std_msgs/msg/String", "string data\n"), a);
+        assert_ne!(
+            hub.add_channel("/a", "std_msgs/msg/String", "string data\n"),
+            a
+        );
     }
 
     #[test]
@@ -552,13 +558,19 @@ mod tests {
         drain(&rx1);
         // The first subscriber gets it as it comes.
         hub.publish_latched(a, 5, &[7, 7]);
-        assert_eq!(drain(&rx1), vec![Outgoing::Binary(message_data(1, 5, &[7, 7]))]);
+        assert_eq!(
+            drain(&rx1),
+            vec![Outgoing::Binary(message_data(1, 5, &[7, 7]))]
+        );
         // A second client, later: at once on its subscribe, with its subscription id.
         let (tx2, rx2) = sync_channel(16);
         let c2 = hub.connect(tx2);
         drain(&rx2);
         hub.handle(c2, &sub(9));
-        assert_eq!(drain(&rx2), vec![Outgoing::Binary(message_data(9, 5, &[7, 7]))]);
+        assert_eq!(
+            drain(&rx2),
+            vec![Outgoing::Binary(message_data(9, 5, &[7, 7]))]
+        );
         assert!(drain(&rx1).is_empty(), "nothing again for the first");
         // Forgotten (its reader went): a new subscriber waits for the new reader's copy.
         hub.forget_latched(a);

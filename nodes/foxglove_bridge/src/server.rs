@@ -103,7 +103,9 @@ fn serve_client(stream: TcpStream, peer: String, hub: &Mutex<Hub>, stop: &Atomic
     let _ = ws.close(None);
     let _ = ws.flush();
     if dropped > 0 {
-        log::warn!("client {id} ({peer}) left ({reason}); {dropped} messages dropped, it was too slow");
+        log::warn!(
+            "client {id} ({peer}) left ({reason}); {dropped} messages dropped, it was too slow"
+        );
     } else {
         log::info!("client {id} ({peer}) left ({reason})");
     }
@@ -121,8 +123,10 @@ fn select_subprotocol(req: &Request, mut resp: Response) -> Result<Response, Err
         .flat_map(|v| v.split(','))
         .any(|p| p.trim() == SUBPROTOCOL);
     if offered {
-        resp.headers_mut()
-            .insert("Sec-WebSocket-Protocol", HeaderValue::from_static(SUBPROTOCOL));
+        resp.headers_mut().insert(
+            "Sec-WebSocket-Protocol",
+            HeaderValue::from_static(SUBPROTOCOL),
+        );
         Ok(resp)
     } else {
         let mut err = ErrorResponse::new(Some(format!("subprotocol {SUBPROTOCOL} required")));

@@ -1370,7 +1370,10 @@ mod tests {
         assert_eq!(o.foxglove, Some(9001));
         assert_eq!(o.foxglove_address, "0.0.0.0");
         assert!(parse(&args("--foxglove-address localhost")).is_err());
-        assert!(parse(&args("--foxglove 70000")).is_err(), "not a port: an unknown argument");
+        assert!(
+            parse(&args("--foxglove 70000")).is_err(),
+            "not a port: an unknown argument"
+        );
     }
 
     /// Each node program gets its crate's list, as `-p` overrides that the node's own

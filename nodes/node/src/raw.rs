@@ -109,7 +109,11 @@ impl Node {
         type_name: &str,
         qos: QosProfile,
     ) -> Result<RawSubscription<'_>, NodeError> {
-        let bad = || NodeError::Dds(format!("{topic}: type name {type_name:?} is not pkg/msg/Type"));
+        let bad = || {
+            NodeError::Dds(format!(
+                "{topic}: type name {type_name:?} is not pkg/msg/Type"
+            ))
+        };
         let (package, rest) = type_name.split_once('/').ok_or_else(bad)?;
         let name = rest.strip_prefix("msg/").unwrap_or(rest);
         if package.is_empty() || name.is_empty() || name.contains('/') {

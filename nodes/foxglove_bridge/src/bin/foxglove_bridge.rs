@@ -187,7 +187,9 @@ fn bridge(node: &Node, hub: &Mutex<Hub>, sim: bool, shutdown: &Shutdown) -> Resu
     let mut last_graph: Option<Instant> = None;
     let mut waitset = WaitSet::new().map_err(|e| (1, format!("wait set: {e}")))?;
     if let Some(c) = clock.as_mut() {
-        waitset.add_raw(c).map_err(|e| (1, format!("wait set: {e}")))?;
+        waitset
+            .add_raw(c)
+            .map_err(|e| (1, format!("wait set: {e}")))?;
     }
     let mut forwarded: u64 = 0;
     while !shutdown.requested() {
@@ -216,8 +218,7 @@ fn bridge(node: &Node, hub: &Mutex<Hub>, sim: bool, shutdown: &Shutdown) -> Resu
         });
         let mut changed = readers.len() != before;
         for (name, (t, channel)) in &topics {
-            if !wanted.contains(channel) || readers.contains_key(name) || name == "/clock" && sim
-            {
+            if !wanted.contains(channel) || readers.contains_key(name) || name == "/clock" && sim {
                 continue;
             }
             let ty = &t.types[0];
@@ -245,7 +246,9 @@ fn bridge(node: &Node, hub: &Mutex<Hub>, sim: bool, shutdown: &Shutdown) -> Resu
             // A fresh wait set for the readers there are now.
             waitset = WaitSet::new().map_err(|e| (1, format!("wait set: {e}")))?;
             if let Some(c) = clock.as_mut() {
-                waitset.add_raw(c).map_err(|e| (1, format!("wait set: {e}")))?;
+                waitset
+                    .add_raw(c)
+                    .map_err(|e| (1, format!("wait set: {e}")))?;
             }
             for r in readers.values_mut() {
                 waitset
