@@ -156,7 +156,7 @@ impl RawSubscription<'_> {
                         log::warn!("{}: read error: {e}", self.topic);
                     }
                     // A sample that failed is gone; try the next one, but not forever.
-                    if self.read_errors % 1000 == 0 {
+                    if self.read_errors.is_multiple_of(1000) {
                         return None;
                     }
                 }
