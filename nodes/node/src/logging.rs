@@ -60,6 +60,7 @@ pub const OUR_BINARIES: &[&str] = &[
     "arm_model",
     "ball_task",
     "impedance_controller",
+    "foxglove_bridge",
     "plant",
     "pressure_bridge",
     "recorder",
