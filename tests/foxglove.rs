@@ -82,6 +82,8 @@ const EXPECTED: &[(&str, &str)] = &[
         "pneumarm_msgs/msg/PressureCommand",
     ),
     ("/task_phase", "pneumarm_msgs/msg/TaskPhase"),
+    ("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray"),
+    ("/parameter_events", "rcl_interfaces/msg/ParameterEvent"),
 ];
 
 /// (parent, child) of every moving joint of the URDF, and base_link → ball.

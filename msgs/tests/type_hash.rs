@@ -87,6 +87,18 @@ const JAZZY: &[(&str, &str)] = &[
         "RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564",
     ),
     (
+        "rcl_interfaces/msg/Parameter",
+        "RIHS01_ddfe6442cffc462317adb5c92536a7b6dd55858c5c3e1e328165a6b73c2831af",
+    ),
+    (
+        "rcl_interfaces/msg/ParameterEvent",
+        "RIHS01_043e627780fcad87a22d225bc2a037361dba713fca6a6b9f4b869a5aa0393204",
+    ),
+    (
+        "rcl_interfaces/msg/ParameterValue",
+        "RIHS01_115fc089a387e23c7ecd3525c9189c379109119d6ab82e8dfbde0fdf6a7f9b68",
+    ),
+    (
         "sensor_msgs/msg/JointState",
         "RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e",
     ),

@@ -54,6 +54,13 @@ DTYPES = {
     'float64': np.float64,
 }
 
+
+def array_dtype(name: str):
+    """The numpy dtype rosbags uses for an array or sequence of `name`: `byte[]` as int8
+    (the same octets; it packs a scalar byte as a signed one too), the others as DTYPES."""
+    return np.int8 if name == 'byte' else DTYPES[name]
+
+
 INT_RANGES = {
     'byte': (0, 2**8 - 1),
     'char': (0, 2**8 - 1),
@@ -168,7 +175,7 @@ def build_field(store, desc: tuple, value: object, path: str) -> object:
         build_field(store, (subkind, subarg), v, f'{path}[{i}]') for i, v in enumerate(value)
     ]
     if subkind == Nodetype.BASE and subarg[0] != 'string':
-        return np.array(items, dtype=DTYPES[subarg[0]])
+        return np.array(items, dtype=array_dtype(subarg[0]))
     return items
 
 
@@ -208,7 +215,7 @@ def compare_field(store, desc: tuple, got: object, want: object, path: str) -> N
     if len(got) != len(want):
         raise Mismatch(f'{path}: rosbags decoded {len(got)} elements, ours has {len(want)}')
     if subkind == Nodetype.BASE and subarg[0] != 'string':
-        if not isinstance(got, np.ndarray) or got.dtype != np.dtype(DTYPES[subarg[0]]):
+        if not isinstance(got, np.ndarray) or got.dtype != np.dtype(array_dtype(subarg[0])):
             raise Mismatch(f'{path}: rosbags decoded {type(got).__name__}, not a {subarg[0]} array')
     for i, (g, w) in enumerate(zip(got, want)):
         compare_field(store, (subkind, subarg), g, w, f'{path}[{i}]')

@@ -1182,6 +1182,59 @@ mod tests {
         assert_eq!(with(Some("")), ServiceMapping::Enhanced);
     }
 
+    /// What the nodes publish on `/parameter_events` (ros2-client's type) decodes as the
+    /// ROS 2 `rcl_interfaces/msg/ParameterEvent` generated from its `.msg` (the schema the
+    /// Foxglove bridge advertises), field for field.
+    #[test]
+    fn parameter_events_decode_as_the_generated_rcl_interfaces_type() {
+        use pneumarm_interfaces::rcl_interfaces::ParameterEvent;
+        let value = |v: ParameterValue| raw::ParameterValue::from(v);
+        let event = raw::ParameterEvent {
+            stamp: ros2_client::builtin_interfaces::Time::from_nanos(12_500_000_001),
+            node: "/left_arm/sac_controller".into(),
+            new_parameters: vec![raw::Parameter {
+                name: "new".into(),
+                value: value(ParameterValue::StringArray(vec!["a".into(), "bc".into()])),
+            }],
+            changed_parameters: vec![
+                raw::Parameter {
+                    name: "s1.sigma_per_s".into(),
+                    value: value(ParameterValue::Double(0.25)),
+                },
+                raw::Parameter {
+                    name: "flags".into(),
+                    value: value(ParameterValue::BooleanArray(vec![true, false])),
+                },
+                raw::Parameter {
+                    name: "blob".into(),
+                    value: value(ParameterValue::ByteArray(vec![0, 200, 7])),
+                },
+            ],
+            deleted_parameters: vec![raw::Parameter {
+                name: "old".into(),
+                value: value(ParameterValue::Integer(-3)),
+            }],
+        };
+        let mut cdr = vec![0, 1, 0, 0];
+        cdr.extend(cdr_encoding::to_vec::<_, byteorder::LittleEndian>(&event).unwrap());
+        let got: ParameterEvent = pneumarm_interfaces::from_cdr(&cdr).unwrap();
+        assert_eq!((got.stamp.sec, got.stamp.nanosec), (12, 500_000_001));
+        assert_eq!(got.node, "/left_arm/sac_controller");
+        assert_eq!(got.new_parameters[0].value.string_array_value, ["a", "bc"]);
+        let changed = &got.changed_parameters;
+        assert_eq!(changed.len(), 3);
+        assert_eq!(changed[0].name, "s1.sigma_per_s");
+        assert_eq!(changed[0].value.r#type, 3, "PARAMETER_DOUBLE");
+        assert_eq!(changed[0].value.double_value, 0.25);
+        assert_eq!(changed[1].value.bool_array_value, [true, false]);
+        assert_eq!(changed[2].value.byte_array_value, [0, 200, 7]);
+        assert_eq!(got.deleted_parameters[0].value.integer_value, -3);
+        assert_eq!(
+            got.deleted_parameters[0].value.r#type, 2,
+            "PARAMETER_INTEGER"
+        );
+    }
+
     #[test]
     fn read_only_prefixes() {
         let r = ParamRules::read_only(&["arm", "compensator"]);
