@@ -25,7 +25,7 @@
     # The node's own (sac_controller; `arm` has no default and is given per process, e.g.
     # -p arm:=left): which subsystems this process runs, and its real-time input checks.
     subsystems: [1, 2, 3, 4]
-    input_timeout_s: 0.05              # real time: inputs stamped older than this are stale
+    input_timeout_s: 0.05              # real time: inputs stamped older are stale (joint states: no step; impedance states: held)
     input_wait_warn_s: 3.0             # warn once if an input is missing this long after start
     control_period_s: 0.01             # the paper's sampling time
     # |dPc| per twin cylinder: P0 - atmosphere = 3.92e5 Pa (params/plant.yaml), so that

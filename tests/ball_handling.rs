@@ -1257,9 +1257,13 @@ fn a_controller_killed_mid_carry_is_started_again_and_the_ball_is_held() {
 
 /// SIGSTOP, then SIGCONT a second later, of the left impedance controller mid-carry: its DDS
 /// layer does not survive the stop (RustDDS's threads end on EINTR), so it says so and exits
-/// (75), and the launcher starts it again; meanwhile the bridge holds. The ball is held.
+/// (75), and the launcher starts it again. Meanwhile the left SAC controller holds the joints
+/// at the last θ_m in closed loop (from three periods after the last impedance state, before
+/// the bridge's five), so the bridge never has to hold or vent, and the task waits. The ball
+/// is held.
 #[test]
 fn a_controller_stopped_and_continued_is_started_again_and_the_ball_is_held() {
+    use pneumarm_interfaces::pneumarm_msgs::BridgeState;
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
     let r = launch_with_faults(
         "fault_stop_impedance",
@@ -1296,7 +1300,45 @@ fn a_controller_stopped_and_continued_is_started_again_and_the_ball_is_held() {
     let bag = Bag::open(r.dir.join("bag")).unwrap();
     let (gap, from) = longest_gap(&bag, "/left_arm/impedance_state");
     assert!(gap > 0.9, "the stop left no gap: {gap}");
-    assert_held_through(&r, from, gap);
+    // The SAC controller's hold: "t = A s: no impedance state since t = B s ...".
+    let sac = std::fs::read_to_string(r.dir.join("logs").join("left_sac.log")).unwrap();
+    let line = sac
+        .lines()
+        .find(|l| l.contains("holding the joints at its last theta_m"))
+        .unwrap_or_else(|| panic!("the left SAC controller did not hold:\n{sac}"));
+    let nums: Vec<f64> = line
+        .split("t = ")
+        .skip(1)
+        .map(|p| p.split(' ').next().unwrap().parse().unwrap())
+        .collect();
+    let (at, since) = (nums[0], nums[1]);
+    println!(
+        "the SAC holds {:.0} ms ({:.1} periods) after the last impedance state ({since:.3} s; \
+         the bag's gap from {from:.3} s)",
+        (at - since) * 1e3,
+        (at - since) / 0.01
+    );
+    assert!(
+        (since - from).abs() < 0.015,
+        "{line}: the bag's gap from {from}"
+    );
+    // Three periods of joint states without an impedance state, and one of transport.
+    assert!(at - since <= 0.045, "{line}");
+    assert!(
+        sac.contains("impedance states again: following theta_m"),
+        "{sac}"
+    );
+    let modes = bridge_modes(&r.dir.join("bag"));
+    assert!(
+        modes.iter().all(|(_, m)| *m == BridgeState::ACTIVE),
+        "the bridge left ACTIVE: {modes:?}"
+    );
+    let task = std::fs::read_to_string(r.dir.join("logs").join("ball_task.log")).unwrap();
+    assert!(
+        task.contains("(no left impedance state since t = "),
+        "the task did not wait:\n{task}"
+    );
+    assert!(task.contains("going on at t = "), "{task}");
     let s = summary(&r);
     assert_ball_handled(&s, None);
     assert_eq!(r.code, Some(0), "{}", r.stdout);
@@ -1338,9 +1380,12 @@ fn the_plant_frozen_for_a_second_goes_on_and_the_ball_is_held() {
     let bag = Bag::open(r.dir.join("bag")).unwrap();
     let (gap, from) = longest_gap(&bag, "/left_arm/pressure_command");
     println!("the commands' longest gap: {gap:.3} s from {from:.3} s");
-    // The plant's own time did not jump: its states every period, the gap one of wall time.
-    let (js_gap, _) = longest_gap(&bag, "/joint_states");
-    assert!(js_gap < 0.05, "the plant's states skip {js_gap} s");
+    // The plant's own time did not jump with the wall clock's second: its states' stamps go
+    // on from where they stood. The recorder misses the new participant's first states
+    // until discovery matches it again (0.12 s measured), far less than the freeze.
+    let (js_gap, js_from) = longest_gap(&bag, "/joint_states");
+    println!("the plant's states' longest gap: {js_gap:.3} s from {js_from:.3} s");
+    assert!(js_gap < 0.5, "the plant's states skip {js_gap} s");
     let s = summary(&r);
     assert_eq!(s["clock"]["jumped"], false, "{}", s["clock"]);
     assert_ball_handled(&s, None);
@@ -1348,10 +1393,11 @@ fn the_plant_frozen_for_a_second_goes_on_and_the_ball_is_held() {
 }
 
 /// kill -9 of the recorder mid-run: the run fails (its record is incomplete), naming it; the
-/// launcher rebuilds the bag's metadata.yaml from the MCAP file as `bag reindex` does, and
-/// the outside readers (mcap's streaming reader, rosbags) read every message the recorder
-/// had flushed: each topic's count as in metadata.yaml, the plant's states one every period
-/// from the start to within a second of the kill.
+/// launcher rewrites the cut MCAP file's complete chunks into a complete file (the cut one
+/// kept as `.truncated`) with metadata.yaml to match, and the outside readers read every
+/// message the recorder had flushed: mcap's streaming reader on the cut file and rosbags on
+/// the bag find each topic's count of the recovered bag, the plant's states one every
+/// period from the start to within a second and a half of the kill.
 #[test]
 fn the_recorder_killed_mid_run_leaves_a_bag_the_outside_readers_read() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
@@ -1382,9 +1428,11 @@ fn the_recorder_killed_mid_run_leaves_a_bag_the_outside_readers_read() {
     let bag_dir = r.dir.join("bag");
     let meta = std::fs::read_to_string(bag_dir.join("metadata.yaml")).expect("metadata.yaml");
     let bag = Bag::open(&bag_dir).unwrap();
+    assert!(bag.is_complete(), "not recovered: {:?}", bag.truncation());
     assert!(
-        !bag.is_complete(),
-        "a killed recorder's file has no summary"
+        r.stdout.contains("the recorder did not finish its bag"),
+        "{}",
+        r.stdout
     );
     let js = header_stamps(&bag, "/joint_states");
     let gaps = js.windows(2).filter(|w| w[1] - w[0] > 0.015).count();
@@ -1401,13 +1449,13 @@ fn the_recorder_killed_mid_run_leaves_a_bag_the_outside_readers_read() {
         last > kill_at - 1.5 && last < kill_at + 0.5,
         "the bag ends at {last} s"
     );
-    let mcap = std::fs::read_dir(&bag_dir)
+    let cut = std::fs::read_dir(&bag_dir)
         .unwrap()
         .map(|e| e.unwrap().path())
-        .find(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .expect("an .mcap file");
-    let script = "tests/python/recorder_bags.py";
-    let stream = support::run_python_script(script, &["stream".as_ref(), mcap.as_os_str()]);
+        .find(|p| p.extension().is_some_and(|x| x == "truncated"))
+        .expect("the cut file kept as .truncated");
+    let script = "recorder_bags.py";
+    let stream = support::run_python_script(script, &["stream".as_ref(), cut.as_os_str()]);
     let rosbags = support::run_python_script(script, &["rosbags".as_ref(), bag_dir.as_os_str()]);
     let stream: Value = serde_json::from_slice(&stream.stdout).expect("stream JSON");
     let rosbags: Value = serde_json::from_slice(&rosbags.stdout).expect("rosbags JSON");
@@ -1445,7 +1493,7 @@ fn a_foreign_clock_jump_fails_the_run() {
     let domain = 85u16;
     let peer = std::thread::spawn(move || {
         support::run_python_script(
-            "tests/python/foreign_clock.py",
+            "foreign_clock.py",
             &[
                 "--domain".as_ref(),
                 domain.to_string().as_ref(),

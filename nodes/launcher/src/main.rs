@@ -91,6 +91,30 @@ run was interrupted; 2 for bad usage or a bad
 --plant-params file (before any node starts). With --no-report there is no verdict: 0.
 ";
 
+/// Whether a bag directory's recording was not finished: no metadata.yaml, or an `.mcap`
+/// file that does not end with the MCAP magic (no footer: its writer was killed).
+fn bag_unfinished(dir: &Path) -> bool {
+    use std::io::{Read, Seek, SeekFrom};
+    const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+    if !dir.join("metadata.yaml").exists() {
+        return true;
+    }
+    let Ok(entries) = fs::read_dir(dir) else {
+        return false;
+    };
+    entries.flatten().map(|e| e.path()).any(|p| {
+        if p.extension().is_none_or(|x| x != "mcap") {
+            return false;
+        }
+        let mut tail = [0u8; 8];
+        let ok = fs::File::open(&p).and_then(|mut f| {
+            f.seek(SeekFrom::End(-8))?;
+            f.read_exact(&mut tail)
+        });
+        ok.is_err() || &tail != MAGIC
+    })
+}
+
 /// The nodes `--respawn` starts again when they exit during a real-time run: each takes up
 /// from the measurements and references it receives (the task and the plant carry the
 /// experiment's state and are not; the recorder's bag would end).
@@ -910,21 +934,26 @@ fn run() -> Result<(), (u8, String)> {
     used.push(("pneumarm_launch", cpu::Cpu::own()));
     let cpu_line = cpu::summary(&used);
     let outcome = result.map_err(|e| (1, e))?;
-    // A recorder that was killed left its bag without metadata.yaml: rebuilt from the MCAP
-    // file up to its last complete chunk, as `ros2 bag reindex` (and `pneumarm bag reindex`)
-    // does, so that the report and the outside readers open it.
+    // A recorder that was killed left its MCAP file without its summary and footer (and
+    // metadata.yaml behind): the file's complete chunks are rewritten into a complete file
+    // and metadata.yaml to match (the cut file kept as `<file>.truncated`), so that the
+    // report and every outside reader, rosbags included, open it.
     let bag = run_dir.join("bag");
-    if bag.is_dir() && !bag.join("metadata.yaml").exists() {
-        match pneumarm_recorder::reindex(&bag) {
-            Ok(m) => {
+    if bag.is_dir() && bag_unfinished(&bag) {
+        match pneumarm_recorder::recover(&bag) {
+            Ok(r) => {
                 let msg = format!(
-                    "the recorder did not finish its bag: metadata.yaml rebuilt from the MCAP \
-                     file's complete chunks ({} messages)",
-                    m.rosbag2_bagfile_information.message_count
+                    "the recorder did not finish its bag: its {} messages up to the last \
+                     complete chunk rewritten into a complete file, metadata.yaml with them{}",
+                    r.message_count,
+                    r.kept_original
+                        .map(|k| format!(" (the cut file kept as {})", k.display()))
+                        .unwrap_or_default()
                 );
                 log::warn!("{msg}");
+                println!("{msg}");
             }
-            Err(e) => log::error!("the recorder did not finish its bag, and reindex failed: {e}"),
+            Err(e) => log::error!("the recorder did not finish its bag, and recover failed: {e}"),
         }
     }
     let (wall, sim) = (outcome.wall_s, outcome.sim_s);

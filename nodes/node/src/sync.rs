@@ -135,6 +135,25 @@ impl<S: Default> ExactTime<S> {
         Some((t, s))
     }
 
+    /// The oldest stamp waiting, taken out with its slot if `take(stamp, slot, newest)` says
+    /// so (`newest`: the newest stamp waiting, `stamp` itself when it is alone); it becomes
+    /// the last stamp stepped. For a node that steps an incomplete stamp by a rule of its
+    /// own (a SAC controller holding its last reference while the impedance controller is
+    /// silent).
+    pub fn take_oldest_if(
+        &mut self,
+        take: impl Fn(Stamp, &S, Stamp) -> bool,
+    ) -> Option<(Stamp, S)> {
+        let newest = *self.slots.last_key_value()?.0;
+        let (&t, (s, _)) = self.slots.iter().next()?;
+        if !take(t, s, newest) {
+            return None;
+        }
+        let (s, _) = self.slots.remove(&t).expect("found above");
+        self.last = Some(t);
+        Some((t, s))
+    }
+
     /// The last stamp stepped.
     pub fn last(&self) -> Option<Stamp> {
         self.last
@@ -195,6 +214,25 @@ mod tests {
         assert_eq!(x.counts().incomplete, 1);
         assert_eq!(x.last(), Some((9, 10)));
         assert_eq!(x.oldest_waiting().map(|w| w.0), Some((9, 20)));
+    }
+
+    #[test]
+    fn the_oldest_stamp_is_taken_by_the_nodes_rule_and_becomes_the_last() {
+        let mut x: ExactTime<Two> = ExactTime::new(10, 1.0);
+        assert!(x.take_oldest_if(|_, _, _| true).is_none());
+        x.slot((9, 0), NOW).unwrap().a = Some(1);
+        // Alone: the rule sees no newer stamp.
+        assert!(x.take_oldest_if(|t, _, newest| newest > t).is_none());
+        x.slot((9, 10), NOW).unwrap().a = Some(2);
+        let (t, s) = x
+            .take_oldest_if(|t, s, newest| newest == (9, 10) && t < newest && s.b.is_none())
+            .unwrap();
+        assert_eq!((t, s.a), ((9, 0), Some(1)));
+        assert_eq!(x.last(), Some((9, 0)));
+        // Its b, late, is stale now; the newer stamp still waits.
+        assert_eq!(x.slot((9, 0), NOW).unwrap_err(), Refused::Stale);
+        assert_eq!(x.oldest_waiting().map(|w| w.0), Some((9, 10)));
+        assert_eq!(x.counts().incomplete, 0);
     }
 
     #[test]

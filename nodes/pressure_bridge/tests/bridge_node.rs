@@ -486,6 +486,84 @@ fn real_time_starts_bumpless_then_holds_and_vents_to_p0_when_commands_stop() {
     no_own_errors(&log);
 }
 
+/// Real time, one arm's controller goes silent while the other's commands go on: the bridge
+/// holds `hold_timeout_s` after the silent arm's last command (within three periods of tick
+/// and transport), not later. The other arm's newer parts are merged with the silent arm's
+/// last ones while those are fresh, but they do not restart the watchdog: it counts from the
+/// last moment every cylinder had been commanded.
+#[test]
+fn real_time_holds_on_time_when_one_arm_goes_silent() {
+    let domain = test_domain(11);
+    let mut child = BridgeNode::start(domain, "one_arm", &[], &[]);
+    let node = fake_node(domain);
+    let fake = Fake::new(&node);
+    let params = BridgeParams::shipped();
+    let dp: [f64; CYLINDERS] = std::array::from_fn(|c| 15_000.0 + 500.0 * c as f64);
+    let initial = from_delta_p(params.p0_pa, &dp);
+    let names = cylinder_names();
+    let right_only = |stamp: &Time| PressureCommand {
+        header: header(stamp),
+        cylinder: names[7..].to_vec(),
+        delta_p_pa: dp[7..].to_vec(),
+    };
+    let start = Instant::now();
+    let mut first_at: Option<Instant> = None;
+    let mut states: Vec<BridgeState> = Vec::new();
+    // Both arms until set points have come for 0.5 s.
+    let mut last_left = None;
+    while first_at.is_none_or(|t| t.elapsed() < Duration::from_millis(500)) {
+        assert!(
+            start.elapsed() < WAIT,
+            "no set points:\n{}",
+            child.log_text()
+        );
+        let now = pneumarm_node::time::wall_now();
+        fake.pressures
+            .publish(pressures_msg(&now, &initial))
+            .unwrap();
+        fake.command(&now, &dp);
+        last_left = Some(now);
+        if !fake.setpoints.take_all().is_empty() && first_at.is_none() {
+            first_at = Some(Instant::now());
+        }
+        states.extend(fake.state.take_all());
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert_eq!(states.last().map(|s| s.mode), Some(BridgeState::ACTIVE));
+    let last_left = secs_from_time(&last_left.unwrap());
+    // Then the right arm alone, for a second.
+    let silent = Instant::now();
+    let mut holding: Option<f64> = None;
+    while silent.elapsed() < Duration::from_secs(1) {
+        let now = pneumarm_node::time::wall_now();
+        fake.pressures
+            .publish(pressures_msg(&now, &initial))
+            .unwrap();
+        fake.right.publish(right_only(&now)).unwrap();
+        for s in fake.state.take_all() {
+            assert_ne!(s.mode, BridgeState::VENTING, "vented within a second");
+            if s.mode == BridgeState::HOLDING && holding.is_none() {
+                holding = Some(secs_from_time(&s.header.stamp));
+            }
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let holding = holding.expect("the bridge never held with one arm silent");
+    let after = holding - last_left;
+    eprintln!(
+        "HOLDING {:.1} ms after the left arm's last command (hold_timeout_s {} s)",
+        after * 1e3,
+        params.hold_timeout_s
+    );
+    assert!(
+        after >= params.hold_timeout_s - 0.002 && after <= params.hold_timeout_s + 0.03,
+        "HOLDING {after} s after the silent arm's last command"
+    );
+    let (status, log) = child.terminate();
+    assert!(status.success(), "{status}: {log}");
+    no_own_errors(&log);
+}
+
 /// Lock-step with an emergency stop: `/emergency_stop` true turns the state to STOPPED while
 /// the set points for every complete stamp still come (the plant keeps advancing), ramping to
 /// P0 at the vent rate though commands go on; false restarts from the chamber pressures
@@ -632,7 +710,7 @@ fn an_unknown_backend_or_bad_value_exits_2_naming_the_key() {
 
 /// Real time under sim time, and the plant freezes: `/clock` stops at 5 s and the commands
 /// with it. The watchdog runs on the wall clock, so the bridge still holds, then vents, in
-/// the wall time its parameters say (hold after 0.05 s, vent after 0.5 s).
+/// the wall time its parameters say (hold after `hold_timeout_s`, vent after `vent_timeout_s`).
 #[test]
 fn real_time_watchdog_fires_on_the_wall_clock_when_the_simulated_clock_stops() {
     use pneumarm_interfaces::rosgraph_msgs::Clock;

@@ -45,7 +45,8 @@ pub fn mcap_files(bag: &Path) -> Result<Vec<PathBuf>, ReportError> {
 }
 
 /// Every message on one of `topics` (all topics when empty), ordered by log time; messages
-/// with equal log times keep their order in the files.
+/// with equal log times keep their order in the files. A file cut short (its recorder was
+/// killed) is read up to its last complete chunk.
 pub fn read_messages(bag: &Path, topics: &[&str]) -> Result<Vec<RawMessage>, ReportError> {
     let mut out = Vec::new();
     for file in mcap_files(bag)? {
@@ -53,8 +54,20 @@ pub fn read_messages(bag: &Path, topics: &[&str]) -> Result<Vec<RawMessage>, Rep
         let stream = mcap::MessageStream::new(&bytes)
             .map_err(|e| ReportError::Bag(format!("{}: {e}", file.display())))?;
         for message in stream {
-            let message =
-                message.map_err(|e| ReportError::Bag(format!("{}: {e}", file.display())))?;
+            let message = match message {
+                Ok(m) => m,
+                // A recorder that was killed: every complete chunk before the cut is read, as
+                // the outside streaming readers and `bag reindex` do.
+                Err(mcap::McapError::UnexpectedEof) => {
+                    eprintln!(
+                        "report: {} ends in the middle of a record (its recorder did not \
+                         finish it): read up to its last complete chunk",
+                        file.display()
+                    );
+                    break;
+                }
+                Err(e) => return Err(ReportError::Bag(format!("{}: {e}", file.display()))),
+            };
             let topic = message.channel.topic.as_str();
             if !topics.is_empty() && !topics.contains(&topic) {
                 continue;

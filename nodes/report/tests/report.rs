@@ -248,6 +248,34 @@ fn bag_without_air_supply_has_null_air_consumption() {
     assert_eq!(json["air_consumption"], serde_json::Value::Null);
 }
 
+/// A bag whose recorder was killed: its file cut in the middle of a chunk. The report reads
+/// every complete chunk before the cut (as a streaming reader does) instead of refusing it.
+#[test]
+fn a_bag_cut_short_is_read_up_to_its_last_complete_chunk() {
+    let dir = scratch("cut_short");
+    let bag = dir.join("bag");
+    write_run(&bag, &Scenario::default());
+    let whole = run(&bag, &dir.join("whole"), &Options::default()).unwrap();
+    let mcap = std::fs::read_dir(&bag)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .unwrap();
+    let bytes = std::fs::read(&mcap).unwrap();
+    std::fs::write(&mcap, &bytes[..bytes.len() * 6 / 10]).unwrap();
+    let cut = run(&bag, &dir.join("cut"), &Options::default()).unwrap();
+    let count = |r: &pneumarm_report::Report| -> usize { r.summary.message_counts.values().sum() };
+    println!(
+        "whole: {} messages over {:.2} s; cut at 60 %: {} over {:.2} s",
+        count(&whole),
+        whole.summary.duration_s,
+        count(&cut),
+        cut.summary.duration_s
+    );
+    assert!(count(&cut) > 0 && count(&cut) < count(&whole));
+    assert!(cut.summary.duration_s < whole.summary.duration_s);
+}
+
 #[test]
 fn ball_dropped_while_lifting_is_detected() {
     let dir = scratch("dropped");

@@ -164,55 +164,81 @@ struct Started {
 }
 
 /// The task waits (its references stand still, its time stops) while the pressure bridge
-/// says the valves do not follow the controllers: HOLDING or VENTING (a controller is
+/// says the valves do not follow the controllers: HOLDING or VENTING (a SAC controller is
 /// silent: killed, restarting, frozen), STOPPED (emergency stop), or no bridge state for
-/// `BRIDGE_SILENT_S` once there was one (the bridge itself is gone). Without this, the
-/// references would run on while the arms stand, and the arms would leap after them when
-/// the controllers take over again. The bridge's first state starts the rule, so the task
-/// needs no bridge to run (tests, the in-process stack).
+/// `SILENT_S` once there was one (the bridge itself is gone); and while an impedance
+/// controller is silent (no impedance state for `SILENT_S` once there was one:
+/// the SAC controllers then hold its arm at its last θ_m). Without this, the references
+/// would run on while the arms stand, and the arms would leap after them when the
+/// controllers take over again. Each source's first message starts its rule, so the task
+/// needs neither to run (tests, the in-process stack).
 #[derive(Debug, Default)]
 struct Waiting {
     /// The newest bridge state: its stamp, s, and whether it was ACTIVE.
     newest: Option<(f64, bool)>,
+    /// The newest impedance state's stamp of each arm, s.
+    controllers: [Option<f64>; 2],
     /// Whether the task waits now.
     now: bool,
     /// Times it began to wait.
     count: u64,
 }
 
-/// No bridge state for this long of the node's clock: the bridge is gone, s.
-const BRIDGE_SILENT_S: f64 = 0.1;
+/// No bridge state, or no impedance state of an arm, for this long of the node's clock: the
+/// bridge or that controller is gone, s (ten periods).
+const SILENT_S: f64 = 0.1;
 
 impl Waiting {
-    fn take(&mut self, sub: &pneumarm_node::Subscription<'_, BridgeState>) {
-        while let Some(s) = sub.take() {
+    fn take(&mut self, io: &io::Io<'_>) {
+        while let Some(s) = io.bridge_state.take() {
             let t = secs_from_time(&s.header.stamp);
             if self.newest.is_none_or(|(n, _)| t >= n) && t.is_finite() {
                 self.newest = Some((t, s.mode == BridgeState::ACTIVE));
             }
         }
+        for (newest, sub) in self.controllers.iter_mut().zip(io.impedance_states.iter()) {
+            while let Some(s) = sub.take() {
+                let t = secs_from_time(&s.header.stamp);
+                if newest.is_none_or(|n| t >= n) && t.is_finite() {
+                    *newest = Some(t);
+                }
+            }
+        }
+    }
+
+    /// Why the task waits at `t_s`, if it does.
+    fn why(&self, t_s: f64) -> Option<String> {
+        for (side, newest) in ["left", "right"].iter().zip(self.controllers) {
+            if let Some(stamp) = newest.filter(|s| t_s - s > SILENT_S) {
+                return Some(format!("no {side} impedance state since t = {stamp:.3} s"));
+            }
+        }
+        match self.newest {
+            None => None,
+            Some((stamp, true)) if t_s - stamp > SILENT_S => {
+                Some(format!("no bridge state since t = {stamp:.3} s"))
+            }
+            Some((_, true)) => None,
+            Some((_, false)) => Some("the bridge holds, vents or is stopped".to_string()),
+        }
     }
 
     /// Whether the task waits at `t_s`; logs each change.
     fn update(&mut self, t_s: f64) -> bool {
-        let wait = match self.newest {
-            None => false,
-            Some((stamp, active)) => !active || t_s - stamp > BRIDGE_SILENT_S,
-        };
+        let why = self.why(t_s);
+        let wait = why.is_some();
         if wait != self.now {
             self.now = wait;
-            if wait {
+            if let Some(why) = why {
                 self.count += 1;
                 log::warn!(
-                    "waiting at t = {t_s:.3} s: the valves do not follow the controllers \
-                     ({}); the references stand still",
-                    match self.newest {
-                        Some((stamp, true)) => format!("no bridge state since t = {stamp:.3} s"),
-                        _ => "the bridge holds, vents or is stopped".to_string(),
-                    }
+                    "waiting at t = {t_s:.3} s: the arms do not follow the references ({why}); \
+                     the references stand still"
                 );
             } else {
-                log::info!("going on at t = {t_s:.3} s: the bridge follows the controllers");
+                log::info!(
+                    "going on at t = {t_s:.3} s: the controllers and the bridge follow again"
+                );
             }
         }
         wait
@@ -299,7 +325,7 @@ impl Shell<'_> {
     /// Publishes the references for `t_s` stamped `stamp`; whether the hold after DONE is
     /// over.
     fn publish(&mut self, t_s: f64, stamp: &Time) -> bool {
-        self.waiting.take(&self.io.bridge_state);
+        self.waiting.take(&self.io);
         let wait = self.waiting.update(t_s);
         let Some(started) = &mut self.task else {
             return false;

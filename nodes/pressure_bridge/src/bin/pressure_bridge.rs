@@ -323,14 +323,21 @@ impl Shell<'_> {
         }
     }
 
-    /// Commands (if given) and updates the core at `t_s`, stamped `stamp`; publishes the
-    /// state. Needs the bridge started.
-    fn update(&mut self, command: Option<&[f64; CYLINDERS]>, stamp: &Time, t_s: f64, dt: f64) {
+    /// Commands (if given: the ΔPc and the time it counts as heard at, for the core's
+    /// watchdog) and updates the core at `t_s`, stamped `stamp`; publishes the state. Needs
+    /// the bridge started.
+    fn update(
+        &mut self,
+        command: Option<(&[f64; CYLINDERS], f64)>,
+        stamp: &Time,
+        t_s: f64,
+        dt: f64,
+    ) {
         let Some(bridge) = self.bridge.as_mut() else {
             return;
         };
-        if let Some(c) = command {
-            if let Err(e) = bridge.command(c, t_s) {
+        if let Some((c, heard_s)) = command {
+            if let Err(e) = bridge.command(c, heard_s.min(t_s)) {
                 if bridge.counters().rejected == 1 && !matches!(e, CommandError::Stopped) {
                     log::warn!("refused a command: {e} (further ones are counted)");
                 }
@@ -424,7 +431,7 @@ impl Shell<'_> {
                     _ => period,
                 };
                 let command = values.map(|v| v.expect("complete"));
-                self.update(Some(&command), &stamp, t, dt);
+                self.update(Some((&command, t)), &stamp, t, dt);
                 last = Some((k, t));
             }
             waitset
@@ -493,7 +500,7 @@ impl Shell<'_> {
                     let command = newest.map(|c| c.map_or(f64::NAN, |(v, _, _)| v));
                     let stamp = stamp_time(k);
                     let stamp_s = secs_from_time(&stamp);
-                    self.update(Some(&command), &stamp, now, dt_to(stamp_s));
+                    self.update(Some((&command, now)), &stamp, now, dt_to(stamp_s));
                     last_stamp = Some(stamp_s);
                     commanded = Some(k);
                     last_update = Some(now);
@@ -501,11 +508,20 @@ impl Shell<'_> {
                 } else if last_update.is_none_or(|l| now - l >= tick_after) {
                     // A period without a complete command: the newest parts if every cylinder
                     // was heard from within hold_timeout_s and one is new; else none, and the
-                    // core's watchdog holds, then vents.
+                    // core's watchdog holds, then vents. A merged command counts as heard
+                    // when its oldest part came: the watchdog's time runs from the last
+                    // moment every cylinder was commanded (one arm's controller gone, the
+                    // other's commands must not restart it: hold after hold_timeout_s, not
+                    // twice that).
                     let complete = newest
                         .iter()
                         .all(|c| c.is_some_and(|(_, _, at)| now - at <= fresh_s));
                     let latest = newest.iter().flatten().map(|c| c.1).max();
+                    let oldest_at = newest
+                        .iter()
+                        .flatten()
+                        .map(|c| c.2)
+                        .fold(f64::INFINITY, f64::min);
                     let command = (complete && latest > commanded)
                         .then(|| newest.map(|c| c.map_or(f64::NAN, |(v, _, _)| v)));
                     if command.is_some() {
@@ -513,7 +529,12 @@ impl Shell<'_> {
                     }
                     let stamp = clock.now();
                     let stamp_s = secs_from_time(&stamp);
-                    self.update(command.as_ref(), &stamp, now, dt_to(stamp_s));
+                    self.update(
+                        command.as_ref().map(|c| (c, oldest_at)),
+                        &stamp,
+                        now,
+                        dt_to(stamp_s),
+                    );
                     last_stamp = Some(stamp_s.max(last_stamp.unwrap_or(f64::MIN)));
                     last_update = Some(now);
                     tick_after = period;

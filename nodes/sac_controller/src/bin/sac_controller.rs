@@ -15,10 +15,20 @@
 //!
 //! `--lock-step`: one step (dt = control_period_s) per stamp t_k for which both a joint state
 //! and an impedance state have arrived, published stamped t_k; stamps not newer than the last
-//! processed are ignored and counted. Real time (default): every control_period_s of the
+//! processed are ignored and counted. When joint states come on without impedance states
+//! (the plant runs in real time and the impedance controller is frozen, killed or
+//! restarting: joint states for three periods after the last impedance state), the
+//! oldest waiting joint state with a newer one behind it is stepped with the last
+//! impedance state held as below; in a lock-step experiment this never happens (the plant
+//! waits for the set points). Real time (default): every control_period_s of the
 //! node's clock (sim time under use_sim_time), with the newest inputs, stamped with the clock;
-//! a missing or stale input (older than input_timeout_s) skips the period: nothing is
-//! published (the bridge's watchdog then holds) and it is counted. Bad messages (missing
+//! a missing or stale joint state (older than input_timeout_s) skips the period: nothing is
+//! published (the bridge's watchdog then holds) and it is counted. A stale impedance state
+//! once one has come (the impedance controller is frozen, killed or restarting) is not a
+//! reason to let go of the arm: the joints are held at its last θ_m, θ̇_m = 0, with its last
+//! τ_ff, in closed loop (chamber pressures held open loop would let the arm drift under its
+//! load), until impedance states come again; the periods are counted as reference holds and
+//! each hold is logged. Bad messages (missing
 //! names, NaN, wrong lengths) are rejected and counted. Exits on SIGINT/SIGTERM with a
 //! one-line report.
 
@@ -39,7 +49,7 @@ use pneumarm_interfaces::pneumarm_msgs::{PressureCommand, SacState};
 use pneumarm_model::plausible::Plausibility;
 use pneumarm_model::ArmModel;
 use pneumarm_node::diagnostics::{Diagnostics, Rejections};
-use pneumarm_node::sync::{stamp_key, ExactTime, Stamp};
+use pneumarm_node::sync::{stamp_key, stamp_time, ExactTime, Stamp};
 use pneumarm_node::time::secs_from_time;
 use pneumarm_node::{Clock, Node, ParamRules, ParamServer, RosArgs, Shutdown, WaitSet};
 use pneumarm_sac::{Arm, ArmInput, ArmSac, SacInput};
@@ -180,6 +190,10 @@ struct Counts {
     steps: u64,
     /// Real time: periods without a step (missing or stale input, no preset yet).
     skipped_periods: u64,
+    /// Real time: steps at the last impedance state's θ_m (at rest), it being stale.
+    reference_holds: u64,
+    /// Real time: times such a hold began.
+    reference_hold_count: u64,
     /// Parameter changes applied online.
     parameter_changes: u64,
 }
@@ -228,6 +242,10 @@ struct Shell<'n> {
     diagnostics: Diagnostics<'n>,
     /// Real time: the newest inputs.
     newest: [Option<Sample>; 2],
+    /// The last impedance state stepped with (lock-step), for a hold.
+    last_target: Option<Sample>,
+    /// Whether the joints are held at the last impedance state's θ_m now.
+    holding: bool,
 }
 
 impl<'n> Shell<'n> {
@@ -261,6 +279,8 @@ impl<'n> Shell<'n> {
             rejections: Rejections::new(),
             diagnostics,
             newest: [None, None],
+            last_target: None,
+            holding: false,
         }
     }
 
@@ -465,10 +485,47 @@ impl<'n> Shell<'n> {
                 else {
                     break;
                 };
+                if self.holding {
+                    self.hold(false, secs_from_time(&j.stamp), secs_from_time(&t.stamp));
+                }
                 let (command, state) = self.step(&j.stamp, &j.value, &t.value, dt);
                 self.io.publish(command, state);
+                self.last_target = Some(t);
                 last_progress = Instant::now();
                 warned_unmatched = false;
+            }
+            // Joint states coming on without impedance states (the newest waiting three
+            // periods after the last impedance state): the oldest, once a newer one
+            // waits behind it (so that its impedance state, a little late, is not refused),
+            // stepped with the last impedance state held; so on through the backlog.
+            while self.preset {
+                let Some(held) = self.last_target.clone() else {
+                    break;
+                };
+                let held_s = secs_from_time(&held.stamp);
+                // Three periods of joint states without an impedance state (one arrives a few
+                // ms after its joint state; the bridge holds after five).
+                let timeout = 2.5 * dt;
+                let seen = std::cell::Cell::new(None);
+                let Some((_, Pair([Some(j), None]))) = self.sync.take_oldest_if(|t, p, newest| {
+                    seen.set(Some(newest));
+                    newest > t
+                        && p.0[0].is_some()
+                        && p.0[1].is_none()
+                        && secs_from_time(&stamp_time(newest)) - held_s > timeout
+                }) else {
+                    break;
+                };
+                // The hold is logged at the newest joint state's time: when it was found.
+                let now_s = seen
+                    .get()
+                    .map_or(secs_from_time(&j.stamp), |n| secs_from_time(&stamp_time(n)));
+                self.hold(true, now_s, held_s);
+                let (theta_m, _, tau_ff) = held.value;
+                let (command, state) =
+                    self.step(&j.stamp, &j.value, &(theta_m, [0.0; 7], tau_ff), dt);
+                self.io.publish(command, state);
+                last_progress = Instant::now();
             }
             self.warn_missing();
             let waiting = self.sync.is_waiting();
@@ -511,6 +568,7 @@ impl<'n> Shell<'n> {
             ("incomplete stamps".to_string(), sync.incomplete),
             ("overflowed stamps".to_string(), sync.overflow),
             ("skipped periods".to_string(), self.counts.skipped_periods),
+            ("reference holds".to_string(), self.counts.reference_holds),
             ("undecodable".to_string(), self.io.decode_errors()),
         ];
         values.extend(self.rejections.values());
@@ -520,7 +578,8 @@ impl<'n> Shell<'n> {
             .publish(clock.now(), message, rejected, &values);
     }
 
-    /// Why the newest inputs cannot be used at `now_s`, if so.
+    /// Why the newest inputs cannot be used at `now_s`, if so. A stale impedance state is
+    /// usable (held, see [`Shell::targets_at`]); none yet is not.
     fn unusable(&self, now_s: f64) -> Option<String> {
         if !self.preset {
             return Some(format!(
@@ -529,18 +588,59 @@ impl<'n> Shell<'n> {
             ));
         }
         let topics = [self.io.joint_states.topic(), self.io.impedance.topic()];
-        for (s, topic) in self.newest.iter().zip(topics) {
+        for (i, (s, topic)) in self.newest.iter().zip(topics).enumerate() {
             match s {
                 None => return Some(format!("nothing yet on {topic}")),
                 Some(s) => {
                     let age = now_s - secs_from_time(&s.stamp);
-                    if age > self.cfg.shell.input_timeout_s {
+                    if i == 0 && age > self.cfg.shell.input_timeout_s {
                         return Some(format!("{topic} is stale ({age:.3} s old)"));
                     }
                 }
             }
         }
         None
+    }
+
+    /// The targets for a real-time step at `now_s`: the newest impedance state's, or, when it
+    /// is older than input_timeout_s, its θ_m at rest (θ̇_m = 0) and its τ_ff: the joint loop
+    /// holds the arm where its impedance controller last wanted it. Logs each hold's start
+    /// and end.
+    fn targets_at(&mut self, now_s: f64) -> ([f64; 7], [f64; 7], [f64; 7]) {
+        let newest = self.newest[1].as_ref().expect("checked");
+        let (since, value) = (secs_from_time(&newest.stamp), newest.value);
+        let stale = now_s - since > self.cfg.shell.input_timeout_s;
+        self.hold(stale, now_s, since);
+        let (theta_m, theta_m_dot, tau_ff) = value;
+        if stale {
+            (theta_m, [0.0; 7], tau_ff)
+        } else {
+            (theta_m, theta_m_dot, tau_ff)
+        }
+    }
+
+    /// A step at `now_s` with the impedance state of `since_s` held (`hold`) or followed:
+    /// counts the held steps and logs each hold's start and end.
+    fn hold(&mut self, hold: bool, now_s: f64, since_s: f64) {
+        let since = since_s;
+        if hold {
+            self.counts.reference_holds += 1;
+        }
+        if hold != self.holding {
+            self.holding = hold;
+            if hold {
+                self.counts.reference_hold_count += 1;
+                log::warn!(
+                    "t = {now_s:.3} s: no impedance state since t = {since:.3} s on {}: holding the joints at its last theta_m",
+                    self.io.impedance.topic()
+                );
+            } else {
+                log::info!(
+                    "t = {now_s:.3} s: impedance states again: following theta_m (held {} periods in all)",
+                    self.counts.reference_holds
+                );
+            }
+        }
     }
 
     fn run_real_time(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
@@ -580,9 +680,9 @@ impl<'n> Shell<'n> {
                                 _ => period,
                             };
                             let j = self.newest[0].clone().expect("checked");
-                            let t = self.newest[1].clone().expect("checked");
+                            let t = self.targets_at(now);
                             let stamp = clock.now();
-                            let (command, state) = self.step(&stamp, &j.value, &t.value, dt);
+                            let (command, state) = self.step(&stamp, &j.value, &t, dt);
                             self.io.publish(command, state);
                             last_step = Some(now);
                         }
@@ -617,8 +717,9 @@ impl<'n> Shell<'n> {
             .sum();
         log::info!(
             "stopping: steps {}, rejected joint states {}, impedance states {}, chamber \
-             pressures {}; stale stamps {}, future stamps {}, skipped periods {}, core holds {}, \
-             undecodable {}, unpublished {}, parameter changes {}",
+             pressures {}; stale stamps {}, future stamps {}, skipped periods {}, reference \
+             holds {} periods in {}, core holds {}, undecodable {}, unpublished {}, parameter \
+             changes {}",
             c.steps,
             self.rejections.of(INPUTS[0]),
             self.rejections.of(INPUTS[1]),
@@ -629,6 +730,8 @@ impl<'n> Shell<'n> {
             },
             self.sync.counts().future,
             c.skipped_periods,
+            c.reference_holds,
+            c.reference_hold_count,
             held,
             self.io.decode_errors(),
             self.io.publish_failures(),

@@ -3,7 +3,9 @@
 use nalgebra::UnitQuaternion;
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::geometry_msgs::{Point, Pose, Quaternion, Twist, Vector3, Wrench};
-use pneumarm_interfaces::pneumarm_msgs::{BridgeState, ImpedanceReference, TaskPhase};
+use pneumarm_interfaces::pneumarm_msgs::{
+    BridgeState, ImpedanceReference, ImpedanceState, TaskPhase,
+};
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::Header;
 use pneumarm_model::JointVector;
@@ -27,6 +29,10 @@ pub mod topics {
     /// pneumarm_msgs/BridgeState (subscribed): the task waits while the valves do not
     /// follow the controllers.
     pub const BRIDGE_STATE: &str = "pressure_bridge/state";
+    /// pneumarm_msgs/ImpedanceState of each arm, left then right (subscribed): the task
+    /// waits while an impedance controller is silent.
+    pub const IMPEDANCE_STATE: [&str; 2] =
+        ["left_arm/impedance_state", "right_arm/impedance_state"];
 }
 
 /// The node's publishers and its joint-state subscription; all reliable, keep last 10
@@ -38,11 +44,17 @@ pub struct Io<'n> {
     pub joint_states: Subscription<'n, JointState>,
     /// `pressure_bridge/state`.
     pub bridge_state: Subscription<'n, BridgeState>,
+    /// Both arms' `impedance_state` (only their stamps are used).
+    pub impedance_states: [Subscription<'n, ImpedanceState>; 2],
 }
 
 impl<'n> Io<'n> {
     /// Creates every endpoint.
     pub fn new(node: &'n Node) -> Result<Io<'n>, NodeError> {
+        let impedance_states = [
+            node.subscription(topics::IMPEDANCE_STATE[0], qos::ros_default())?,
+            node.subscription(topics::IMPEDANCE_STATE[1], qos::ros_default())?,
+        ];
         Ok(Io {
             reference: [
                 node.publisher(topics::REFERENCE[0], qos::ros_default())?,
@@ -51,6 +63,7 @@ impl<'n> Io<'n> {
             phase: node.publisher(topics::TASK_PHASE, qos::ros_default())?,
             joint_states: node.subscription(topics::JOINT_STATES, qos::ros_default())?,
             bridge_state: node.subscription(topics::BRIDGE_STATE, qos::ros_default())?,
+            impedance_states,
         })
     }
 

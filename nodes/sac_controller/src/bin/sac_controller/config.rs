@@ -27,8 +27,9 @@ Parameters of the node itself (besides the SAC's, see params/sac.yaml):
   arm                  left or right (required): which joints, cylinders and gains
   subsystems           the subsystems this process runs, a list of 1..4 (default
                        [1, 2, 3, 4]); it commands only their cylinders
-  input_timeout_s      real time: inputs stamped older than this are stale and no step is
-                       made (default 0.05)
+  input_timeout_s      real time: a joint state stamped older than this is stale and no
+                       step is made; an impedance state older than this is held (the
+                       joints kept at its theta_m, at rest) (default 0.05)
   input_wait_warn_s    warn once when an input has not come this long (wall time) after
                        the start (default 3.0)
   use_sim_time         standard
