@@ -75,6 +75,12 @@ Runs the paper's ball-handling experiment on the simulated plant, every node a p
                        ros2 launch's respawn does (default 3; 0: a node that exits fails
                        the run)
   --no-report          skip the plots and the summary
+  --foxglove [PORT]    also start the Foxglove bridge: the whole graph live in Foxglove or
+                       Lichtblick at ws://127.0.0.1:PORT (default 8765; layout
+                       launch_scripts/foxglove_layout.json); it subscribes only to what a
+                       Foxglove client asks for, and nothing before the plant's first state
+  --foxglove-address ADDR
+                       the address the bridge listens on (default 127.0.0.1, this host only)
   --verbose            also print the DDS layer's log messages (RustDDS, ros2-client) here;
                        they always go to RUN/logs/pneumarm_launch.log (RUST_LOG=rustdds=debug,
                        TARGET=LEVEL comma separated, prints those targets at those levels)
@@ -114,6 +120,12 @@ fn bag_unfinished(dir: &Path) -> bool {
         ok.is_err() || &tail != MAGIC
     })
 }
+
+/// The Foxglove bridge's default port (Foxglove's default for a WebSocket connection).
+const FOXGLOVE_PORT: u16 = 8765;
+
+/// The Foxglove bridge's name among the launched processes (and its log, `logs/NAME.log`).
+const FOXGLOVE_NODE: &str = "foxglove_bridge";
 
 /// The nodes `--respawn` starts again when they exit during a real-time run: each takes up
 /// from the measurements and references it receives (the task and the plant carry the
@@ -164,6 +176,9 @@ struct Options {
     respawn: u32,
     report: bool,
     verbose: bool,
+    /// `--foxglove [PORT]`: the Foxglove bridge's port.
+    foxglove: Option<u16>,
+    foxglove_address: String,
     help: bool,
 }
 
@@ -181,9 +196,11 @@ fn parse(args: &[String]) -> Result<Options, String> {
         respawn: 3,
         report: true,
         verbose: false,
+        foxglove: None,
+        foxglove_address: "127.0.0.1".to_string(),
         help: false,
     };
-    let mut it = args.iter();
+    let mut it = args.iter().peekable();
     while let Some(a) = it.next() {
         let mut value = |what: &str| {
             it.next()
@@ -232,6 +249,20 @@ fn parse(args: &[String]) -> Result<Options, String> {
             }
             "--no-report" => o.report = false,
             "--verbose" => o.verbose = true,
+            "--foxglove" => {
+                // The port is optional: a number next, or the default.
+                let port = it.peek().and_then(|v| v.parse::<u16>().ok());
+                if port.is_some() {
+                    it.next();
+                }
+                o.foxglove = Some(port.unwrap_or(FOXGLOVE_PORT));
+            }
+            "--foxglove-address" => {
+                let v = value("an IP address")?;
+                v.parse::<std::net::IpAddr>()
+                    .map_err(|_| format!("--foxglove-address {v:?}: expected an IP address"))?;
+                o.foxglove_address = v;
+            }
             "-h" | "--help" => o.help = true,
             other => return Err(format!("unknown argument {other:?} (see --help)")),
         }
@@ -1135,6 +1166,27 @@ fn experiment(
         &with(&bridge_mode, &[]),
     )?;
     debug_assert_eq!(launch.procs.len(), NODES.len());
+    if let Some(port) = o.foxglove {
+        // Not part of the chain: it subscribes to nothing before the plant's first /clock,
+        // so the plant's --await-subscribers never counts it.
+        let mut args = vec![
+            "--port".to_string(),
+            port.to_string(),
+            "--address".to_string(),
+            o.foxglove_address.clone(),
+        ];
+        args.extend(with(&None, &[]));
+        launch.spawn(FOXGLOVE_NODE, "foxglove_bridge", &args)?;
+        let host = if o.foxglove_address.contains(':') {
+            format!("[{}]", o.foxglove_address)
+        } else {
+            o.foxglove_address.clone()
+        };
+        println!(
+            "Foxglove: open ws://{host}:{port} (Open connection, Foxglove WebSocket; layout \
+             launch_scripts/foxglove_layout.json)"
+        );
+    }
 
     // The launcher's own participant watches the graph and the chain.
     let dds = DdsConfig::localhost(launch.domain);
@@ -1166,6 +1218,7 @@ fn experiment(
     let mut last_t = i128::MIN;
     let mut last_progress = Instant::now();
     let mut respawned = Vec::new();
+    let mut viewer_gone = false;
     loop {
         std::thread::sleep(Duration::from_millis(20));
         monitor.drain();
@@ -1196,6 +1249,21 @@ fn experiment(
             let p = &mut launch.procs[i];
             let Some(status) = p.poll() else { continue };
             let name = p.name;
+            if name == FOXGLOVE_NODE {
+                // The viewer's bridge is no part of the experiment: the run goes on without it.
+                if !viewer_gone {
+                    viewer_gone = true;
+                    progress.finish();
+                    let why = format!(
+                        "{name} exited ({status}) at t = {sim_s:.2} s; the run goes on without \
+                         the live view; see {}",
+                        launch.log_path(name).display()
+                    );
+                    log::warn!("{why}");
+                    println!("warning: {why}");
+                }
+                continue;
+            }
             let normal = status.success() && (name == "ball_task" || name == "plant");
             if normal {
                 progress.finish();
@@ -1316,6 +1384,25 @@ mod tests {
         assert!(parse(&args("--verbose")).unwrap().verbose);
         assert!(parse(&args("--plant-params")).is_err());
         assert!(USAGE.contains("--paper-structure") && USAGE.contains("--plant-params FILE"));
+    }
+
+    /// `--foxglove` takes an optional port; the bridge listens on this host only unless told.
+    #[test]
+    fn foxglove_port_is_optional() {
+        let args = |s: &str| s.split_whitespace().map(String::from).collect::<Vec<_>>();
+        assert_eq!(parse(&args("")).unwrap().foxglove, None);
+        let o = parse(&args("--foxglove --real-time")).unwrap();
+        assert_eq!(o.foxglove, Some(8765));
+        assert!(o.real_time);
+        assert_eq!(o.foxglove_address, "127.0.0.1");
+        let o = parse(&args("--foxglove 9001 --foxglove-address 0.0.0.0")).unwrap();
+        assert_eq!(o.foxglove, Some(9001));
+        assert_eq!(o.foxglove_address, "0.0.0.0");
+        assert!(parse(&args("--foxglove-address localhost")).is_err());
+        assert!(
+            parse(&args("--foxglove 70000")).is_err(),
+            "not a port: an unknown argument"
+        );
     }
 
     /// Each node program gets its crate's list, as `-p` overrides that the node's own
