@@ -29,6 +29,7 @@
 
 mod cpu;
 mod progress;
+mod twohosts;
 
 use std::collections::{BTreeMap, HashMap};
 use std::fs::{self, File};
@@ -70,6 +71,16 @@ Runs the paper's ball-handling experiment on the simulated plant, every node a p
   --domain N           ROS_DOMAIN_ID for the run (default: $ROS_DOMAIN_ID or 0)
   --bin-dir DIR        where the node binaries are (default: beside this one)
   --stall-timeout S    lock-step: fail when simulated time stands still this long (default 10)
+  --two-hosts          the plant and the pressure bridge in one network namespace (host
+                       A, the robot), the task, the controllers, the recorder and this
+                       launcher's participant in another (host B, the control computer),
+                       joined by a veth pair (10.77.0.1/24 and .2) and nothing else; DDS with
+                       ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET inside them (needs root, ip(8));
+                       the link's interface counters go to RUN/two_hosts.json
+  --loss PERCENT       with --two-hosts: drop this fraction of the packets crossing the
+                       link, each direction (nftables, 0.1 % resolution; default 0)
+  --link-delay MS      with --two-hosts: add this delay on each veth end (netem; refused
+                       where the kernel has no sch_netem)
   --no-report          skip the plots and the summary
   --verbose            also print the DDS layer's log messages (RustDDS, ros2-client) here;
                        they always go to RUN/logs/pneumarm_launch.log (RUST_LOG=rustdds=debug,
@@ -109,6 +120,9 @@ struct Options {
     report: bool,
     verbose: bool,
     help: bool,
+    two_hosts: bool,
+    loss_percent: f64,
+    link_delay_ms: f64,
 }
 
 fn parse(args: &[String]) -> Result<Options, String> {
@@ -125,6 +139,9 @@ fn parse(args: &[String]) -> Result<Options, String> {
         report: true,
         verbose: false,
         help: false,
+        two_hosts: false,
+        loss_percent: 0.0,
+        link_delay_ms: 0.0,
     };
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -167,11 +184,31 @@ fn parse(args: &[String]) -> Result<Options, String> {
                         .ok_or(format!("--domain {v:?}: expected 0..232"))?,
                 );
             }
+            "--two-hosts" => o.two_hosts = true,
+            "--loss" => {
+                let v = value("a percentage")?;
+                o.loss_percent = v
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|p| (0.0..=100.0).contains(p))
+                    .ok_or(format!("--loss {v:?}: expected a percentage from 0 to 100"))?;
+            }
+            "--link-delay" => {
+                let v = value("milliseconds")?;
+                o.link_delay_ms = v
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|d| d.is_finite() && (0.0..=10_000.0).contains(d))
+                    .ok_or(format!("--link-delay {v:?}: expected 0 to 10000 ms"))?;
+            }
             "--no-report" => o.report = false,
             "--verbose" => o.verbose = true,
             "-h" | "--help" => o.help = true,
             other => return Err(format!("unknown argument {other:?} (see --help)")),
         }
+    }
+    if !o.two_hosts && (o.loss_percent > 0.0 || o.link_delay_ms > 0.0) {
+        return Err("--loss and --link-delay need --two-hosts".into());
     }
     Ok(o)
 }
@@ -325,6 +362,9 @@ impl Configuration {
             "plant_params_readers": readers,
             "task_params": o.task_params.as_ref().map(|p| p.display().to_string()),
             "mode": if o.real_time { "real-time" } else { "lock-step" },
+            "layout": if o.two_hosts { "two-hosts" } else { "one-host" },
+            "link_loss_percent": o.two_hosts.then_some(o.loss_percent),
+            "link_delay_ms": o.two_hosts.then_some(o.link_delay_ms),
             "overrides": overrides,
         })
     }
@@ -396,6 +436,9 @@ struct Launch {
     run_dir: PathBuf,
     domain: u16,
     procs: Vec<Proc>,
+    /// `--two-hosts`: the namespaces of host A and host B; each node runs in its host's
+    /// (`ip netns exec`) with discovery range SUBNET, which there reaches only the veth pair.
+    netns: Option<(String, String)>,
 }
 
 impl Launch {
@@ -450,9 +493,23 @@ impl Launch {
             File::create(self.log_path(name)).map_err(|e| format!("log file for {name}: {e}"))?;
         let err = log.try_clone().map_err(|e| e.to_string())?;
         use std::os::unix::process::CommandExt;
-        let child = Command::new(&exe)
+        // One host: DDS on loopback only. Two hosts: SUBNET inside a namespace that holds
+        // nothing but lo and the veth end (`ip netns exec` execs the node: same pid).
+        let (mut cmd, range) = match &self.netns {
+            None => (Command::new(&exe), "LOCALHOST"),
+            Some((a, b)) => {
+                let ns = match twohosts::Host::of(name) {
+                    twohosts::Host::A => a,
+                    twohosts::Host::B => b,
+                };
+                let mut c = Command::new("ip");
+                c.args(["netns", "exec", ns.as_str()]).arg(&exe);
+                (c, "SUBNET")
+            }
+        };
+        let child = cmd
             .args(args)
-            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", range)
             .env("ROS_DOMAIN_ID", self.domain.to_string())
             .env_remove("ROS_STATIC_PEERS")
             .stdin(Stdio::null())
@@ -463,7 +520,14 @@ impl Launch {
             .process_group(0)
             .spawn()
             .map_err(|e| format!("starting {name}: {e}"))?;
-        log::info!("started {name} (pid {})", child.id());
+        match &self.netns {
+            None => log::info!("started {name} (pid {})", child.id()),
+            Some(_) => log::info!(
+                "started {name} (pid {}) on host {:?}",
+                child.id(),
+                twohosts::Host::of(name)
+            ),
+        }
         Ok(child)
     }
 
@@ -818,14 +882,37 @@ fn run() -> Result<(), (u8, String)> {
             .and_then(|v| v.trim().parse().ok())
             .unwrap_or(0),
     };
+    // Made before the nodes and dropped after them: the namespaces go once every node is gone.
+    let link = if o.two_hosts {
+        let link = twohosts::Link::create(o.loss_percent, o.link_delay_ms).map_err(|e| (1, e))?;
+        log::info!("{}", link.describe());
+        println!("{}", link.describe());
+        // The launcher's own participant (the graph, the progress) on the control computer.
+        link.enter(twohosts::Host::B).map_err(|e| (1, e))?;
+        Some(link)
+    } else {
+        None
+    };
     let mut launch = Launch {
         bin_dir,
         run_dir: run_dir.clone(),
         domain,
         procs: Vec::new(),
+        netns: link
+            .as_ref()
+            .map(|l| (l.a.netns.clone(), l.b.netns.clone())),
     };
     let result = experiment(&o, &config, &mut launch, &shutdown);
     launch.stop_all();
+    if let Some(link) = &link {
+        let stats = link.statistics();
+        let path = run_dir.join("two_hosts.json");
+        let text = serde_json::to_string_pretty(&stats).expect("JSON") + "\n";
+        if let Err(e) = fs::write(&path, text) {
+            log::warn!("{}: {e}", path.display());
+        }
+        println!("{}", link_line(&stats));
+    }
     for p in &mut launch.procs {
         if let Some(s) = p.poll() {
             log::info!("{} exited: {s}", p.name);
@@ -879,6 +966,24 @@ fn run() -> Result<(), (u8, String)> {
         }
     }
     Ok(())
+}
+
+/// One line on what crossed the link: packets each way and what the loss rules dropped.
+fn link_line(stats: &serde_json::Value) -> String {
+    let side = |h: &str| {
+        let s = &stats["hosts"][h];
+        let veth = s["veth"].as_str().unwrap_or("");
+        let i = &s["interfaces"][veth];
+        (
+            i["tx_packets"].as_u64().unwrap_or(0),
+            s["dropped_by_loss_rule"].as_u64().unwrap_or(0),
+        )
+    };
+    let ((tx_a, drop_b), (tx_b, drop_a)) = ((side("a").0, side("b").1), (side("b").0, side("a").1));
+    format!(
+        "link: {tx_a} packets A -> B ({drop_b} dropped by the loss rule), {tx_b} packets B -> A \
+         ({drop_a} dropped)"
+    )
 }
 
 /// Why the run's summary says the experiment failed, if it does: the ball left the hands
@@ -980,8 +1085,15 @@ fn experiment(
     )?;
     debug_assert_eq!(launch.procs.len(), NODES.len());
 
-    // The launcher's own participant watches the graph and the chain.
-    let dds = DdsConfig::localhost(launch.domain);
+    // The launcher's own participant watches the graph and the chain (with two hosts, from
+    // host B, where `run` has put this thread).
+    let dds = match launch.netns {
+        None => DdsConfig::localhost(launch.domain),
+        Some(_) => DdsConfig {
+            domain_id: launch.domain,
+            range: pneumarm_node::DiscoveryRange::Subnet,
+        },
+    };
     let node = Node::builder("pneumarm_launch")
         .args(RosArgs::parse(Vec::<String>::new()).map_err(|e| e.to_string())?)
         .dds(dds)
