@@ -25,7 +25,7 @@ use io::Io;
 use pneumarm_node::{Node, ParamRules, RosArgs, Shutdown, WaitSet};
 use pneumarm_plant::tf_tree::TfTree;
 use pneumarm_plant::{Plant, CHAMBERS};
-use setpoints::{check_age, SetpointMap};
+use setpoints::{check_age, Delays, SetpointMap};
 
 /// The node's name unless `-r __node:=` says otherwise.
 const NODE_NAME: &str = "plant";
@@ -171,6 +171,7 @@ struct Shell<'n> {
     accepted: u64,
     overruns: u64,
     out_of_step: u64,
+    delays: Delays,
 }
 
 /// What the node carries over a new DDS participant: everything but its endpoints.
@@ -184,6 +185,7 @@ struct Carried {
     accepted: u64,
     overruns: u64,
     out_of_step: u64,
+    delays: Delays,
 }
 
 impl Carried {
@@ -199,6 +201,7 @@ impl Carried {
             accepted: 0,
             overruns: 0,
             out_of_step: 0,
+            delays: Delays::default(),
         }
     }
 }
@@ -216,6 +219,7 @@ impl<'n> Shell<'n> {
             accepted: c.accepted,
             overruns: c.overruns,
             out_of_step: c.out_of_step,
+            delays: c.delays,
         }
     }
 
@@ -230,6 +234,7 @@ impl<'n> Shell<'n> {
             accepted: self.accepted,
             overruns: self.overruns,
             out_of_step: self.out_of_step,
+            delays: self.delays,
         }
     }
 
@@ -242,7 +247,13 @@ impl<'n> Shell<'n> {
             .and_then(|()| check_age(&msg.header.stamp, self.plant.time_s(), self.timeout_s));
         match result {
             Ok(()) => match self.plant.set_pressure_setpoints(&self.buffer) {
-                Ok(()) => self.accepted += 1,
+                Ok(()) => {
+                    self.accepted += 1;
+                    self.delays.record(
+                        self.plant.time_s()
+                            - pneumarm_node::time::secs_from_time(&msg.header.stamp),
+                    );
+                }
                 Err(e) => {
                     if self.plant.counters().rejected_setpoints == 1 {
                         log::warn!("rejected a set point: {e} (further ones are counted)");
@@ -426,5 +437,6 @@ impl<'n> Shell<'n> {
             self.overruns,
             self.out_of_step,
         );
+        log::info!("{}", self.delays.describe());
     }
 }

@@ -85,6 +85,56 @@ pub fn check_age(stamp: &Time, sim_s: f64, timeout_s: f64) -> Result<(), Rejecti
     }
 }
 
+/// How old the set points were when they reached the plant: simulated time on arrival minus
+/// their stamp, i.e. the loop's delay from the state they answer to the valves (the plant's
+/// state goes out every period, so 0 to 10 ms is the sampling alone). Measured in real time,
+/// where it is the transport's and the nodes' time; in lock-step it is 0 by construction.
+#[derive(Debug, Clone, Default)]
+pub struct Delays {
+    count: u64,
+    sum_s: f64,
+    max_s: f64,
+    /// Counts up to 10, 20, 30, 50 ms and beyond.
+    bins: [u64; 5],
+}
+
+/// The upper edges of [`Delays`]' bins, s.
+const DELAY_EDGES_S: [f64; 4] = [0.010, 0.020, 0.030, 0.050];
+
+impl Delays {
+    /// One set point `age_s` old on arrival.
+    pub fn record(&mut self, age_s: f64) {
+        let age_s = age_s.max(0.0);
+        self.count += 1;
+        self.sum_s += age_s;
+        self.max_s = self.max_s.max(age_s);
+        // Half a plant step of slack against the rounding of accumulated time.
+        let i = DELAY_EDGES_S
+            .iter()
+            .position(|e| age_s <= e + 0.0005)
+            .unwrap_or(DELAY_EDGES_S.len());
+        self.bins[i] += 1;
+    }
+
+    /// For the node's last log line.
+    pub fn describe(&self) -> String {
+        if self.count == 0 {
+            return "set point delay: none arrived".to_string();
+        }
+        format!(
+            "set point delay (arrival minus stamp): mean {:.1} ms, max {:.1} ms; <=10 ms {}, \
+             <=20 ms {}, <=30 ms {}, <=50 ms {}, >50 ms {}",
+            self.sum_s / self.count as f64 * 1e3,
+            self.max_s * 1e3,
+            self.bins[0],
+            self.bins[1],
+            self.bins[2],
+            self.bins[3],
+            self.bins[4]
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -130,6 +180,18 @@ mod tests {
         // NaN passes here: the core rejects it.
         map.reorder(&msg(&["a", "b", "c"], &[f64::NAN, 1.0, 2.0]), &mut out)
             .unwrap();
+    }
+
+    #[test]
+    fn delays_are_binned_by_age() {
+        let mut d = Delays::default();
+        for ms in [0.0, 10.0, 10.2, 15.0, 25.0, 40.0, 60.0, -1.0] {
+            d.record(ms * 1e-3);
+        }
+        assert_eq!(d.bins, [4, 1, 1, 1, 1]);
+        assert_eq!(d.count, 8);
+        assert!((d.max_s - 0.060).abs() < 1e-12);
+        assert!(d.describe().contains("max 60.0 ms"), "{}", d.describe());
     }
 
     #[test]
