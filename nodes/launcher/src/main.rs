@@ -33,6 +33,7 @@ mod twohosts;
 
 use std::collections::{BTreeMap, HashMap};
 use std::fs::{self, File};
+use std::os::fd::RawFd;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitCode, Stdio};
 use std::time::{Duration, Instant, SystemTime};
@@ -75,12 +76,15 @@ Runs the paper's ball-handling experiment on the simulated plant, every node a p
                        A, the robot), the task, the controllers, the recorder and this
                        launcher's participant in another (host B, the control computer),
                        joined by a veth pair (10.77.0.1/24 and .2) and nothing else; DDS with
-                       ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET inside them (needs root, ip(8));
-                       the link's interface counters go to RUN/two_hosts.json
+                       ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET inside them. Needs ip(8)
+                       (iproute2) and root or unprivileged user namespaces; the link's
+                       interface counters go to RUN/two_hosts.json
   --loss PERCENT       with --two-hosts: drop this fraction of the packets crossing the
-                       link, each direction (nftables, 0.1 % resolution; default 0)
+                       link, each direction (an nftables rule, nft(8); 0.1 % resolution;
+                       default 0)
   --link-delay MS      with --two-hosts: add this delay on each veth end (netem; refused
-                       where the kernel has no sch_netem)
+                       where the kernel has no sch_netem, which every two-host run probes
+                       and reports)
   --respawn N          real time: start a controller or the bridge that exits (killed,
                        crashed, or stopped and continued) again, up to N times per node, as
                        ros2 launch's respawn does (default 3; 0: a node that exits fails
@@ -477,9 +481,10 @@ struct Launch {
     run_dir: PathBuf,
     domain: u16,
     procs: Vec<Proc>,
-    /// `--two-hosts`: the namespaces of host A and host B; each node runs in its host's
-    /// (`ip netns exec`) with discovery range SUBNET, which there reaches only the veth pair.
-    netns: Option<(String, String)>,
+    /// `--two-hosts`: the network namespaces of host A and host B (open files the Link
+    /// holds); each node runs in its host's with discovery range SUBNET, which there reaches
+    /// only the veth pair.
+    netns: Option<(RawFd, RawFd)>,
 }
 
 impl Launch {
@@ -565,17 +570,17 @@ impl Launch {
         let err = log.try_clone().map_err(|e| e.to_string())?;
         use std::os::unix::process::CommandExt;
         // One host: DDS on loopback only. Two hosts: SUBNET inside a namespace that holds
-        // nothing but lo and the veth end (`ip netns exec` execs the node: same pid).
-        let (mut cmd, range) = match &self.netns {
-            None => (Command::new(&exe), "LOCALHOST"),
+        // nothing but lo and the veth end.
+        let mut cmd = Command::new(&exe);
+        let range = match self.netns {
+            None => "LOCALHOST",
             Some((a, b)) => {
                 let ns = match twohosts::Host::of(name) {
                     twohosts::Host::A => a,
                     twohosts::Host::B => b,
                 };
-                let mut c = Command::new("ip");
-                c.args(["netns", "exec", ns.as_str()]).arg(&exe);
-                (c, "SUBNET")
+                twohosts::join_netns(&mut cmd, ns);
+                "SUBNET"
             }
         };
         let child = cmd
@@ -914,6 +919,13 @@ fn run() -> Result<(), (u8, String)> {
         print!("{USAGE}");
         return Ok(());
     }
+    // First, while this process has one thread: a user namespace, if network namespaces
+    // need one (not root).
+    let privileges = o
+        .two_hosts
+        .then(twohosts::enter_user_namespace)
+        .transpose()
+        .map_err(|e| (1, e))?;
     // Checked before anything starts: a bad file is a usage error.
     let plant = o
         .plant_params
@@ -953,9 +965,10 @@ fn run() -> Result<(), (u8, String)> {
             .and_then(|v| v.trim().parse().ok())
             .unwrap_or(0),
     };
-    // Made before the nodes and dropped after them: the namespaces go once every node is gone.
-    let link = if o.two_hosts {
-        let link = twohosts::Link::create(o.loss_percent, o.link_delay_ms).map_err(|e| (1, e))?;
+    // Made before the nodes and dropped after them; the namespaces end with their last node.
+    let link = if let Some(privileges) = privileges {
+        let link = twohosts::Link::create(privileges, o.loss_percent, o.link_delay_ms)
+            .map_err(|e| (1, e))?;
         log::info!("{}", link.describe());
         println!("{}", link.describe());
         // The launcher's own participant (the graph, the progress) on the control computer.
@@ -969,9 +982,7 @@ fn run() -> Result<(), (u8, String)> {
         run_dir: run_dir.clone(),
         domain,
         procs: Vec::new(),
-        netns: link
-            .as_ref()
-            .map(|l| (l.a.netns.clone(), l.b.netns.clone())),
+        netns: link.as_ref().map(|l| (l.a.netns_fd(), l.b.netns_fd())),
     };
     let result = experiment(&o, &config, &mut launch, &shutdown);
     launch.stop_all();
@@ -983,6 +994,12 @@ fn run() -> Result<(), (u8, String)> {
             log::warn!("{}: {e}", path.display());
         }
         println!("{}", link_line(&stats));
+        // The loop's delay as the plant saw it (its last log line has it).
+        let plant_log = fs::read_to_string(launch.log_path("plant")).unwrap_or_default();
+        if let Some(l) = plant_log.lines().rfind(|l| l.contains("set point delay")) {
+            let from = l.find("set point delay").unwrap_or(0);
+            println!("plant: {}", &l[from..]);
+        }
     }
     for p in &mut launch.procs {
         if let Some(s) = p.poll() {

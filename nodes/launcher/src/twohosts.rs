@@ -1,11 +1,10 @@
 //! `--two-hosts`: the suite split over two "hosts", as on a robot with its control computer
 //! apart. Two network namespaces made for the run, joined by one veth pair and nothing else:
 //!
-//! - host A (`pneumarm-a-PID`, 10.77.0.1/24 on `pma-PID`): the plant and the pressure bridge,
-//!   the robot's side;
-//! - host B (`pneumarm-b-PID`, 10.77.0.2/24 on `pmb-PID`): the ball task, both impedance
-//!   controllers, both SAC controllers, the recorder and the launcher's own participant, the
-//!   control computer's side.
+//! - host A (10.77.0.1/24 on `veth-a`): the plant and the pressure bridge, the robot's side;
+//! - host B (10.77.0.2/24 on `veth-b`): the ball task, both impedance controllers, both SAC
+//!   controllers, the recorder and the launcher's own participant, the control computer's
+//!   side.
 //!
 //! Each namespace holds only `lo` and its veth end: no default route, no link to a real
 //! interface, so DDS (`ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET` inside) can use nothing but the
@@ -14,18 +13,32 @@
 //! 10.77.0.x locators the participants advertise. `ROS_STATIC_PEERS` is not used (the suite's
 //! DDS layer does not support it).
 //!
+//! The namespaces have no name (nothing in `/run/netns`): the launcher holds each by an open
+//! file, the nodes join theirs with `setns(2)` between fork and exec, and a namespace ends with
+//! the last process in it. A launcher killed outright leaves nothing behind, and two launches
+//! at once do not meet (each pair of namespaces has its own addresses and interfaces).
+//!
+//! Privileges: as root (with `CAP_SYS_ADMIN` and `CAP_NET_ADMIN`) the namespaces are made
+//! directly. Otherwise the launcher first makes a user namespace, in which it is root and owns
+//! the network namespaces it makes ([`enter_user_namespace`]); it maps only its own user, so
+//! every file it and the nodes write belongs to that user outside. This needs unprivileged user
+//! namespaces (the Linux default; `kernel.unprivileged_userns_clone`, `user.max_user_namespaces`
+//! and Ubuntu's `kernel.apparmor_restrict_unprivileged_userns` can forbid them).
+//!
 //! `--loss PERCENT` drops that fraction of the packets that cross the link, in each direction,
 //! with an nftables rule in each namespace's input hook (`numgen random mod 1000 < N drop`,
 //! resolution 0.1 %, counted). `--link-delay MS` adds a netem delay on both veth ends where the
-//! kernel has `sch_netem`, and is refused with a clear error where it does not.
-//!
-//! Everything is removed when the [`Link`] is dropped (the end of the run, Ctrl-C, a failure):
-//! deleting a namespace deletes its veth end, and the pair with it. A launcher killed outright
-//! leaves its namespaces behind; the next `--two-hosts` launch deletes those whose launcher
-//! process is gone.
+//! kernel has `sch_netem`, and is refused with a clear error where it does not; whether netem
+//! is there is probed on every two-host launch and written to `RUN/two_hosts.json`.
 
-use std::path::Path;
-use std::process::Command;
+use std::fs::File;
+use std::io::Write;
+use std::os::fd::{AsRawFd, BorrowedFd, RawFd};
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use nix::sched::CloneFlags;
 
 /// Which side of the link a node runs on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,38 +59,109 @@ impl Host {
     }
 }
 
-/// One side of the link: its namespace, veth end and address.
-#[derive(Debug, Clone)]
-pub struct Side {
-    pub netns: String,
-    pub veth: String,
-    pub addr: &'static str,
+/// How the launcher has the right to make network namespaces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Privileges {
+    /// Root with `CAP_SYS_ADMIN` and `CAP_NET_ADMIN`.
+    Root,
+    /// An unprivileged user (uid outside) in a user namespace of its own.
+    UserNamespace { uid: u32 },
 }
 
-/// The two namespaces and the veth pair between them, deleted on drop.
-#[derive(Debug)]
-pub struct Link {
-    pub a: Side,
-    pub b: Side,
-    /// Packets dropped per 1000 crossing the link (each direction).
-    pub loss_per_mille: u32,
-    /// The netem delay on each veth end, ms (0: none).
-    pub delay_ms: f64,
-    made: Vec<String>,
+impl Privileges {
+    fn describe(self) -> String {
+        match self {
+            Privileges::Root => "root".to_string(),
+            Privileges::UserNamespace { uid } => {
+                format!("a user namespace of uid {uid} (no privileges on the machine)")
+            }
+        }
+    }
 }
 
-const PREFIX: &str = "pneumarm-";
-const NETNS_DIR: &str = "/run/netns";
+/// Whether the effective capability set holds `CAP_SYS_ADMIN` (21) and `CAP_NET_ADMIN` (12).
+fn has_namespace_capabilities() -> bool {
+    let Ok(status) = std::fs::read_to_string("/proc/self/status") else {
+        return false;
+    };
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("CapEff:"))
+        .and_then(|v| u64::from_str_radix(v.trim(), 16).ok())
+        .is_some_and(|caps| caps & (1 << 21) != 0 && caps & (1 << 12) != 0)
+}
 
-/// Runs `ip ARGS` (or another tool), an error with its stderr when it fails.
-fn run(program: &str, args: &[&str]) -> Result<String, String> {
-    let out = Command::new(program)
-        .args(args)
-        .output()
-        .map_err(|e| format!("cannot run `{program}`: {e} (Debian iproute2, nftables)"))?;
+/// Makes sure the launcher may make network namespaces: as root it may; otherwise it moves
+/// into a new user namespace in which it is root (uid and gid 0 mapped to its own). Must be
+/// called before the process starts a second thread (`unshare(CLONE_NEWUSER)` refuses a
+/// multithreaded process).
+pub fn enter_user_namespace() -> Result<Privileges, String> {
+    if nix::unistd::geteuid().is_root() && has_namespace_capabilities() {
+        return Ok(Privileges::Root);
+    }
+    let (uid, gid) = (nix::unistd::geteuid(), nix::unistd::getegid());
+    nix::sched::unshare(CloneFlags::CLONE_NEWUSER).map_err(|e| {
+        format!(
+            "--two-hosts: cannot make a user namespace ({e}); the two hosts' network \
+             namespaces need root or unprivileged user namespaces (check the sysctls \
+             user.max_user_namespaces, kernel.unprivileged_userns_clone and \
+             kernel.apparmor_restrict_unprivileged_userns)"
+        )
+    })?;
+    let write = |file: &str, text: String| {
+        std::fs::write(format!("/proc/self/{file}"), text).map_err(|e| {
+            format!("--two-hosts: writing /proc/self/{file} in the user namespace: {e}")
+        })
+    };
+    write("setgroups", "deny".into())?;
+    write("uid_map", format!("0 {uid} 1\n"))?;
+    write("gid_map", format!("0 {gid} 1\n"))?;
+    Ok(Privileges::UserNamespace { uid: uid.as_raw() })
+}
+
+/// An outside tool: on `PATH`, or in the system directories a normal user's `PATH` lacks.
+pub fn tool(name: &str) -> Option<PathBuf> {
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    std::env::split_paths(&path)
+        .chain(["/usr/sbin", "/sbin", "/usr/bin", "/bin"].map(PathBuf::from))
+        .map(|d| d.join(name))
+        .find(|p| p.is_file())
+}
+
+fn need_tool(name: &str, package: &str) -> Result<PathBuf, String> {
+    tool(name).ok_or(format!(
+        "--two-hosts needs `{name}` (Debian package {package}), which is not installed"
+    ))
+}
+
+/// Runs `program ARGS` in the network namespace `ns` (with `input` on its stdin), its stdout,
+/// or an error with its stderr.
+fn run_in(ns: RawFd, program: &Path, args: &[&str], input: Option<&str>) -> Result<String, String> {
+    let mut cmd = Command::new(program);
+    cmd.args(args)
+        .stdin(if input.is_some() {
+            Stdio::piped()
+        } else {
+            Stdio::null()
+        })
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    join_netns(&mut cmd, ns);
+    let mut child = cmd
+        .spawn()
+        .map_err(|e| format!("cannot run `{}`: {e}", program.display()))?;
+    if let (Some(text), Some(mut stdin)) = (input, child.stdin.take()) {
+        stdin
+            .write_all(text.as_bytes())
+            .map_err(|e| format!("`{}`: {e}", program.display()))?;
+    }
+    let out = child
+        .wait_with_output()
+        .map_err(|e| format!("`{}`: {e}", program.display()))?;
     if !out.status.success() {
         return Err(format!(
-            "`{program} {}` failed ({}): {}",
+            "`{} {}` failed ({}): {}",
+            program.display(),
             args.join(" "),
             out.status,
             String::from_utf8_lossy(&out.stderr).trim()
@@ -86,106 +170,191 @@ fn run(program: &str, args: &[&str]) -> Result<String, String> {
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
-/// Deletes the namespaces of earlier launches whose launcher process is gone.
-fn remove_stale() {
-    let Ok(entries) = std::fs::read_dir(NETNS_DIR) else {
-        return;
-    };
-    for e in entries.flatten() {
-        let name = e.file_name().to_string_lossy().into_owned();
-        let Some(pid) = name
-            .strip_prefix(PREFIX)
-            .and_then(|rest| rest.strip_prefix("a-").or_else(|| rest.strip_prefix("b-")))
-            .and_then(|pid| pid.parse::<u32>().ok())
-        else {
-            continue;
-        };
-        if !Path::new(&format!("/proc/{pid}")).exists() {
-            log::warn!("deleting the network namespace {name} of a launcher that is gone");
-            let _ = run("ip", &["netns", "del", &name]);
-        }
+/// The command will run in the network namespace `ns` (an open namespace file that outlives
+/// the spawn): `setns(2)` in the child between fork and exec.
+// The one unsafe block of the launcher: `pre_exec` is unsafe because the closure runs in the
+// forked child, where only async-signal-safe calls are allowed. This one makes a single
+// system call (no allocation, no lock).
+#[allow(unsafe_code)]
+pub fn join_netns(cmd: &mut Command, ns: RawFd) {
+    // SAFETY: setns is a plain system call, safe between fork and exec; the file stays open
+    // in the parent (the Link) for as long as commands are spawned with it.
+    unsafe {
+        cmd.pre_exec(move || {
+            let fd = BorrowedFd::borrow_raw(ns);
+            nix::sched::setns(fd, CloneFlags::CLONE_NEWNET).map_err(std::io::Error::from)
+        });
     }
 }
 
+/// A new network namespace (holding only a `lo` that is down), as an open file.
+fn new_netns() -> Result<File, String> {
+    // Only the thread that calls unshare moves: a short-lived one, so the launcher stays where
+    // it is.
+    std::thread::spawn(|| {
+        nix::sched::unshare(CloneFlags::CLONE_NEWNET)
+            .map_err(|e| format!("cannot make a network namespace: {e}"))?;
+        File::open("/proc/thread-self/ns/net").map_err(|e| format!("/proc/thread-self/ns/net: {e}"))
+    })
+    .join()
+    .map_err(|_| "the thread making a network namespace panicked".to_string())?
+}
+
+/// The inode that names a network namespace (as `ls -l /proc/PID/ns/net` shows it).
+fn inode(f: &File) -> u64 {
+    use std::os::unix::fs::MetadataExt;
+    f.metadata().map(|m| m.ino()).unwrap_or(0)
+}
+
+/// One side of the link: its namespace, veth end and address.
+#[derive(Debug)]
+pub struct Side {
+    pub veth: &'static str,
+    pub addr: &'static str,
+    netns: File,
+}
+
+impl Side {
+    /// The namespace's file descriptor, for [`join_netns`].
+    pub fn netns_fd(&self) -> RawFd {
+        self.netns.as_raw_fd()
+    }
+}
+
+/// Whether the kernel has netem, probed on host A's veth before the link went up.
+#[derive(Debug, Clone)]
+pub enum Netem {
+    Available,
+    /// Why not (`tc`'s message, or that `tc` is missing).
+    Unavailable(String),
+}
+
+/// The two namespaces and the veth pair between them; they end with their last process.
+#[derive(Debug)]
+pub struct Link {
+    pub a: Side,
+    pub b: Side,
+    /// Packets dropped per 1000 crossing the link (each direction).
+    pub loss_per_mille: u32,
+    /// The netem delay on each veth end, ms (0: none).
+    pub delay_ms: f64,
+    pub netem: Netem,
+    pub privileges: Privileges,
+    ip: PathBuf,
+    nft: Option<PathBuf>,
+}
+
+const LOSS_TABLE: &str = "pneumarm_loss";
+
 impl Link {
     /// Builds both namespaces, the pair, the addresses, the loss rules and the delay.
-    pub fn create(loss_percent: f64, delay_ms: f64) -> Result<Link, String> {
-        remove_stale();
-        let pid = std::process::id();
-        let mut link = Link {
-            a: Side {
-                netns: format!("{PREFIX}a-{pid}"),
-                veth: format!("pma-{pid}"),
-                addr: "10.77.0.1",
-            },
-            b: Side {
-                netns: format!("{PREFIX}b-{pid}"),
-                veth: format!("pmb-{pid}"),
-                addr: "10.77.0.2",
-            },
-            loss_per_mille: (loss_percent * 10.0).round() as u32,
-            delay_ms,
-            made: Vec::new(),
+    pub fn create(
+        privileges: Privileges,
+        loss_percent: f64,
+        delay_ms: f64,
+    ) -> Result<Link, String> {
+        let ip = need_tool("ip", "iproute2")?;
+        let loss_per_mille = (loss_percent * 10.0).round() as u32;
+        let nft = if loss_per_mille > 0 {
+            Some(need_tool("nft", "nftables")?)
+        } else {
+            tool("nft")
         };
-        for side in [link.a.clone(), link.b.clone()] {
-            run("ip", &["netns", "add", &side.netns])?;
-            link.made.push(side.netns.clone());
-        }
-        let (a, b) = (&link.a, &link.b);
-        // Both ends are made inside their namespaces: the pair never touches this one.
-        run(
-            "ip",
+        let a = Side {
+            veth: "veth-a",
+            addr: "10.77.0.1",
+            netns: new_netns()?,
+        };
+        let b = Side {
+            veth: "veth-b",
+            addr: "10.77.0.2",
+            netns: new_netns()?,
+        };
+        // Both ends are made in their namespaces: the pair never touches the launcher's.
+        let peer_ns = format!("/proc/{}/fd/{}", std::process::id(), b.netns_fd());
+        run_in(
+            a.netns_fd(),
+            &ip,
             &[
-                "link", "add", &a.veth, "netns", &a.netns, "type", "veth", "peer", "name",
-                &b.veth, "netns", &b.netns,
+                "link", "add", "name", a.veth, "type", "veth", "peer", "name", b.veth, "netns",
+                &peer_ns,
             ],
+            None,
         )?;
-        for side in [a, b] {
-            let ns = side.netns.as_str();
-            run("ip", &["-n", ns, "link", "set", "lo", "up"])?;
+        let netem = match tool("tc") {
+            None => Netem::Unavailable("`tc` (Debian iproute2) is not installed".into()),
+            Some(tc) => {
+                let probe = [
+                    "qdisc", "add", "dev", a.veth, "root", "netem", "delay", "0ms",
+                ];
+                match run_in(a.netns_fd(), &tc, &probe, None) {
+                    Ok(_) => {
+                        run_in(
+                            a.netns_fd(),
+                            &tc,
+                            &["qdisc", "del", "dev", a.veth, "root"],
+                            None,
+                        )?;
+                        Netem::Available
+                    }
+                    Err(e) => Netem::Unavailable(e),
+                }
+            }
+        };
+        for side in [&a, &b] {
+            let ns = side.netns_fd();
+            run_in(ns, &ip, &["link", "set", "lo", "up"], None)?;
             let cidr = format!("{}/24", side.addr);
-            run("ip", &["-n", ns, "addr", "add", &cidr, "dev", &side.veth])?;
-            run("ip", &["-n", ns, "link", "set", &side.veth, "up"])?;
+            run_in(ns, &ip, &["addr", "add", &cidr, "dev", side.veth], None)?;
+            run_in(ns, &ip, &["link", "set", side.veth, "up"], None)?;
             // RustDDS sends multicast out of each interface by IP_MULTICAST_IF, but leaves its
             // groups at the end on "any" interface, which without a multicast route is ENODEV
             // (an error line per socket in every log): the route keeps multicast on the pair.
-            run(
-                "ip",
-                &["-n", ns, "route", "add", "224.0.0.0/4", "dev", &side.veth],
+            run_in(
+                ns,
+                &ip,
+                &["route", "add", "224.0.0.0/4", "dev", side.veth],
+                None,
             )?;
         }
-        if link.loss_per_mille > 0 {
-            for (side, peer) in [(a, b), (b, a)] {
+        if loss_per_mille > 0 {
+            let nft = nft.as_deref().expect("checked above");
+            for (side, peer) in [(&a, &b), (&b, &a)] {
                 let rules = format!(
-                    "table inet pneumarm_loss {{\n  chain input {{\n    type filter hook input \
+                    "table inet {LOSS_TABLE} {{\n  chain input {{\n    type filter hook input \
                      priority 0; policy accept;\n    iifname \"{}\" ip saddr {} numgen random \
-                     mod 1000 < {} counter drop\n  }}\n}}\n",
-                    side.veth, peer.addr, link.loss_per_mille
+                     mod 1000 < {loss_per_mille} counter drop\n  }}\n}}\n",
+                    side.veth, peer.addr
                 );
-                let file = std::env::temp_dir().join(format!("{}.nft", side.netns));
-                std::fs::write(&file, rules).map_err(|e| format!("{}: {e}", file.display()))?;
-                let f = file.display().to_string();
-                let r = run("ip", &["netns", "exec", &side.netns, "nft", "-f", &f]);
-                let _ = std::fs::remove_file(&file);
-                r?;
+                run_in(side.netns_fd(), nft, &["-f", "-"], Some(&rules))?;
             }
         }
         if delay_ms > 0.0 {
-            for side in [a, b] {
-                let d = format!("{delay_ms}ms");
-                run(
-                    "ip",
-                    &[
-                        "netns", "exec", &side.netns, "tc", "qdisc", "add", "dev", &side.veth,
-                        "root", "netem", "delay", &d,
-                    ],
-                )
-                .map_err(|e| {
-                    format!("--link-delay needs the kernel's netem qdisc (sch_netem): {e}")
-                })?;
+            if let Netem::Unavailable(why) = &netem {
+                return Err(format!(
+                    "--link-delay: this kernel has no netem qdisc (sch_netem), so no delay can \
+                     be added on the link ({why}); --loss works without it"
+                ));
+            }
+            let tc = tool("tc").expect("netem was probed with tc");
+            let d = format!("{delay_ms}ms");
+            for side in [&a, &b] {
+                let args = [
+                    "qdisc", "add", "dev", side.veth, "root", "netem", "delay", &d,
+                ];
+                run_in(side.netns_fd(), &tc, &args, None)?;
             }
         }
-        Ok(link)
+        Ok(Link {
+            a,
+            b,
+            loss_per_mille,
+            delay_ms,
+            netem,
+            privileges,
+            ip,
+            nft,
+        })
     }
 
     /// The side `host` runs on.
@@ -196,34 +365,38 @@ impl Link {
         }
     }
 
+    fn netem_line(&self) -> String {
+        match (&self.netem, self.delay_ms > 0.0) {
+            (Netem::Available, true) => format!("{} ms netem delay each way", self.delay_ms),
+            (Netem::Available, false) => "no added delay (netem available)".to_string(),
+            (Netem::Unavailable(_), _) => {
+                "no added delay (this kernel has no netem qdisc: --link-delay unavailable)"
+                    .to_string()
+            }
+        }
+    }
+
     /// One line for the console and the log.
     pub fn describe(&self) -> String {
-        let delay = if self.delay_ms > 0.0 {
-            format!("{} ms netem delay each way", self.delay_ms)
-        } else {
-            "no added delay".to_string()
-        };
         format!(
-            "two hosts: A {} ({} on {}: plant, pressure_bridge), B {} ({} on {}: ball_task, \
-             impedance x2, sac x2, recorder, this launcher's participant); loss {:.1} % each \
-             way, {delay}",
-            self.a.netns,
+            "two hosts, network namespaces made as {}: A {} on {} (plant, pressure_bridge), B \
+             {} on {} (ball_task, impedance x2, sac x2, recorder, this launcher's \
+             participant); loss {:.1} % each way (nftables); {}",
+            self.privileges.describe(),
             self.a.addr,
             self.a.veth,
-            self.b.netns,
             self.b.addr,
             self.b.veth,
-            self.loss_per_mille as f64 / 10.0
+            self.loss_per_mille as f64 / 10.0,
+            self.netem_line()
         )
     }
 
     /// Moves the calling thread (and the threads it starts afterwards) into `host`'s
     /// namespace: for the launcher's own participant.
     pub fn enter(&self, host: Host) -> Result<(), String> {
-        let path = Path::new(NETNS_DIR).join(&self.side(host).netns);
-        let f = std::fs::File::open(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        nix::sched::setns(&f, nix::sched::CloneFlags::CLONE_NEWNET)
-            .map_err(|e| format!("setns into {}: {e}", path.display()))
+        nix::sched::setns(&self.side(host).netns, CloneFlags::CLONE_NEWNET)
+            .map_err(|e| format!("setns into host {host:?}'s network namespace: {e}"))
     }
 
     /// What each namespace holds and what crossed the link: every interface with its
@@ -231,7 +404,8 @@ impl Link {
     pub fn statistics(&self) -> serde_json::Value {
         let mut hosts = serde_json::Map::new();
         for (name, side) in [("a", &self.a), ("b", &self.b)] {
-            let links = run("ip", &["-n", &side.netns, "-s", "-j", "link", "show"])
+            let ns = side.netns_fd();
+            let links = run_in(ns, &self.ip, &["-s", "-j", "link", "show"], None)
                 .ok()
                 .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
                 .unwrap_or(serde_json::Value::Null);
@@ -251,32 +425,28 @@ impl Link {
                     }),
                 );
             }
-            let dropped = if self.loss_per_mille > 0 {
-                run(
-                    "ip",
-                    &[
-                        "netns", "exec", &side.netns, "nft", "-j", "list", "table", "inet",
-                        "pneumarm_loss",
-                    ],
-                )
-                .ok()
-                .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
-                .and_then(|v| {
-                    v["nftables"].as_array().and_then(|items| {
-                        items.iter().find_map(|i| {
-                            i["rule"]["expr"].as_array().and_then(|ex| {
-                                ex.iter().find_map(|e| e["counter"]["packets"].as_u64())
+            let dropped = match (&self.nft, self.loss_per_mille > 0) {
+                (_, false) => Some(0),
+                (None, true) => None,
+                (Some(nft), true) => {
+                    run_in(ns, nft, &["-j", "list", "table", "inet", LOSS_TABLE], None)
+                        .ok()
+                        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+                        .and_then(|v| {
+                            v["nftables"].as_array().and_then(|items| {
+                                items.iter().find_map(|i| {
+                                    i["rule"]["expr"].as_array().and_then(|ex| {
+                                        ex.iter().find_map(|e| e["counter"]["packets"].as_u64())
+                                    })
+                                })
                             })
                         })
-                    })
-                })
-            } else {
-                Some(0)
+                }
             };
             hosts.insert(
                 name.to_string(),
                 serde_json::json!({
-                    "netns": side.netns,
+                    "netns_inode": inode(&side.netns),
                     "veth": side.veth,
                     "address": side.addr,
                     "interfaces": ifaces,
@@ -284,21 +454,21 @@ impl Link {
                 }),
             );
         }
+        let (netem, why) = match &self.netem {
+            Netem::Available => (true, None),
+            Netem::Unavailable(why) => (false, Some(why.clone())),
+        };
         serde_json::json!({
+            "privileges": match self.privileges {
+                Privileges::Root => "root",
+                Privileges::UserNamespace { .. } => "user namespace",
+            },
             "loss_percent": self.loss_per_mille as f64 / 10.0,
             "delay_ms": self.delay_ms,
+            "netem_available": netem,
+            "netem_unavailable_because": why,
             "hosts": hosts,
         })
-    }
-}
-
-impl Drop for Link {
-    fn drop(&mut self) {
-        for ns in self.made.drain(..).rev() {
-            if let Err(e) = run("ip", &["netns", "del", &ns]) {
-                log::warn!("{e}");
-            }
-        }
     }
 }
 
