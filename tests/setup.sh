@@ -2,7 +2,7 @@
 # Installs what the tests need besides the Rust toolchain: the outside references they check
 # against. Idempotent: a second run only verifies. Fails loudly when something cannot be had.
 #   Debian: liburdfdom-tools (check_urdf, the ROS URDF parser), fonts-dejavu-core (plots),
-#   iproute2 (ip)
+#   iproute2 (ip), nftables (nft)
 #   PyPI, in .venv/: pin (Pinocchio), numpy, rosbags, mcap, cyclonedds, websockets, and the C++ headers of
 #   the Pinocchio bench
 set -euo pipefail
@@ -46,6 +46,11 @@ if ! command -v ip >/dev/null 2>&1; then
   apt_install iproute2
 fi
 command -v unshare >/dev/null 2>&1 || apt_install util-linux
+# tests/two_hosts.rs drops a fraction of the packets on its veth link with an nftables rule.
+if ! command -v nft >/dev/null 2>&1 && [ ! -x /usr/sbin/nft ]; then
+  say "installing Debian nftables (nft, for the two-host test's packet loss)"
+  apt_install nftables
+fi
 
 py=${PYTHON:-python3}
 command -v "$py" >/dev/null 2>&1 || die "$py not found: install Python 3.10 or newer"
