@@ -65,7 +65,11 @@ fn two_host_run(tag: &str, domain: u16, loss: &str) -> Run {
         .arg("--run-dir")
         .arg(&dir)
         .args(["--domain", &domain.to_string()])
-        .args(["--real-time", "--task-params", "params/ball_task_short.yaml"])
+        .args([
+            "--real-time",
+            "--task-params",
+            "params/ball_task_short.yaml",
+        ])
         .args(["--two-hosts", "--loss", loss])
         .current_dir(support::repo_root())
         // What the launcher must override inside the namespaces.
@@ -133,12 +137,14 @@ fn assert_confined(run: &Run, loss_percent: f64) {
             "host {host}: little traffic on {veth}: {v}"
         );
         // Every packet one end sent reached the other (nothing went elsewhere).
-        let peer_tx = link["hosts"][peer]["interfaces"][link["hosts"][peer]["veth"]
-            .as_str()
-            .unwrap()]["tx_packets"]
+        let peer_tx = link["hosts"][peer]["interfaces"]
+            [link["hosts"][peer]["veth"].as_str().unwrap()]["tx_packets"]
             .as_u64()
             .unwrap();
-        assert_eq!(rx, peer_tx, "host {host}: received {rx}, its peer sent {peer_tx}");
+        assert_eq!(
+            rx, peer_tx,
+            "host {host}: received {rx}, its peer sent {peer_tx}"
+        );
         let dropped = h["dropped_by_loss_rule"].as_u64().expect("a drop count");
         let fraction = dropped as f64 / rx as f64;
         println!(
@@ -163,7 +169,9 @@ fn assert_confined(run: &Run, loss_percent: f64) {
     let listed = String::from_utf8_lossy(&listed.stdout);
     for ns in &netns {
         assert!(
-            !listed.lines().any(|l| l.split_whitespace().next() == Some(ns)),
+            !listed
+                .lines()
+                .any(|l| l.split_whitespace().next() == Some(ns)),
             "{ns} left behind:\n{listed}"
         );
     }
