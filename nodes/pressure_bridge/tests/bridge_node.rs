@@ -752,7 +752,7 @@ fn real_time_watchdog_fires_on_the_wall_clock_when_the_simulated_clock_stops() {
     // Frozen: /clock stays where it was, no more commands.
     let frozen = Instant::now();
     let mut modes: Vec<(u8, f64)> = Vec::new();
-    while frozen.elapsed() < Duration::from_secs(2) {
+    while frozen.elapsed().as_secs_f64() < params.vent_timeout_s + 0.5 {
         clock
             .publish(Clock {
                 clock: stamp.clone(),
