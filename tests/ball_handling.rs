@@ -1257,10 +1257,10 @@ fn a_controller_killed_mid_carry_is_started_again_and_the_ball_is_held() {
 
 /// SIGSTOP, then SIGCONT a second later, of the left impedance controller mid-carry: its DDS
 /// layer does not survive the stop (RustDDS's threads end on EINTR), so it says so and exits
-/// (75), and the launcher starts it again. Meanwhile the left SAC controller holds the joints
-/// at the last θ_m in closed loop (from three periods after the last impedance state, before
-/// the bridge's five), so the bridge never has to hold or vent, and the task waits. The ball
-/// is held.
+/// (75), and the launcher starts it again. Meanwhile the bridge holds the pressures (from five
+/// periods after the last command) until the left SAC controller holds the joints at the last
+/// θ_m in closed loop (from ten periods after the last impedance state), and goes on; it never
+/// vents; the task waits. The ball is held.
 #[test]
 fn a_controller_stopped_and_continued_is_started_again_and_the_ball_is_held() {
     use pneumarm_interfaces::pneumarm_msgs::BridgeState;
@@ -1322,20 +1322,34 @@ fn a_controller_stopped_and_continued_is_started_again_and_the_ball_is_held() {
         (since - from).abs() < 0.015,
         "{line}: the bag's gap from {from}"
     );
-    // Three periods of joint states without an impedance state, and one of transport.
-    assert!(at - since <= 0.045, "{line}");
+    // Ten periods of joint states without an impedance state, and one of transport.
+    assert!(at - since <= 0.115, "{line}");
     assert!(
         sac.contains("impedance states again: following theta_m"),
         "{sac}"
     );
     let modes = bridge_modes(&r.dir.join("bag"));
+    println!("bridge modes (stamp s, mode): {modes:?}");
     assert!(
-        modes.iter().all(|(_, m)| *m == BridgeState::ACTIVE),
-        "the bridge left ACTIVE: {modes:?}"
+        !modes.iter().any(|(_, m)| *m == BridgeState::VENTING),
+        "the bridge vented: {modes:?}"
     );
+    // ACTIVE again once the SAC controller's held commands come, within a few periods.
+    if let Some(h) = modes.iter().find(|(_, m)| *m == BridgeState::HOLDING) {
+        let back = modes
+            .iter()
+            .find(|(t, m)| *m == BridgeState::ACTIVE && *t > h.0)
+            .unwrap_or_else(|| panic!("not ACTIVE again: {modes:?}"));
+        assert!(
+            back.0 - h.0 < 0.1,
+            "HOLDING {:.3} s: {modes:?}",
+            back.0 - h.0
+        );
+    }
     let task = std::fs::read_to_string(r.dir.join("logs").join("ball_task.log")).unwrap();
+    // It waits from the bridge's hold, then while no left impedance state comes.
     assert!(
-        task.contains("(no left impedance state since t = "),
+        task.contains("waiting at t = "),
         "the task did not wait:\n{task}"
     );
     assert!(task.contains("going on at t = "), "{task}");

@@ -110,12 +110,11 @@ fn two_host_run(tag: &str, domain: u16, loss: &str) -> Run {
 /// Every packet of the run stayed on the veth pair: each namespace held only `lo` and its
 /// veth end (so no other interface could carry anything), the veth carried the DDS traffic
 /// both ways, the loss rule dropped about the fraction asked for, every node ran with
-/// discovery SUBNET on its host, and the namespaces are gone afterwards.
+/// discovery SUBNET on its host.
 fn assert_confined(run: &Run, loss_percent: f64) {
     let link = &run.link;
     println!("link: {link}");
     assert_eq!(link["loss_percent"].as_f64(), Some(loss_percent), "{link}");
-    let mut netns = Vec::new();
     for (host, peer) in [("a", "b"), ("b", "a")] {
         let h = &link["hosts"][host];
         let veth = h["veth"].as_str().expect("veth name").to_string();
@@ -160,21 +159,9 @@ fn assert_confined(run: &Run, loss_percent: f64) {
                 "host {host}: {fraction} of the packets dropped, asked {p}"
             );
         }
-        netns.push(h["netns"].as_str().unwrap().to_string());
     }
-    let listed = Command::new("ip")
-        .args(["netns", "list"])
-        .output()
-        .expect("ip netns list");
-    let listed = String::from_utf8_lossy(&listed.stdout);
-    for ns in &netns {
-        assert!(
-            !listed
-                .lines()
-                .any(|l| l.split_whitespace().next() == Some(ns)),
-            "{ns} left behind:\n{listed}"
-        );
-    }
+    // The namespaces are anonymous (held by the launcher's open files, not named under
+    // /run/netns): they end with the launcher, so nothing can be left behind by name.
     let launch_log = std::fs::read_to_string(run.dir.join("logs/pneumarm_launch.log")).unwrap();
     for name in ["plant", "pressure_bridge"] {
         assert!(

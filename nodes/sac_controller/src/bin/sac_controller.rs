@@ -17,7 +17,7 @@
 //! and an impedance state have arrived, published stamped t_k; stamps not newer than the last
 //! processed are ignored and counted. When joint states come on without impedance states
 //! (the plant runs in real time and the impedance controller is frozen, killed or
-//! restarting: joint states for three periods after the last impedance state), the
+//! restarting: joint states for ten periods after the last impedance state), the
 //! oldest waiting joint state with a newer one behind it is stepped with the last
 //! impedance state held as below; in a lock-step experiment this never happens (the plant
 //! waits for the set points). Real time (default): every control_period_s of the
@@ -494,7 +494,7 @@ impl<'n> Shell<'n> {
                 last_progress = Instant::now();
                 warned_unmatched = false;
             }
-            // Joint states coming on without impedance states (the newest waiting three
+            // Joint states coming on without impedance states (the newest waiting ten
             // periods after the last impedance state): the oldest, once a newer one
             // waits behind it (so that its impedance state, a little late, is not refused),
             // stepped with the last impedance state held; so on through the backlog.
@@ -503,9 +503,11 @@ impl<'n> Shell<'n> {
                     break;
                 };
                 let held_s = secs_from_time(&held.stamp);
-                // Three periods of joint states without an impedance state (one arrives a few
-                // ms after its joint state; the bridge holds after five).
-                let timeout = 2.5 * dt;
+                // Ten periods of joint states without an impedance state: more than a
+                // reliable sample's repair on a lossy link takes (with three, 2 % loss on the
+                // two-host link made holds mid-grasp and the ball fell); the bridge has held
+                // the pressures from the fifth.
+                let timeout = 9.5 * dt;
                 let seen = std::cell::Cell::new(None);
                 let Some((_, Pair([Some(j), None]))) = self.sync.take_oldest_if(|t, p, newest| {
                     seen.set(Some(newest));
