@@ -32,18 +32,7 @@ use std::process::{Command, Stdio};
 use serde_json::Value;
 
 fn bin_dir() -> PathBuf {
-    if let Ok(d) = std::env::var("PNEUMARM_BIN_DIR") {
-        return PathBuf::from(d);
-    }
-    let target = std::env::var("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| support::repo_path("target"));
-    let target = if target.is_absolute() {
-        target
-    } else {
-        support::repo_root().join(target)
-    };
-    target.join("release")
+    support::release_bin_dir()
 }
 
 fn free_port() -> u16 {

@@ -31,19 +31,7 @@ use serde_json::Value;
 static SERIAL: Mutex<()> = Mutex::new(());
 
 fn bin(name: &str) -> PathBuf {
-    let dir = if let Ok(d) = std::env::var("PNEUMARM_BIN_DIR") {
-        PathBuf::from(d)
-    } else {
-        let target = std::env::var("CARGO_TARGET_DIR")
-            .map(PathBuf::from)
-            .unwrap_or_else(|_| support::repo_path("target"));
-        let target = if target.is_absolute() {
-            target
-        } else {
-            support::repo_root().join(target)
-        };
-        target.join("release")
-    };
+    let dir = support::release_bin_dir();
     let exe = dir.join(name);
     assert!(
         exe.is_file(),

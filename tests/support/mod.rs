@@ -18,6 +18,23 @@ pub fn repo_path(rel: &str) -> PathBuf {
     repo_root().join(rel)
 }
 
+/// Where the release node binaries are: `$PNEUMARM_BIN_DIR`, else `release` of
+/// `$CARGO_TARGET_DIR` (relative to the repository when relative), else of `target/`.
+pub fn release_bin_dir() -> PathBuf {
+    if let Ok(d) = std::env::var("PNEUMARM_BIN_DIR") {
+        return PathBuf::from(d);
+    }
+    let target = std::env::var("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| repo_path("target"));
+    let target = if target.is_absolute() {
+        target
+    } else {
+        repo_root().join(target)
+    };
+    target.join("release")
+}
+
 /// The Python interpreter with the outside references installed: `$PNEUMARM_PYTHON`, else the
 /// repository's `.venv` made by `tests/setup.sh`, else `python3` on `PATH`.
 pub fn python() -> PathBuf {

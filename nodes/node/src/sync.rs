@@ -135,23 +135,23 @@ impl<S: Default> ExactTime<S> {
         Some((t, s))
     }
 
-    /// The oldest stamp waiting, taken out with its slot if `take(stamp, slot, newest)` says
-    /// so (`newest`: the newest stamp waiting, `stamp` itself when it is alone); it becomes
-    /// the last stamp stepped. For a node that steps an incomplete stamp by a rule of its
-    /// own (a SAC controller holding its last reference while the impedance controller is
-    /// silent).
-    pub fn take_oldest_if(
-        &mut self,
-        take: impl Fn(Stamp, &S, Stamp) -> bool,
-    ) -> Option<(Stamp, S)> {
-        let newest = *self.slots.last_key_value()?.0;
+    /// The oldest stamp waiting, taken out with its slot if `take(stamp, slot)` says so; it
+    /// becomes the last stamp stepped. For a node that steps an incomplete stamp by a rule of
+    /// its own (a SAC controller holding its last reference while the impedance controller
+    /// is silent).
+    pub fn take_oldest_if(&mut self, take: impl Fn(Stamp, &S) -> bool) -> Option<(Stamp, S)> {
         let (&t, (s, _)) = self.slots.iter().next()?;
-        if !take(t, s, newest) {
+        if !take(t, s) {
             return None;
         }
         let (s, _) = self.slots.remove(&t).expect("found above");
         self.last = Some(t);
         Some((t, s))
+    }
+
+    /// The newest stamp waiting.
+    pub fn newest_waiting(&self) -> Option<Stamp> {
+        self.slots.last_key_value().map(|(t, _)| *t)
     }
 
     /// The last stamp stepped.
@@ -219,13 +219,15 @@ mod tests {
     #[test]
     fn the_oldest_stamp_is_taken_by_the_nodes_rule_and_becomes_the_last() {
         let mut x: ExactTime<Two> = ExactTime::new(10, 1.0);
-        assert!(x.take_oldest_if(|_, _, _| true).is_none());
+        assert!(x.take_oldest_if(|_, _| true).is_none());
         x.slot((9, 0), NOW).unwrap().a = Some(1);
-        // Alone: the rule sees no newer stamp.
-        assert!(x.take_oldest_if(|t, _, newest| newest > t).is_none());
+        // Alone: no newer stamp.
+        let newest = x.newest_waiting().unwrap();
+        assert!(x.take_oldest_if(|t, _| newest > t).is_none());
         x.slot((9, 10), NOW).unwrap().a = Some(2);
+        let newest = x.newest_waiting().unwrap();
         let (t, s) = x
-            .take_oldest_if(|t, s, newest| newest == (9, 10) && t < newest && s.b.is_none())
+            .take_oldest_if(|t, s| newest == (9, 10) && t < newest && s.b.is_none())
             .unwrap();
         assert_eq!((t, s.a), ((9, 0), Some(1)));
         assert_eq!(x.last(), Some((9, 0)));

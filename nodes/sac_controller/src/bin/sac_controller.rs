@@ -508,21 +508,21 @@ impl<'n> Shell<'n> {
                 // two-host link made holds mid-grasp and the ball fell); the bridge has held
                 // the pressures from the fifth.
                 let timeout = 9.5 * dt;
-                let seen = std::cell::Cell::new(None);
-                let Some((_, Pair([Some(j), None]))) = self.sync.take_oldest_if(|t, p, newest| {
-                    seen.set(Some(newest));
-                    newest > t
-                        && p.0[0].is_some()
-                        && p.0[1].is_none()
-                        && secs_from_time(&stamp_time(newest)) - held_s > timeout
-                }) else {
+                let Some(newest) = self.sync.newest_waiting() else {
                     break;
                 };
                 // The hold is logged at the newest joint state's time: when it was found.
-                let now_s = seen
-                    .get()
-                    .map_or(secs_from_time(&j.stamp), |n| secs_from_time(&stamp_time(n)));
-                self.hold(true, now_s, held_s);
+                let newest_s = secs_from_time(&stamp_time(newest));
+                if newest_s - held_s <= timeout {
+                    break;
+                }
+                let Some((_, Pair([Some(j), None]))) = self
+                    .sync
+                    .take_oldest_if(|t, p| t < newest && p.0[0].is_some() && p.0[1].is_none())
+                else {
+                    break;
+                };
+                self.hold(true, newest_s, held_s);
                 let (theta_m, _, tau_ff) = held.value;
                 let (command, state) =
                     self.step(&j.stamp, &j.value, &(theta_m, [0.0; 7], tau_ff), dt);
@@ -621,10 +621,9 @@ impl<'n> Shell<'n> {
         }
     }
 
-    /// A step at `now_s` with the impedance state of `since_s` held (`hold`) or followed:
+    /// A step at `now_s` with the impedance state of `since` held (`hold`) or followed:
     /// counts the held steps and logs each hold's start and end.
-    fn hold(&mut self, hold: bool, now_s: f64, since_s: f64) {
-        let since = since_s;
+    fn hold(&mut self, hold: bool, now_s: f64, since: f64) {
         if hold {
             self.counts.reference_holds += 1;
         }
