@@ -9,6 +9,10 @@
 #   bash launch_scripts/ball_handling.sh --plant-params FILE
 #                                the plant (and the task's ball, the report's radius) from
 #                                FILE instead of the built-in params/plant.yaml
+#   bash launch_scripts/ball_handling.sh --real-time --two-hosts [--loss PERCENT]
+#                                the plant and the bridge on one "host", the task and the
+#                                controllers on another: two network namespaces joined by a
+#                                veth pair, optionally losing PERCENT of the packets
 #   bash launch_scripts/ball_handling.sh --help          all options
 #
 # Outputs (logs, the bag, plots, summary.json) go to one run folder, runs/<UTC time> unless

@@ -1,23 +1,29 @@
 //! The suite split over two "hosts": `pneumarm_launch --two-hosts` puts the plant and the
-//! pressure bridge in one network namespace (the robot) and the ball task, the impedance and
-//! SAC controllers, the recorder and the launcher's own participant in another (the control
-//! computer), joined by a veth pair and nothing else, DDS with discovery range SUBNET inside.
-//! The real-time short task runs with 0 %, 2 % and 10 % of the packets on the link dropped
-//! (each direction, an nftables rule), and each run is checked for what it must show:
+//! pressure bridge in one network namespace (host A, the robot) and the ball task, the
+//! impedance and SAC controllers, the recorder and the launcher's own participant in another
+//! (host B, the control computer), joined by a veth pair and nothing else, DDS with discovery
+//! range SUBNET inside. The real-time short task runs with 0 %, 2 % and 10 % of the packets
+//! crossing the link dropped (each direction, an nftables rule), and each run is checked for:
 //!
 //! - every packet confined to the pair: each namespace holds `lo` and its veth end and
-//!   nothing else, DDS traffic flowed on the veth both ways (its counters), the loss rule
-//!   dropped about the fraction asked for, and the namespaces are gone after the run;
+//!   nothing else, the veth carried the DDS traffic both ways and each end received exactly
+//!   what the other sent, the loss rule dropped about the fraction asked for, every node ran
+//!   with discovery SUBNET on its own host, the pair never appeared in the test's own network
+//!   namespace, and no process is left in either namespace after the run (so they are gone);
 //! - 0 % and 2 %: the ball held, `RESULT: passed`;
-//! - 10 %: see [`ten_percent_loss`].
+//! - 10 %: see [`two_hosts_ten_percent_loss_drops_the_ball_and_says_so`].
 //!
-//! Needs root (network namespaces), `ip` (iproute2) and `nft` (nftables): tests/setup.sh
-//! installs them. The node binaries must be built in release first (tests/run.sh does it).
+//! `--link-delay` needs the kernel's netem qdisc: [`two_hosts_link_delay_needs_netem`] checks
+//! that the launcher's answer agrees with a probe of the kernel.
+//!
+//! Runs as root or as a normal user (the launcher then makes a user namespace); needs `ip`
+//! (iproute2), `nft` (nftables) and `tc` (iproute2), which tests/setup.sh installs, and the
+//! node binaries built in release (tests/run.sh). A missing tool fails the test.
 
 mod support;
 
-use std::path::PathBuf;
-use std::process::Command;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -25,6 +31,18 @@ use serde_json::Value;
 
 /// One launch at a time: the real-time runs share two cores.
 static RUNS: Mutex<()> = Mutex::new(());
+
+/// Every node of the launch and the host it must run on.
+const NODES: [(&str, &str); 8] = [
+    ("plant", "A"),
+    ("pressure_bridge", "A"),
+    ("recorder", "B"),
+    ("ball_task", "B"),
+    ("left_impedance", "B"),
+    ("right_impedance", "B"),
+    ("left_sac", "B"),
+    ("right_sac", "B"),
+];
 
 fn bin_dir() -> PathBuf {
     if let Ok(d) = std::env::var("PNEUMARM_BIN_DIR") {
@@ -41,18 +59,62 @@ fn bin_dir() -> PathBuf {
     target.join("release")
 }
 
-struct Run {
-    code: Option<i32>,
-    dir: PathBuf,
-    stdout: String,
-    summary: Value,
-    link: Value,
+/// An outside tool on `PATH` or in the system directories a normal user's `PATH` lacks
+/// (Debian puts `nft` and `tc` in /usr/sbin), or a failure saying how to install it.
+fn tool(name: &str, package: &str) -> PathBuf {
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    std::env::split_paths(&path)
+        .chain(["/usr/sbin", "/sbin"].map(PathBuf::from))
+        .map(|d| d.join(name))
+        .find(|p| p.is_file())
+        .unwrap_or_else(|| {
+            panic!("`{name}` not found: install Debian {package} (or run `bash tests/setup.sh`)")
+        })
 }
 
-/// The real-time short task in the two-host layout with `loss` percent dropped on the link.
-fn two_host_run(tag: &str, domain: u16, loss: &str) -> Run {
-    support::require_tool("ip", "install Debian iproute2");
-    support::require_tool("nft", "install Debian nftables");
+fn is_root() -> bool {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("Uid:"))
+                .and_then(|v| v.split_whitespace().nth(1).map(|e| e == "0"))
+        })
+        .unwrap_or(false)
+}
+
+/// Whether this kernel has the netem qdisc, asked in a throw-away network namespace of our own.
+fn kernel_has_netem() -> bool {
+    let tc = tool("tc", "iproute2");
+    let unshare = tool("unshare", "util-linux");
+    let ns: &[&str] = if is_root() {
+        &["--net"]
+    } else {
+        &["--user", "--map-root-user", "--net"]
+    };
+    let out = Command::new(unshare)
+        .args(ns)
+        .arg("--")
+        .arg(tc)
+        .args(["qdisc", "add", "dev", "lo", "root", "netem", "delay", "1ms"])
+        .output()
+        .expect("run unshare");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if out.status.success() {
+        return true;
+    }
+    assert!(
+        stderr.contains("qdisc kind is unknown") || stderr.contains("No such file"),
+        "cannot probe netem (a network namespace of our own is needed): {stderr}"
+    );
+    false
+}
+
+/// Starts `pneumarm_launch` for the real-time short task with `args` added, in a fresh run
+/// directory; its output and the run directory.
+fn launch(tag: &str, domain: u16, args: &[&str]) -> (Output, PathBuf) {
+    tool("ip", "iproute2");
+    tool("nft", "nftables");
     let exe = bin_dir().join("pneumarm_launch");
     assert!(
         exe.is_file(),
@@ -65,21 +127,50 @@ fn two_host_run(tag: &str, domain: u16, loss: &str) -> Run {
         .arg("--run-dir")
         .arg(&dir)
         .args(["--domain", &domain.to_string()])
-        .args(["--real-time", "--task-params", "params/ball_task_short.yaml"])
-        .args(["--two-hosts", "--loss", loss])
+        .args([
+            "--real-time",
+            "--task-params",
+            "params/ball_task_short.yaml",
+        ])
+        .arg("--two-hosts")
+        .args(args)
         .current_dir(support::repo_root())
         // What the launcher must override inside the namespaces.
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         .output()
         .expect("run pneumarm_launch");
-    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    println!("{stdout}");
     println!(
-        "two hosts, {loss} % loss: {:.1} s wall, exit {:?}",
+        "two hosts {args:?}: {:.1} s wall, exit {:?}",
         start.elapsed().as_secs_f64(),
         out.status.code()
     );
+    (out, dir)
+}
+
+struct Run {
+    code: Option<i32>,
+    dir: PathBuf,
+    stdout: String,
+    summary: Value,
+    link: Value,
+}
+
+impl Run {
+    fn log(&self, name: &str) -> String {
+        let p = self.dir.join("logs").join(format!("{name}.log"));
+        std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+    }
+}
+
+/// The real-time short task in the two-host layout with `loss` percent dropped on the link,
+/// checked for confinement; the run's outputs.
+fn two_host_run(tag: &str, domain: u16, loss: &str, extra: &[&str]) -> Run {
+    let mut args = vec!["--loss", loss];
+    args.extend_from_slice(extra);
+    let (out, dir) = launch(tag, domain, &args);
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    println!("{stdout}");
     assert!(
         matches!(out.status.code(), Some(0 | 3)),
         "pneumarm_launch failed ({}):\n{stdout}\n{stderr}\nlogs in {}",
@@ -103,46 +194,76 @@ fn two_host_run(tag: &str, domain: u16, loss: &str) -> Run {
     run
 }
 
-/// Every packet of the run stayed on the veth pair: each namespace held only `lo` and its
-/// veth end (so no other interface could carry anything), the veth carried the DDS traffic
-/// both ways, the loss rule dropped about the fraction asked for, every node ran with
-/// discovery SUBNET on its host, and the namespaces are gone afterwards.
+/// The network namespace inodes of every process still running.
+fn live_netns() -> Vec<(u32, u64)> {
+    let mut v = Vec::new();
+    for e in std::fs::read_dir("/proc").expect("/proc").flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(target) = std::fs::read_link(e.path().join("ns/net")) else {
+            continue;
+        };
+        let t = target.to_string_lossy();
+        if let Some(ino) = t
+            .strip_prefix("net:[")
+            .and_then(|r| r.strip_suffix(']'))
+            .and_then(|n| n.parse().ok())
+        {
+            v.push((pid, ino));
+        }
+    }
+    v
+}
+
+/// Every packet of the run stayed on the veth pair (see the module's comment).
 fn assert_confined(run: &Run, loss_percent: f64) {
     let link = &run.link;
     println!("link: {link}");
     assert_eq!(link["loss_percent"].as_f64(), Some(loss_percent), "{link}");
-    let mut netns = Vec::new();
+    if !is_root() {
+        assert_eq!(link["privileges"], "user namespace", "{link}");
+    }
+    assert_eq!(
+        link["netem_available"].as_bool(),
+        Some(kernel_has_netem()),
+        "the launcher's netem probe disagrees with the kernel: {link}"
+    );
+    let mut inodes = Vec::new();
     for (host, peer) in [("a", "b"), ("b", "a")] {
         let h = &link["hosts"][host];
-        let veth = h["veth"].as_str().expect("veth name").to_string();
+        let veth = h["veth"].as_str().expect("veth name");
         let ifaces = h["interfaces"].as_object().expect("interfaces");
         let mut names: Vec<&str> = ifaces.keys().map(String::as_str).collect();
         names.sort();
-        let mut want = vec!["lo", veth.as_str()];
+        let mut want = vec!["lo", veth];
         want.sort();
         assert_eq!(names, want, "host {host} holds other interfaces: {h}");
-        let v = &ifaces[&veth];
-        let (rx, tx) = (
-            v["rx_packets"].as_u64().unwrap(),
-            v["tx_packets"].as_u64().unwrap(),
-        );
-        // The short task is about 20 s at 100 Hz with a dozen topics crossing: tens of
+        let v = &ifaces[veth];
+        let packets = |i: &Value, k: &str| i[k].as_u64().unwrap_or_else(|| panic!("{k}: {i}"));
+        let (rx, tx) = (packets(v, "rx_packets"), packets(v, "tx_packets"));
+        // The short task is about 35 s at 100 Hz with a dozen topics crossing: tens of
         // thousands of packets each way.
         assert!(
             rx > 5_000 && tx > 5_000,
             "host {host}: little traffic on {veth}: {v}"
         );
-        // Every packet one end sent reached the other (nothing went elsewhere).
-        let peer_tx = link["hosts"][peer]["interfaces"][link["hosts"][peer]["veth"]
-            .as_str()
-            .unwrap()]["tx_packets"]
-            .as_u64()
-            .unwrap();
-        assert_eq!(rx, peer_tx, "host {host}: received {rx}, its peer sent {peer_tx}");
+        // A veth end receives exactly what its peer sends: nothing went elsewhere or came
+        // from elsewhere.
+        let p = &link["hosts"][peer];
+        let peer_tx = packets(&p["interfaces"][p["veth"].as_str().unwrap()], "tx_packets");
+        assert_eq!(
+            rx, peer_tx,
+            "host {host}: received {rx}, its peer sent {peer_tx}"
+        );
+        let lo = &ifaces["lo"];
+        let (lo_rx, lo_tx) = (packets(lo, "rx_packets"), packets(lo, "tx_packets"));
+        assert_eq!(lo_rx, lo_tx, "host {host}: lo {lo}");
         let dropped = h["dropped_by_loss_rule"].as_u64().expect("a drop count");
         let fraction = dropped as f64 / rx as f64;
         println!(
-            "host {host}: {rx} packets in, {tx} out on {veth}; {dropped} dropped ({:.2} %)",
+            "host {host}: {veth} {rx} packets in, {tx} out; lo {lo_rx} packets (its own \
+             nodes); {dropped} of those coming in dropped by the loss rule ({:.2} %)",
             fraction * 100.0
         );
         if loss_percent == 0.0 {
@@ -154,61 +275,63 @@ fn assert_confined(run: &Run, loss_percent: f64) {
                 "host {host}: {fraction} of the packets dropped, asked {p}"
             );
         }
-        netns.push(h["netns"].as_str().unwrap().to_string());
+        inodes.push(h["netns_inode"].as_u64().expect("netns inode"));
     }
-    let listed = Command::new("ip")
-        .args(["netns", "list"])
+    assert_ne!(inodes[0], inodes[1], "both hosts in one namespace");
+    // The pair was made inside the two namespaces: it never was in ours.
+    let ours = Command::new(tool("ip", "iproute2"))
+        .args(["-o", "link", "show"])
         .output()
-        .expect("ip netns list");
-    let listed = String::from_utf8_lossy(&listed.stdout);
-    for ns in &netns {
+        .expect("ip link show");
+    let ours = String::from_utf8_lossy(&ours.stdout);
+    for veth in ["veth-a", "veth-b"] {
         assert!(
-            !listed.lines().any(|l| l.split_whitespace().next() == Some(ns)),
-            "{ns} left behind:\n{listed}"
+            !ours.contains(&format!(": {veth}")),
+            "{veth} in the test's namespace:\n{ours}"
         );
     }
-    let launch_log = std::fs::read_to_string(run.dir.join("logs/pneumarm_launch.log")).unwrap();
-    for name in ["plant", "pressure_bridge"] {
+    // The namespaces end with their last process: none may be left.
+    let left: Vec<_> = live_netns()
+        .into_iter()
+        .filter(|(_, ino)| inodes.contains(ino))
+        .collect();
+    assert!(
+        left.is_empty(),
+        "processes left in the hosts' namespaces: {left:?}"
+    );
+    let launch_log = run.log("pneumarm_launch");
+    for (name, host) in NODES {
         assert!(
             launch_log
                 .lines()
-                .any(|l| l.contains(&format!("started {name} (pid")) && l.ends_with("on host A")),
-            "{name} not on host A:\n{launch_log}"
+                .any(|l| l.contains(&format!("started {name} (pid"))
+                    && l.ends_with(&format!("on host {host}"))),
+            "{name} not on host {host}:\n{launch_log}"
         );
-    }
-    for name in [
-        "recorder",
-        "ball_task",
-        "left_impedance",
-        "right_impedance",
-        "left_sac",
-        "right_sac",
-    ] {
         assert!(
-            launch_log
-                .lines()
-                .any(|l| l.contains(&format!("started {name} (pid")) && l.ends_with("on host B")),
-            "{name} not on host B:\n{launch_log}"
-        );
-    }
-    for name in [
-        "plant",
-        "pressure_bridge",
-        "recorder",
-        "ball_task",
-        "left_sac",
-    ] {
-        let log = std::fs::read_to_string(run.dir.join(format!("logs/{name}.log"))).unwrap();
-        assert!(
-            log.contains("discovery SUBNET"),
+            run.log(name).contains("discovery SUBNET"),
             "{name} did not run with discovery SUBNET"
         );
     }
 }
 
+/// `key N` in `text`: the number after the first `key `.
+fn count_after(text: &str, key: &str) -> Option<u64> {
+    let at = text.find(key)? + key.len();
+    text[at..]
+        .trim_start()
+        .split(|c: char| !c.is_ascii_digit())
+        .next()?
+        .parse()
+        .ok()
+}
+
+/// Prints what the run measured: the ball, the errors, the periods without a set point, the
+/// bridge's watchdog episodes, what the rule dropped, the loop's delay as the plant saw it.
+/// The plant's delay line is required (the figure the README quotes).
 fn print_figures(run: &Run) {
     let s = &run.summary;
-    println!("ball: {}", s["ball"]);
+    println!("ball: {}", s["ball"]["verdict"]);
     for arm in ["left", "right"] {
         let g = &s["grip_force_n"][arm];
         let e = &s["tracking_error"][arm]["carrying"];
@@ -217,6 +340,32 @@ fn print_figures(run: &Run) {
             g["min"], g["max"], e["x_mm"]["max_abs"], e["y_mm"]["max_abs"], e["z_mm"]["max_abs"]
         );
     }
+    let d = &s["deadline"];
+    println!(
+        "missed periods {} in {} gaps (longest {} s), stale set points {}",
+        d["missed_periods"], d["gap_events"], d["max_gap_s"], d["stale_setpoints"]
+    );
+    let bridge = run.log("pressure_bridge");
+    let last = bridge
+        .lines()
+        .rfind(|l| l.contains("stopping: updates"))
+        .unwrap_or_else(|| panic!("no final report of the bridge:\n{bridge}"));
+    println!(
+        "bridge: HOLDING {} times, VENTING {} times; updates {:?}, commands accepted {:?}",
+        bridge.matches("HOLDING the last set points").count(),
+        bridge.matches("VENTING to P0").count(),
+        count_after(last, "updates"),
+        count_after(last, "commands accepted"),
+    );
+    let plant = run.log("plant");
+    let delay = plant
+        .lines()
+        .rfind(|l| l.contains("set point delay (arrival minus stamp)"))
+        .unwrap_or_else(|| panic!("the plant logged no set point delay:\n{plant}"));
+    println!(
+        "plant: {}",
+        &delay[delay.find("set point delay").unwrap()..]
+    );
 }
 
 /// The ball held, the task done, the launcher's verdict `RESULT: passed`.
@@ -236,13 +385,115 @@ fn assert_held(run: &Run) {
 #[test]
 fn two_hosts_clean_link_holds_the_ball() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
-    let r = two_host_run("two_hosts_0", 81, "0");
+    let r = two_host_run("two_hosts_0", 86, "0", &[]);
     assert_held(&r);
 }
 
 #[test]
 fn two_hosts_two_percent_loss_holds_the_ball() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
-    let r = two_host_run("two_hosts_2", 82, "2");
+    let r = two_host_run("two_hosts_2", 87, "2", &[]);
     assert_held(&r);
+}
+
+/// 10 % lost each way: the ball is not reliably held (README, "Two hosts"): losses in both
+/// directions, each waiting for its repair while the repair's own packets are lost too, leave
+/// the bridge without a complete command in 10 to 16 % of the periods, and in two of three runs
+/// here the arms went unstable in the grasp and knocked the ball off its stand; in the third it
+/// was held. Neither a hold nor a safe stop, then: what the suite does guarantee at this loss,
+/// and what this test asserts, is that it runs to the end and tells the truth. Every node ran
+/// to the end and stopped cleanly (none exited, none respawned), nothing non-finite reached the
+/// plant, the bridge's watchdog held when commands were missing, and the verdict matches the
+/// ball: held with `RESULT: passed` (exit 0), or dropped with `RESULT: FAILED: ball dropped`
+/// (exit 3).
+#[test]
+fn two_hosts_ten_percent_loss_runs_through_and_tells_the_truth() {
+    let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
+    let r = two_host_run("two_hosts_10", 88, "10", &[]);
+    let verdict = r.summary["ball"]["verdict"]
+        .as_str()
+        .unwrap_or("")
+        .to_string();
+    println!("10 % loss: the ball {verdict}");
+    match verdict.as_str() {
+        "held" => assert_held(&r),
+        "dropped" => {
+            assert_eq!(r.code, Some(3), "{}", r.stdout);
+            assert!(
+                r.stdout.contains("RESULT: FAILED: ball dropped"),
+                "a dropped ball not reported as such:\n{}",
+                r.stdout
+            );
+        }
+        other => panic!("ball verdict {other:?}: {}", r.summary["ball"]),
+    }
+    let launch_log = r.log("pneumarm_launch");
+    for (name, _) in NODES {
+        assert!(
+            launch_log
+                .lines()
+                .any(|l| l.ends_with(&format!("{name} exited: exit status: 0"))),
+            "{name} did not stop cleanly at the end:\n{launch_log}"
+        );
+    }
+    let faults: Value = serde_json::from_str(
+        &std::fs::read_to_string(r.dir.join("faults.json")).expect("faults.json"),
+    )
+    .expect("faults.json");
+    assert_eq!(faults["node_failure"], Value::Null, "{faults}");
+    assert_eq!(faults["respawned"], serde_json::json!([]), "{faults}");
+    let plant = r.log("plant");
+    let last = plant
+        .lines()
+        .rfind(|l| l.contains("set points accepted"))
+        .unwrap_or_else(|| panic!("no final report of the plant:\n{plant}"));
+    // Nothing non-finite reached the valves (the plant refuses such set points, counted).
+    assert!(last.contains(", values 0)"), "{last}");
+    let bridge = r.log("pressure_bridge");
+    assert!(
+        bridge.contains("HOLDING the last set points"),
+        "10 % loss and the bridge never held: the loss did not reach the loop?"
+    );
+}
+
+/// `--link-delay` where the kernel has no netem: refused before any node starts, with an
+/// error that says so. Where it has netem: the delay is there (the plant's mean set point
+/// delay, which crosses the link twice, at least the two delays) and the run completes.
+#[test]
+fn two_hosts_link_delay_needs_netem() {
+    let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
+    if kernel_has_netem() {
+        println!("this kernel has netem: a run with 2 ms each way");
+        let r = two_host_run("two_hosts_delay", 89, "0", &["--link-delay", "2"]);
+        assert_eq!(r.link["delay_ms"].as_f64(), Some(2.0), "{}", r.link);
+        let plant = r.log("plant");
+        let line = plant
+            .lines()
+            .rfind(|l| l.contains("set point delay"))
+            .unwrap();
+        let mean: f64 = line
+            .split("mean ")
+            .nth(1)
+            .and_then(|m| m.split(' ').next())
+            .and_then(|m| m.parse().ok())
+            .unwrap_or_else(|| panic!("{line}"));
+        assert!(
+            mean >= 4.0,
+            "2 ms each way, yet a mean loop delay of {mean} ms"
+        );
+    } else {
+        println!("this kernel has no netem: --link-delay must be refused");
+        let (out, dir) = launch("two_hosts_delay", 89, &["--link-delay", "2"]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        assert!(
+            stderr.contains("this kernel has no netem qdisc"),
+            "the refusal does not say why: {stderr}"
+        );
+        for (name, _) in NODES {
+            let log = dir.join("logs").join(format!("{name}.log"));
+            assert!(!log.exists(), "{name} was started: {}", log.display());
+        }
+        assert!(!Path::new(&dir.join("two_hosts.json")).exists());
+    }
 }

@@ -308,6 +308,14 @@ fn parse(args: &[String]) -> Result<Options, String> {
     if !o.two_hosts && (o.loss_percent > 0.0 || o.link_delay_ms > 0.0) {
         return Err("--loss and --link-delay need --two-hosts".into());
     }
+    if o.two_hosts && o.foxglove.is_some() {
+        // It would run on host B, whose namespace nothing outside can reach.
+        return Err(
+            "--foxglove and --two-hosts do not go together: the Foxglove bridge would \
+                    listen inside host B's network namespace, out of a browser's reach"
+                .into(),
+        );
+    }
     Ok(o)
 }
 
@@ -1513,6 +1521,28 @@ mod tests {
         assert!(parse(&args("--verbose")).unwrap().verbose);
         assert!(parse(&args("--plant-params")).is_err());
         assert!(USAGE.contains("--paper-structure") && USAGE.contains("--plant-params FILE"));
+    }
+
+    /// `--two-hosts` and its link options; the link options alone, or Foxglove beside it,
+    /// refused.
+    #[test]
+    fn two_hosts_options() {
+        let o = parse(&args("--two-hosts --loss 2.5 --link-delay 3 --real-time")).unwrap();
+        assert!(o.two_hosts);
+        assert_eq!((o.loss_percent, o.link_delay_ms), (2.5, 3.0));
+        let o = parse(&args("--two-hosts")).unwrap();
+        assert_eq!((o.loss_percent, o.link_delay_ms), (0.0, 0.0));
+        for bad in [
+            "--loss 2",
+            "--link-delay 1",
+            "--two-hosts --loss 101",
+            "--two-hosts --loss -1",
+            "--two-hosts --loss x",
+            "--two-hosts --link-delay 20000",
+            "--two-hosts --foxglove",
+        ] {
+            assert!(parse(&args(bad)).is_err(), "{bad}");
+        }
     }
 
     /// `--foxglove` takes an optional port; the bridge listens on this host only unless told.
