@@ -8,7 +8,9 @@
 //! run. `--real-time`: the plant paced by the wall clock, the controllers stepping on each
 //! measurement as it comes (docs/TOPICS.md).
 //!
-//! DDS stays on this host: every child gets `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`. Each
+//! DDS stays on this host: every child gets `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`, or with
+//! `--two-hosts` SUBNET inside two network namespaces of its own joined by a veth pair
+//! ([`twohosts`]). Each
 //! child runs in its own process group with its output in `RUN/logs/NAME.log`; Ctrl-C, a
 //! failing node or the end of the task stops them all (SIGINT, then SIGKILL after a grace
 //! period), the recorder last. Then `report` turns the bag into plots and a summary.
@@ -1527,6 +1529,7 @@ mod tests {
     /// refused.
     #[test]
     fn two_hosts_options() {
+        let args = |s: &str| s.split_whitespace().map(String::from).collect::<Vec<_>>();
         let o = parse(&args("--two-hosts --loss 2.5 --link-delay 3 --real-time")).unwrap();
         assert!(o.two_hosts);
         assert_eq!((o.loss_percent, o.link_delay_ms), (2.5, 3.0));
