@@ -396,13 +396,13 @@ fn two_hosts_two_percent_loss_holds_the_ball() {
     assert_held(&r);
 }
 
-/// 10 % lost each way: the ball is not reliably held (README, "Two hosts"): losses in both
-/// directions, each waiting for its repair while the repair's own packets are lost too, leave
-/// the bridge without a complete command in 10 to 16 % of the periods, and in two of three runs
-/// here the arms went unstable in the grasp and knocked the ball off its stand; in the third it
-/// was held. Neither a hold nor a safe stop, then: what the suite does guarantee at this loss,
-/// and what this test asserts, is that it runs to the end and tells the truth. Every node ran
-/// to the end and stopped cleanly (none exited, none respawned), nothing non-finite reached the
+/// 10 % lost each way: the ball is not held (README, "Two hosts"): losses in both directions,
+/// each holding its stream back until it is repaired while the repair's own packets are lost
+/// too, leave the bridge without a complete command in a quarter of the periods or more; the
+/// arms begin to oscillate and knock the ball off its stand or drop it (held in 1 of 11 runs
+/// here). Neither a hold nor a safe stop, then: what the suite does guarantee at this loss, and
+/// what this test asserts, is that it runs to the end and tells the truth. Every node ran to
+/// the end and stopped cleanly (none exited, none respawned), nothing non-finite reached the
 /// plant, the bridge's watchdog held when commands were missing, and the verdict matches the
 /// ball: held with `RESULT: passed` (exit 0), or dropped with `RESULT: FAILED: ball dropped`
 /// (exit 3).
