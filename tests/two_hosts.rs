@@ -399,7 +399,7 @@ fn two_hosts_two_percent_loss_holds_the_ball() {
 /// 10 % lost each way: the ball is not held (README, "Two hosts"): losses in both directions,
 /// each holding its stream back until it is repaired while the repair's own packets are lost
 /// too, leave the bridge without a complete command in a quarter of the periods or more; the
-/// arms begin to oscillate and knock the ball off its stand or drop it (held in 1 of 11 runs
+/// arms begin to oscillate and knock the ball off its stand or drop it (held in 1 of 13 runs
 /// here). Neither a hold nor a safe stop, then: what the suite does guarantee at this loss, and
 /// what this test asserts, is that it runs to the end and tells the truth. Every node ran to
 /// the end and stopped cleanly (none exited, none respawned), nothing non-finite reached the

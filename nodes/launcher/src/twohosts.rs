@@ -402,13 +402,32 @@ impl Link {
     /// What each namespace holds and what crossed the link: every interface with its
     /// counters, and the packets the loss rules dropped. For RUN/two_hosts.json.
     pub fn statistics(&self) -> serde_json::Value {
+        let read = |side: &Side| {
+            run_in(
+                side.netns_fd(),
+                &self.ip,
+                &["-s", "-j", "link", "show"],
+                None,
+            )
+            .ok()
+            .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+            .unwrap_or(serde_json::Value::Null)
+        };
+        // Both sides' counters as of one moment: the kernel itself may still send a packet
+        // (IPv6 neighbour discovery, multicast listener reports) between the two reads, so
+        // read them again until a second reading of both equals the first.
+        let mut links = (read(&self.a), read(&self.b));
+        for _ in 0..10 {
+            let again = (read(&self.a), read(&self.b));
+            if again == links {
+                break;
+            }
+            links = again;
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
         let mut hosts = serde_json::Map::new();
-        for (name, side) in [("a", &self.a), ("b", &self.b)] {
+        for (name, side, links) in [("a", &self.a, links.0), ("b", &self.b, links.1)] {
             let ns = side.netns_fd();
-            let links = run_in(ns, &self.ip, &["-s", "-j", "link", "show"], None)
-                .ok()
-                .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
-                .unwrap_or(serde_json::Value::Null);
             let mut ifaces = serde_json::Map::new();
             for l in links.as_array().into_iter().flatten() {
                 let Some(ifname) = l["ifname"].as_str() else {
