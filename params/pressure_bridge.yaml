@@ -4,7 +4,9 @@
 /**:
   ros__parameters:
     atmosphere_pa: 101325.0
-    supply_pa: 885858.0
+    # The shop air of params/plant.yaml (0.7 MPa gauge); a test checks the two files agree.
+    # On the robot: the supply regulator's setting. A set point above it is clamped here.
+    supply_pa: 801325.0
     p0_pa: 493325.0
     # A command beyond +-max_delta_p_pa is refused (not clamped): it means a controller fault.
     max_delta_p_pa: 400000.0

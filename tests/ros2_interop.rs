@@ -462,10 +462,12 @@ fn ros2_tools_on_cyclone_dds_see_and_drive_the_suite() {
     assert!(!report.contains("commands ignored 0)"), "{report}");
 }
 
-/// One run of tests/python/loopback_only.py in a new network namespace.
-fn capture_run(range: &str, plant: &Path) -> Value {
+/// One run of tests/python/loopback_only.py in a new network namespace, made with `unshare`
+/// and the options `netns_options` found to work here.
+fn capture_run(range: &str, plant: &Path, netns_options: &[&str]) -> Value {
     let mut cmd = Command::new("unshare");
-    cmd.args(["--net", "--"])
+    cmd.args(netns_options)
+        .arg("--")
         .arg(support::python())
         .arg(support::repo_path("tests/python/loopback_only.py"))
         .args(["--range", range, "--seconds", "3", "--domain", "7", "--"])
@@ -487,20 +489,30 @@ fn localhost_discovery_keeps_every_packet_on_loopback() {
     support::require_tool("ip", "install iproute2");
     let unshare = support::require_tool("unshare", "install util-linux");
     let plant = bin("plant");
-    let probe = Command::new(&unshare)
-        .args(["--net", "--", "true"])
-        .output()
-        .expect("run unshare");
-    assert!(
-        probe.status.success(),
-        "this test needs a private network namespace (`unshare --net`, i.e. root or \
-         CAP_SYS_ADMIN), which failed here: {}",
-        String::from_utf8_lossy(&probe.stderr)
-    );
+    // As root a network namespace alone; as a normal user inside a user namespace of its own
+    // (root in there, nobody outside), where the kernel allows unprivileged ones.
+    let mut errors = String::new();
+    let netns_options: &[&str] = [&["--net"][..], &["--user", "--map-root-user", "--net"][..]]
+        .into_iter()
+        .find(|options| {
+            let probe = Command::new(&unshare)
+                .args(*options)
+                .args(["--", "true"])
+                .output()
+                .expect("run unshare");
+            errors += &String::from_utf8_lossy(&probe.stderr);
+            probe.status.success()
+        })
+        .unwrap_or_else(|| {
+            panic!(
+                "this test needs a private network namespace (`unshare --net` as root, or \
+                 `unshare --user --map-root-user --net`), which failed here: {errors}"
+            )
+        });
 
-    let local = capture_run("LOCALHOST", &plant);
+    let local = capture_run("LOCALHOST", &plant, netns_options);
     println!("LOCALHOST: {local}");
-    let subnet = capture_run("SUBNET", &plant);
+    let subnet = capture_run("SUBNET", &plant, netns_options);
     println!("SUBNET: {subnet}");
     for r in [&local, &subnet] {
         assert!(

@@ -236,3 +236,15 @@ fn impedance_and_sac_carry_the_hands_along_a_slow_cartesian_path() {
     assert!(rms.iter().all(|&e| e < 0.010), "{rms:?}");
     assert!(max_rot < 0.1, "{max_rot}");
 }
+
+/// The bridge clamps the set points to the pressures the plant's valves can reach: the shipped
+/// bridge and plant files name the same atmosphere, supply and P0 (the bridge once clamped at
+/// 0.885 MPa against a 0.801 MPa supply, so a saturated set point was out of the valves' reach).
+#[test]
+fn bridge_and_plant_agree_on_the_air_supply() {
+    let bridge = pneumarm_bridge::BridgeParams::shipped();
+    let air = PlantParams::shipped().pneumatics;
+    assert_eq!(bridge.atmosphere_pa, air.atmosphere_pa);
+    assert_eq!(bridge.supply_pa, air.supply_pa);
+    assert_eq!(bridge.p0_pa, air.p0_pa);
+}
