@@ -11,6 +11,8 @@
 //! - [`node`]: the [`Node`] with typed [`Publisher`]s and [`Subscription`]s;
 //! - [`raw`]: subscriptions that hand out each sample's CDR bytes as they came, by type name;
 //! - [`graph`]: the nodes and topics on the domain, as `ros2 node list` / `topic list` see them;
+//! - [`runtime`]: the one start-up of every node binary (arguments, parameters, exit
+//!   status) and the real-time [`runtime::Ticker`];
 //! - [`sync`]: the exact-time synchroniser, with the one rule for stale and future stamps;
 //! - [`diagnostics`]: a node's counters on `/diagnostics`, and throttled warnings;
 //! - [`logging`] and [`shutdown`]: ROS-style console logs (in a program on the user's
@@ -46,6 +48,7 @@ pub mod param_service;
 pub mod params;
 pub mod qos;
 pub mod raw;
+pub mod runtime;
 pub mod shutdown;
 pub mod sync;
 pub mod time;

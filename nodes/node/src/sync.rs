@@ -83,6 +83,7 @@ pub struct ExactTime<S> {
     last: Option<Stamp>,
     capacity: usize,
     max_ahead_s: f64,
+    repeats: bool,
     counts: SyncCounts,
 }
 
@@ -95,20 +96,51 @@ impl<S: Default> ExactTime<S> {
             last: None,
             capacity: capacity.max(1),
             max_ahead_s,
+            repeats: false,
             counts: SyncCounts::default(),
         }
+    }
+
+    /// The same, answering the last stamp stepped again: its inputs fill a slot of their own,
+    /// and [`ExactTime::take_complete`] hands it out again once complete (the plant's
+    /// start-up heartbeat re-publishes its first state until set points come, and a node
+    /// that answered it once answers it again, for a consumer that joined late). Only
+    /// stamps before the last are then stale.
+    pub fn answering_repeats(capacity: usize, max_ahead_s: f64) -> Self {
+        ExactTime {
+            repeats: true,
+            ..ExactTime::new(capacity, max_ahead_s)
+        }
+    }
+
+    /// Why stamp `t` would be refused now, if it would (nothing counted): for a message the
+    /// node has refused for its content already, which is counted once, by that.
+    pub fn check(&self, t: Stamp, now: Option<Stamp>) -> Option<Refused> {
+        if self
+            .last
+            .is_some_and(|l| t < l || (t == l && !self.repeats))
+        {
+            return Some(Refused::Stale);
+        }
+        if now.is_some_and(|n| secs(t) > secs(n) + self.max_ahead_s) {
+            return Some(Refused::Future);
+        }
+        None
     }
 
     /// The slot of stamp `t` (made if new), or why `t` is refused (counted). `now`: the
     /// node's clock, None when it has no time yet.
     pub fn slot(&mut self, t: Stamp, now: Option<Stamp>) -> Result<&mut S, Refused> {
-        if self.last.is_some_and(|l| t <= l) {
-            self.counts.stale += 1;
-            return Err(Refused::Stale);
-        }
-        if now.is_some_and(|n| secs(t) > secs(n) + self.max_ahead_s) {
-            self.counts.future += 1;
-            return Err(Refused::Future);
+        match self.check(t, now) {
+            Some(Refused::Stale) => {
+                self.counts.stale += 1;
+                return Err(Refused::Stale);
+            }
+            Some(Refused::Future) => {
+                self.counts.future += 1;
+                return Err(Refused::Future);
+            }
+            None => {}
         }
         if !self.slots.contains_key(&t) {
             while self.slots.len() >= self.capacity {
@@ -264,5 +296,24 @@ mod tests {
         assert_eq!(x.oldest_waiting().map(|w| w.0), Some((9, 2)));
         x.restart();
         assert!(!x.is_waiting() && x.last().is_none());
+    }
+
+    #[test]
+    fn the_last_stamp_again_is_answered_when_asked_for() {
+        let mut x: ExactTime<Two> = ExactTime::answering_repeats(10, 1.0);
+        x.slot((9, 0), NOW).unwrap().a = Some(1);
+        x.slot((9, 0), NOW).unwrap().b = Some(1);
+        assert_eq!(x.take_complete(full).map(|c| c.0), Some((9, 0)));
+        // The same stamp again: a slot of its own, handed out again once complete.
+        assert_eq!(x.check((9, 0), NOW), None);
+        x.slot((9, 0), NOW).unwrap().a = Some(2);
+        x.slot((9, 0), NOW).unwrap().b = Some(2);
+        let (t, s) = x.take_complete(full).unwrap();
+        assert_eq!((t, s.a), ((9, 0), Some(2)));
+        // Older ones are still stale; check counts nothing, slot does.
+        assert_eq!(x.check((8, 0), NOW), Some(Refused::Stale));
+        assert_eq!(x.counts().stale, 0);
+        assert!(x.slot((8, 0), NOW).is_err());
+        assert_eq!(x.counts().stale, 1);
     }
 }

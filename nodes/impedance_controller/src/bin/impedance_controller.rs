@@ -33,11 +33,10 @@ mod config;
 #[path = "impedance_controller/io.rs"]
 mod io;
 
-use std::collections::BTreeMap;
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use config::{Config, Mode, OwnArgs};
+use config::Config;
 use io::{Io, JointPicker};
 use pneumarm_impedance::{ImpedanceController, Reference, SensorWrench};
 use pneumarm_interfaces::builtin_interfaces::Time;
@@ -45,11 +44,20 @@ use pneumarm_interfaces::pneumarm_msgs::ImpedanceState;
 use pneumarm_model::plausible::Plausibility;
 use pneumarm_model::{ArmModel, JointVector};
 use pneumarm_node::diagnostics::{Diagnostics, Rejections};
+use pneumarm_node::runtime::{self, Context, Failure, Mode, Spec, Tick, Ticker};
+use pneumarm_node::sync::{stamp_key, stamp_time, ExactTime, Stamp};
 use pneumarm_node::time::secs_from_time;
-use pneumarm_node::{Clock, Node, ParamRules, ParamServer, RosArgs, Shutdown, WaitSet};
+use pneumarm_node::{Clock, ParamRules, ParamServer, Shutdown, WaitSet};
 
-/// The node's name unless `-r __node:=` says otherwise.
-const NODE_NAME: &str = "impedance_controller";
+const SPEC: Spec = Spec {
+    name: "impedance_controller",
+    usage: config::USAGE,
+    defaults: Some((
+        "built-in params/impedance.yaml",
+        pneumarm_impedance::params::DEFAULT_YAML,
+    )),
+    lock_step: true,
+};
 
 /// In lock-step, waiting this long (wall time) for the inputs of one stamp is worth a
 /// warning.
@@ -62,65 +70,41 @@ const MAX_BUFFERED_STAMPS: usize = 200;
 const MAX_AHEAD_S: f64 = 1.0;
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err((code, message)) => {
-            eprintln!("{NODE_NAME}: error: {message}");
-            ExitCode::from(code)
-        }
-    }
+    runtime::main(&SPEC, runtime::no_args, |start| start.run(configure, run))
 }
 
-/// Exit status 2 for a bad configuration, 1 for a failure at run time.
-type Failure = (u8, String);
-
-fn config_error(e: impl std::fmt::Display) -> Failure {
-    (2, e.to_string())
-}
-
-fn run() -> Result<(), Failure> {
-    let args = RosArgs::from_env().map_err(config_error)?;
-    let own = OwnArgs::parse(&args.node_args).map_err(config_error)?;
-    if own.help {
-        print!("{}", config::USAGE);
-        return Ok(());
-    }
-    let shutdown = Shutdown::install().map_err(|e| (1, format!("signal handlers: {e}")))?;
-    pneumarm_node::logging::init(args.node_name(NODE_NAME), &args.log_levels);
-
-    // Everything is checked before the node joins DDS.
-    let pending = Node::builder(NODE_NAME)
-        .args(args)
-        .default_params(
-            "built-in params/impedance.yaml",
-            pneumarm_impedance::params::DEFAULT_YAML,
-        )
-        .load()
-        .map_err(config_error)?;
-    let cfg = config::load(pending.parameters()).map_err(config_error)?;
+/// Everything checked before the node joins DDS.
+fn configure(
+    p: &pneumarm_node::Parameters,
+    _: &(),
+) -> Result<(Config, ImpedanceController, Plausibility), Failure> {
+    let cfg = config::load(p)?;
     let side = cfg.side();
-    let model = ArmModel::from_description(side).map_err(|e| (1, format!("arm model: {e}")))?;
+    let model = ArmModel::from_description(side).map_err(Failure::of("arm model"))?;
     let limits = Plausibility::of(&model);
-    let sensor_frame = side.sensor_frame();
-    let controller = ImpedanceController::new(cfg.core.clone(), model, &sensor_frame)
-        .map_err(|e| (1, format!("controller: {e}")))?;
-    let node = pending.join().map_err(|e| (1, e.to_string()))?;
-    let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
-    let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
-    let params = node
-        .serve_parameters(ParamRules::read_only(config::READ_ONLY_KEYS), config::load)
-        .map_err(|e| (1, e.to_string()))?;
+    let controller = ImpedanceController::new(cfg.core.clone(), model, &side.sensor_frame())
+        .map_err(Failure::of("controller"))?;
+    Ok((cfg, controller, limits))
+}
 
+fn run(
+    ctx: Context<'_, ()>,
+    (cfg, controller, limits): (Config, ImpedanceController, Plausibility),
+) -> Result<(), Failure> {
+    let (node, clock) = (ctx.node, ctx.clock);
+    let side = cfg.side();
+    let io = Io::new(node)?;
+    let params =
+        ctx.serve_parameters(ParamRules::read_only(config::READ_ONLY_KEYS), config::load)?;
     log::info!(
         "{} on {}; {:?} arm; {}",
         node.fully_qualified_name(),
         node.dds_config(),
         cfg.core.arm,
-        match own.mode {
+        match ctx.mode {
             Mode::RealTime => format!(
-                "real time every {} s of the {} clock, inputs stale after {} s",
-                cfg.core.control_period_s,
-                if clock.is_sim() { "/clock" } else { "system" },
+                "{}, inputs stale after {} s",
+                ctx.describe_mode(cfg.core.control_period_s, ""),
                 cfg.shell.input_timeout_s,
             ),
             Mode::LockStep => format!(
@@ -146,13 +130,14 @@ fn run() -> Result<(), Failure> {
         cfg.core.null_space_gain_per_s,
     );
 
-    let diagnostics = Diagnostics::new(&node).map_err(|e| (1, e.to_string()))?;
     let mut shell = Shell {
         picker: JointPicker::new(side, limits),
         rejections: Rejections::new(),
-        diagnostics,
-        sensor_frame,
+        diagnostics: Diagnostics::new(node)?,
+        sensor_frame: side.sensor_frame(),
         impedance_axis: cfg.core.impedance_axis,
+        ticker: Ticker::new(cfg.core.control_period_s),
+        sync: ExactTime::answering_repeats(MAX_BUFFERED_STAMPS, MAX_AHEAD_S),
         cfg,
         controller,
         io,
@@ -160,16 +145,12 @@ fn run() -> Result<(), Failure> {
         last: None,
         counts: Counts::default(),
     };
-    let result = match own.mode {
-        Mode::LockStep => shell.run_lock_step(&shutdown, &clock),
-        Mode::RealTime => shell.run_real_time(&shutdown, &clock),
+    let result = match ctx.mode {
+        Mode::LockStep => shell.run_lock_step(ctx.shutdown, clock),
+        Mode::RealTime => shell.run_real_time(ctx.shutdown, clock),
     };
     shell.report();
-    // The endpoints go first, then the clock's subscription, then the node.
-    drop(shell);
-    drop(clock);
-    drop(node);
-    shutdown.outcome(result)
+    result.map_err(Failure::run)
 }
 
 /// What the node counts, for the report at exit.
@@ -181,12 +162,8 @@ struct Counts {
     repeats: u64,
     /// Periods (real time) or stamps (lock-step) without a step.
     holds: u64,
-    /// Lock-step: stamped before the last step; real time: older than the newest had.
+    /// Real time: older than the newest had (lock-step: the synchroniser's counts).
     out_of_order: u64,
-    /// Lock-step: stamped more than MAX_AHEAD_S after the node's clock.
-    future: u64,
-    /// Lock-step: stamps dropped from a full buffer.
-    dropped: u64,
     damped_steps: u64,
     max_damping: f64,
     limit_held_steps: u64,
@@ -216,24 +193,14 @@ impl Input {
 type Checked<T> = Result<T, io::Rejected>;
 
 /// The inputs stamped alike (lock-step).
-#[derive(Debug)]
+#[derive(Debug, Default)]
 struct Slot {
     joints: Option<Checked<JointVector>>,
     wrench: Option<Checked<SensorWrench>>,
     reference: Option<Checked<Reference>>,
-    first_seen: Instant,
 }
 
 impl Slot {
-    fn new() -> Slot {
-        Slot {
-            joints: None,
-            wrench: None,
-            reference: None,
-            first_seen: Instant::now(),
-        }
-    }
-
     fn complete(&self) -> bool {
         self.joints.is_some() && self.wrench.is_some() && self.reference.is_some()
     }
@@ -261,13 +228,6 @@ fn keep_good<T>(slot: &mut Option<Checked<T>>, v: Checked<T>) {
     }
 }
 
-/// A stamp as a key: exact (sec, nanosec).
-type Stamp = (i32, u32);
-
-fn key(t: &Time) -> Stamp {
-    (t.sec, t.nanosec)
-}
-
 /// The newest good input of one kind and its stamp, s (real time).
 struct Latest<T> {
     value: T,
@@ -288,6 +248,10 @@ struct Shell<'n> {
     /// The last state published after a step.
     last: Option<ImpedanceState>,
     counts: Counts,
+    /// Real time: the period.
+    ticker: Ticker,
+    /// Lock-step: the inputs by stamp.
+    sync: ExactTime<Slot>,
 }
 
 impl<'n> Shell<'n> {
@@ -322,17 +286,23 @@ impl<'n> Shell<'n> {
             return;
         }
         let c = &self.counts;
+        let sync = self.sync.counts();
         let mut values = vec![
             ("steps".to_string(), c.steps),
             ("holds".to_string(), c.holds),
-            ("stale stamps".to_string(), c.out_of_order),
-            ("future stamps".to_string(), c.future),
-            ("dropped stamps".to_string(), c.dropped),
+            ("stale stamps".to_string(), c.out_of_order + sync.stale),
+            ("future stamps".to_string(), sync.future),
+            ("dropped stamps".to_string(), sync.overflow),
+            ("incomplete stamps".to_string(), sync.incomplete),
+            ("missed periods".to_string(), self.ticker.missed()),
             ("undecodable".to_string(), self.io.decode_errors()),
         ];
         values.extend(self.rejections.values());
-        let rejected =
-            self.rejections.total() + c.out_of_order + c.future + self.io.decode_errors();
+        let rejected = self.rejections.total()
+            + c.out_of_order
+            + sync.stale
+            + sync.future
+            + self.io.decode_errors();
         let message = format!("{} steps, {rejected} inputs rejected", c.steps);
         self.diagnostics
             .publish(clock.now(), message, rejected, &values);
@@ -379,11 +349,12 @@ impl<'n> Shell<'n> {
 
     fn report(&self) {
         let c = &self.counts;
+        let sync = self.sync.counts();
         log::info!(
             "stopping: steps {}, published {}, repeated {}, holds {}, rejected joint_states {} \
              wrench {} reference {}, out of order {}, future {}, dropped {}, pinv damped steps {} (max \
              lambda^2 {:.3e}), limit holds {}, undecodable {}, unpublished {}, parameter \
-             changes {}",
+             changes {}, incomplete stamps {}, missed periods {}",
             c.steps,
             c.published,
             c.repeats,
@@ -391,15 +362,17 @@ impl<'n> Shell<'n> {
             self.rejections.of(Input::Joints.name()),
             self.rejections.of(Input::Wrench.name()),
             self.rejections.of(Input::Reference.name()),
-            c.out_of_order,
-            c.future,
-            c.dropped,
+            c.out_of_order + sync.stale,
+            sync.future,
+            sync.overflow,
             c.damped_steps,
             c.max_damping,
             c.limit_held_steps,
             self.io.decode_errors(),
             self.io.publish_failures(),
             c.parameter_changes,
+            sync.incomplete,
+            self.ticker.missed(),
         );
     }
 
@@ -412,26 +385,24 @@ impl<'n> Shell<'n> {
         ] {
             r.map_err(|e| format!("wait set: {e}"))?;
         }
-        let mut slots: BTreeMap<Stamp, Slot> = BTreeMap::new();
-        let mut last_done: Option<Stamp> = None;
         let mut warned_stall = false;
         while !shutdown.requested() {
             self.apply_parameter_changes();
-            let now = clock.high_water_secs();
-            self.buffer(&mut slots, last_done, now);
+            let now = clock
+                .high_water_secs()
+                .map(|t| stamp_key(&pneumarm_node::time::time_from_secs(t)));
+            self.buffer(now);
             // The complete stamps, oldest first (normally one).
-            while let Some(t) = slots.iter().find(|(_, s)| s.complete()).map(|(t, _)| *t) {
-                let slot = slots.remove(&t).expect("found above");
-                slots.retain(|k, _| *k > t);
-                let stamp = Time {
-                    sec: t.0,
-                    nanosec: t.1,
+            loop {
+                let last = self.sync.last();
+                let Some((t, slot)) = self.sync.take_complete(Slot::complete) else {
+                    break;
                 };
-                if last_done == Some(t) {
+                let stamp = stamp_time(t);
+                if last == Some(t) {
                     self.counts.repeats += u64::from(self.publish_last(&stamp, false));
                     continue;
                 }
-                last_done = Some(t);
                 match (slot.joints, slot.wrench, slot.reference) {
                     (Some(Ok(q)), Some(Ok(w)), Some(Ok(r))) => self.step(&r, &w, &q, &stamp),
                     _ => {
@@ -441,19 +412,17 @@ impl<'n> Shell<'n> {
                 }
             }
             // The oldest stamp still waiting.
-            if !warned_stall {
-                if let Some((t, s)) = slots.iter().find(|(t, _)| Some(**t) != last_done) {
-                    if s.first_seen.elapsed() > STALL_WARNING {
-                        log::warn!(
-                            "waiting {:.1} s for {} stamped {}.{:09} (further waits are not \
-                             reported)",
-                            s.first_seen.elapsed().as_secs_f64(),
-                            s.missing().join(" and "),
-                            t.0,
-                            t.1
-                        );
-                        warned_stall = true;
-                    }
+            if let Some((t, s, waited)) = self.sync.oldest_waiting() {
+                if !warned_stall && Some(t) != self.sync.last() && waited > STALL_WARNING {
+                    log::warn!(
+                        "waiting {:.1} s for {} stamped {}.{:09} (further waits are not \
+                         reported)",
+                        waited.as_secs_f64(),
+                        s.missing().join(" and "),
+                        t.0,
+                        t.1
+                    );
+                    warned_stall = true;
                 }
             }
             self.publish_diagnostics(clock);
@@ -465,126 +434,71 @@ impl<'n> Shell<'n> {
     }
 
     /// Takes every received input into the slot of its stamp (lock-step); `now` is the
-    /// node's clock (None before it has a time). The rule of pneumarm_node::sync: stamps
-    /// before the last step are stale, stamps more than MAX_AHEAD_S after now are from the
-    /// future; both are refused and counted (the last step's stamp again is the plant's
-    /// start-up heartbeat, answered with the same state).
-    fn buffer(
-        &mut self,
-        slots: &mut BTreeMap<Stamp, Slot>,
-        last_done: Option<Stamp>,
-        now: Option<f64>,
-    ) {
-        let fresh = |t: Stamp, c: &mut Counts, r: &mut Rejections, input: Input| {
-            if last_done.is_some_and(|l| t < l) {
-                c.out_of_order += 1;
-                r.warn(
-                    input.name(),
-                    "stale stamp",
-                    &format!("stamped {}.{:09}", t.0, t.1),
-                );
-                false
-            } else if now.is_some_and(|n| t.0 as f64 + t.1 as f64 * 1e-9 > n + MAX_AHEAD_S) {
-                c.future += 1;
-                r.warn(
-                    input.name(),
-                    "stamp in the future",
-                    &format!(
-                        "stamped {}.{:09}, clock {:.6}",
-                        t.0,
-                        t.1,
-                        now.unwrap_or(0.0)
-                    ),
-                );
-                false
-            } else {
-                true
-            }
-        };
-        // A rejected sample still fills its stamp's slot (a hold) if the stamp is usable.
-        let usable = |t: Stamp| {
-            last_done.is_none_or(|l| t >= l)
-                && now.is_none_or(|n| t.0 as f64 + t.1 as f64 * 1e-9 <= n + MAX_AHEAD_S)
-        };
+    /// node's clock (None before it has a time). The content first, then the stamp: each
+    /// sample counted once, by its first fault; a rejected sample still fills its stamp's
+    /// slot (answered with a hold) if the stamp is usable.
+    fn buffer(&mut self, now: Option<Stamp>) {
         while let Some(m) = self.io.joint_states.take() {
-            let t = key(&m.header.stamp);
-            // The content first, then the stamp: each sample counted once, by its first fault.
             let v = self.picker.pick(&m);
-            match &v {
-                Err(e) => {
-                    self.reject(Input::Joints, e);
-                    if !usable(t) {
-                        continue;
-                    }
-                }
-                Ok(_) => {
-                    if !fresh(t, &mut self.counts, &mut self.rejections, Input::Joints) {
-                        continue;
-                    }
-                }
+            if let Some(slot) = self.slot(Input::Joints, &m.header.stamp, &v, now) {
+                keep_good(&mut slot.joints, v);
             }
-            keep_good(&mut slots.entry(t).or_insert_with(Slot::new).joints, v);
         }
         while let Some(m) = self.io.wrench.take() {
-            let t = key(&m.header.stamp);
-            // The content first, then the stamp: each sample counted once, by its first fault.
             let v = io::sensor_wrench(&m, &self.sensor_frame);
-            match &v {
-                Err(e) => {
-                    self.reject(Input::Wrench, e);
-                    if !usable(t) {
-                        continue;
-                    }
-                }
-                Ok(_) => {
-                    if !fresh(t, &mut self.counts, &mut self.rejections, Input::Wrench) {
-                        continue;
-                    }
-                }
+            if let Some(slot) = self.slot(Input::Wrench, &m.header.stamp, &v, now) {
+                keep_good(&mut slot.wrench, v);
             }
-            keep_good(&mut slots.entry(t).or_insert_with(Slot::new).wrench, v);
         }
         while let Some(m) = self.io.reference.take() {
-            let t = key(&m.header.stamp);
-            // The content first, then the stamp: each sample counted once, by its first fault.
             let v = io::reference(&m, self.picker.limits());
-            match &v {
-                Err(e) => {
-                    self.reject(Input::Reference, e);
-                    if !usable(t) {
-                        continue;
-                    }
-                }
-                Ok(_) => {
-                    if !fresh(t, &mut self.counts, &mut self.rejections, Input::Reference) {
-                        continue;
-                    }
-                }
+            if let Some(slot) = self.slot(Input::Reference, &m.header.stamp, &v, now) {
+                keep_good(&mut slot.reference, v);
             }
-            keep_good(&mut slots.entry(t).or_insert_with(Slot::new).reference, v);
         }
-        while slots.len() > MAX_BUFFERED_STAMPS {
-            slots.pop_first();
-            self.counts.dropped += 1;
+    }
+
+    /// The slot of a sample of `input` stamped `stamp`, whose content was checked as `v`:
+    /// None when its stamp is refused (counted once, as rejected content if it was).
+    fn slot<T>(
+        &mut self,
+        input: Input,
+        stamp: &Time,
+        v: &Checked<T>,
+        now: Option<Stamp>,
+    ) -> Option<&mut Slot> {
+        let t = stamp_key(stamp);
+        if let Err(e) = v {
+            self.reject(input, e);
+            if self.sync.check(t, now).is_some() {
+                return None;
+            }
+        }
+        match self.sync.slot(t, now) {
+            Ok(slot) => Some(slot),
+            Err(why) => {
+                let clock = now.map_or(0.0, |n| secs_from_time(&stamp_time(n)));
+                self.rejections.warn(
+                    input.name(),
+                    why.name(),
+                    &format!("stamped {}.{:09}, clock {clock:.6}", t.0, t.1),
+                );
+                None
+            }
         }
     }
 
     fn run_real_time(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
-        let period = self.cfg.core.control_period_s;
         let timeout = self.cfg.shell.input_timeout_s;
         let mut joints: Option<Latest<JointVector>> = None;
         let mut wrench: Option<Latest<SensorWrench>> = None;
         let mut reference: Option<Latest<Reference>> = None;
-        let mut next_due: Option<f64> = None;
         let mut holding = false;
         while !shutdown.requested() {
             self.apply_parameter_changes();
             self.take_latest(&mut joints, &mut wrench, &mut reference);
-            let now_t = clock.now();
-            let now = secs_from_time(&now_t);
-            let started = !(clock.is_sim() && now == 0.0);
-            let due = *next_due.get_or_insert(now);
-            if started && now >= due {
+            if let Tick::Due(now_t) = self.ticker.poll(clock) {
+                let now = secs_from_time(&now_t);
                 let ages = [
                     (Input::Joints, joints.as_ref().map(|l| now - l.stamp_s)),
                     (Input::Wrench, wrench.as_ref().map(|l| now - l.stamp_s)),
@@ -626,22 +540,8 @@ impl<'n> Shell<'n> {
                         }
                     }
                 }
-                let mut next = due + period;
-                if next <= now {
-                    // Behind (or the clock jumped): the next tick one period from now.
-                    next = now + period;
-                }
-                next_due = Some(next);
-            } else if clock.is_sim() && now < due - 10.0 * period {
-                // The simulated clock went back (a restart): follow it.
-                next_due = Some(now);
             }
-            let wait = if clock.is_sim() {
-                0.001
-            } else {
-                (next_due.unwrap_or(now) - clock.now_secs()).clamp(0.0, period)
-            };
-            std::thread::sleep(Duration::from_secs_f64(wait));
+            self.ticker.sleep(clock);
         }
         Ok(())
     }
