@@ -86,7 +86,8 @@ impl From<std::io::Error> for Failure {
 pub enum Mode {
     /// On its own clock (default).
     RealTime,
-    /// `--lock-step`: one step per complete set of inputs stamped alike.
+    /// `--lock-step` (the plant's `--stepped`): one step per complete set of inputs stamped
+    /// alike.
     LockStep,
 }
 
@@ -106,9 +107,17 @@ pub struct Spec {
     pub usage: &'static str,
     /// The built-in parameters file: (origin as errors name it, YAML).
     pub defaults: Option<(&'static str, &'static str)>,
-    /// Whether the node takes `--lock-step`.
-    pub lock_step: bool,
+    /// The flag that asks for lock-step, if the node has one ([`LOCK_STEP`]; the plant's
+    /// `--stepped`).
+    pub lock_step: Option<&'static str>,
+    /// Whether the node follows `/clock` under `use_sim_time`. When not (the plant makes the
+    /// clock; the recorder records it and keeps its own time), the context's clock is the
+    /// system clock, and the node has no `/clock` reader of the runtime's.
+    pub follows_clock: bool,
 }
+
+/// The flag of the lock-step chain's nodes.
+pub const LOCK_STEP: Option<&str> = Some("--lock-step");
 
 /// The node's own arguments past `--help` and `--lock-step`: none.
 pub fn no_args(args: &[String]) -> Result<(), String> {
@@ -131,7 +140,7 @@ pub fn parse_own<O>(
     let mut mode = Mode::RealTime;
     let mut others = Vec::new();
     for a in args {
-        if spec.lock_step && a == "--lock-step" {
+        if spec.lock_step == Some(a.as_str()) {
             mode = Mode::LockStep;
         } else {
             others.push(a.clone());
@@ -150,6 +159,8 @@ pub struct Start<O> {
     pub own: O,
     /// The node, its parameters merged, to join DDS.
     pub pending: PendingNode,
+    /// [`Spec::follows_clock`].
+    pub follows_clock: bool,
 }
 
 /// A node running: what its loop needs besides its own state.
@@ -167,6 +178,12 @@ pub struct Context<'n, O> {
 }
 
 impl<O> Context<'_, O> {
+    /// Whether the loop ended because the process was stopped and continued (its DDS
+    /// context is gone; see [`Start::run_rejoining`]).
+    pub fn continued(&self) -> bool {
+        self.shutdown.requested() && !self.shutdown.stop_requested()
+    }
+
     /// The parameter services: `rules`, and `load` for every change asked for.
     pub fn serve_parameters<T: Send + 'static>(
         &self,
@@ -211,7 +228,7 @@ fn outcome(shutdown: &Shutdown, result: Result<(), Failure>) -> Result<(), Failu
     }
 }
 
-impl<O> Start<O> {
+impl<O: Clone> Start<O> {
     /// Checks the configuration with `configure` (before the node joins DDS: a bad one exits
     /// 2 without the node ever appearing), joins, makes the clock and runs `body`; the
     /// endpoints `body` made go first, then the clock's subscription, then the node.
@@ -221,19 +238,55 @@ impl<O> Start<O> {
         body: impl FnOnce(Context<'_, O>, P) -> Result<(), Failure>,
     ) -> Result<(), Failure> {
         let prepared = configure(self.pending.parameters(), &self.own)?;
-        let node = self.pending.join()?;
-        let clock = Clock::for_node(&node)?;
-        let ctx = Context {
+        let result = self.session(self.own.clone(), |ctx| body(ctx, prepared));
+        outcome(&self.shutdown, result)
+    }
+
+    /// [`Start::run`] for a node whose state is the process's own (the simulated plant):
+    /// when its loop ended because the process was stopped and continued, it joins DDS again
+    /// with a new participant and runs `body` again (`again` true) on the state it keeps,
+    /// until the loop ends otherwise ([`Context::continued`] tells the body which it is).
+    pub fn run_rejoining<P>(
+        self,
+        configure: impl FnOnce(&Parameters, &O) -> Result<P, Failure>,
+        mut body: impl FnMut(Context<'_, O>, &mut P, bool) -> Result<(), Failure>,
+    ) -> Result<(), Failure> {
+        let mut state = configure(self.pending.parameters(), &self.own)?;
+        let mut again = false;
+        loop {
+            let result = self.session(self.own.clone(), |ctx| body(ctx, &mut state, again));
+            if result.is_ok() && !self.shutdown.stop_requested() && self.shutdown.take_continued() {
+                again = true;
+                continue;
+            }
+            return result;
+        }
+    }
+
+    /// The node on DDS with its clock (`/clock` under `use_sim_time` if it follows it, else
+    /// the system's) for `body`; the endpoints `body` made go first, then the clock's
+    /// subscription, then the node.
+    fn session(
+        &self,
+        own: O,
+        body: impl FnOnce(Context<'_, O>) -> Result<(), Failure>,
+    ) -> Result<(), Failure> {
+        let node = self.pending.clone().join()?;
+        let clock = if self.follows_clock {
+            Clock::for_node(&node)?
+        } else {
+            Clock::wall()
+        };
+        let result = body(Context {
             node: &node,
             clock: &clock,
             shutdown: &self.shutdown,
             mode: self.mode,
-            own: self.own,
-        };
-        let result = body(ctx, prepared);
+            own,
+        });
         drop(clock);
         drop(node);
-        outcome(&self.shutdown, result)
+        result
     }
 }
 
@@ -265,6 +318,7 @@ pub fn main<O>(
             mode,
             own,
             pending,
+            follows_clock: spec.follows_clock,
         })
     })();
     match result {
@@ -385,7 +439,8 @@ mod tests {
         name: "n",
         usage: "",
         defaults: None,
-        lock_step: true,
+        lock_step: LOCK_STEP,
+        follows_clock: true,
     };
 
     fn own(s: &str) -> Result<Option<(Mode, ())>, String> {
@@ -400,12 +455,22 @@ mod tests {
         assert_eq!(own("--help").unwrap(), None);
         assert_eq!(own("-h").unwrap(), None);
         assert!(own("--fast").is_err());
-        let plant = Spec {
-            lock_step: false,
+        let recorder = Spec {
+            lock_step: None,
             ..SPEC
         };
         let args = vec!["--lock-step".to_string()];
+        assert!(parse_own(&recorder, &args, no_args).is_err());
+        let plant = Spec {
+            lock_step: Some("--stepped"),
+            ..SPEC
+        };
         assert!(parse_own(&plant, &args, no_args).is_err());
+        let args = vec!["--stepped".to_string()];
+        assert_eq!(
+            parse_own(&plant, &args, no_args).unwrap(),
+            Some((Mode::LockStep, ()))
+        );
     }
 
     #[test]
@@ -419,7 +484,15 @@ mod tests {
         let s = Shutdown::manual();
         assert_eq!(outcome(&s, Ok(())), Ok(()));
         s.mark_continued();
-        assert_eq!(outcome(&s, Ok(())).unwrap_err().code, EXIT_DDS_LOST);
+        assert_eq!(
+            outcome(&s, Ok(())).unwrap_err().code,
+            EXIT_DDS_LOST,
+            "a continued node exits to be started again"
+        );
+        s.request();
+        s.mark_continued();
+        assert_eq!(outcome(&s, Ok(())), Ok(()), "a stop asked for wins");
+        assert_eq!(outcome(&s, Err(Failure::run("x"))).unwrap_err().code, 1);
     }
 
     fn at(t: &mut Ticker, sim: bool, s: f64) -> Tick {

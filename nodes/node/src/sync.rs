@@ -44,6 +44,21 @@ fn secs(k: Stamp) -> f64 {
     k.0 as f64 + k.1 as f64 * 1e-9
 }
 
+/// The newest time of the node's clock as a stamp, the `now` the rule judges the future by;
+/// None under sim time before the first `/clock`.
+pub fn clock_stamp(clock: &crate::Clock<'_>) -> Option<Stamp> {
+    clock
+        .high_water_secs()
+        .map(|t| stamp_key(&crate::time::time_from_secs(t)))
+}
+
+/// Whether stamp `t` is from the **future**: more than `max_ahead_s` after `now` (never
+/// before the node has a time). The rule's test for a node that keeps no [`ExactTime`]
+/// (a real-time loop that takes the newest input).
+pub fn is_future(t: Stamp, now: Option<Stamp>, max_ahead_s: f64) -> bool {
+    now.is_some_and(|n| secs(t) > secs(n) + max_ahead_s)
+}
+
 /// Why a stamp was refused.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Refused {
@@ -74,6 +89,30 @@ pub struct SyncCounts {
     pub incomplete: u64,
     /// Stamps dropped because `capacity` were waiting.
     pub overflow: u64,
+}
+
+impl SyncCounts {
+    /// The counts as `/diagnostics` names them.
+    pub fn values(&self) -> Vec<(String, u64)> {
+        [
+            ("stale stamps", self.stale),
+            ("future stamps", self.future),
+            ("incomplete stamps", self.incomplete),
+            ("overflowed stamps", self.overflow),
+        ]
+        .map(|(k, v)| (k.to_string(), v))
+        .to_vec()
+    }
+
+    /// The stamps refused (stale and future): inputs rejected.
+    pub fn refused(&self) -> u64 {
+        self.stale + self.future
+    }
+
+    /// The stamps refused or dropped for any reason.
+    pub fn total(&self) -> u64 {
+        self.stale + self.future + self.incomplete + self.overflow
+    }
 }
 
 /// Slots of inputs by exact stamp. `S` is the node's slot: one `Option` per input.
@@ -122,7 +161,7 @@ impl<S: Default> ExactTime<S> {
         {
             return Some(Refused::Stale);
         }
-        if now.is_some_and(|n| secs(t) > secs(n) + self.max_ahead_s) {
+        if is_future(t, now, self.max_ahead_s) {
             return Some(Refused::Future);
         }
         None

@@ -45,7 +45,7 @@ use pneumarm_model::plausible::Plausibility;
 use pneumarm_model::{ArmModel, JointVector};
 use pneumarm_node::diagnostics::{Diagnostics, Rejections};
 use pneumarm_node::runtime::{self, Context, Failure, Mode, Spec, Tick, Ticker};
-use pneumarm_node::sync::{stamp_key, stamp_time, ExactTime, Stamp};
+use pneumarm_node::sync::{clock_stamp, stamp_key, stamp_time, ExactTime, Stamp};
 use pneumarm_node::time::secs_from_time;
 use pneumarm_node::{Clock, ParamRules, ParamServer, Shutdown, WaitSet};
 
@@ -56,7 +56,8 @@ const SPEC: Spec = Spec {
         "built-in params/impedance.yaml",
         pneumarm_impedance::params::DEFAULT_YAML,
     )),
-    lock_step: true,
+    lock_step: runtime::LOCK_STEP,
+    follows_clock: true,
 };
 
 /// In lock-step, waiting this long (wall time) for the inputs of one stamp is worth a
@@ -286,23 +287,18 @@ impl<'n> Shell<'n> {
             return;
         }
         let c = &self.counts;
-        let sync = self.sync.counts();
+        let mut sync = self.sync.counts();
+        // Real time: inputs older than the newest of their kind.
+        sync.stale += c.out_of_order;
         let mut values = vec![
             ("steps".to_string(), c.steps),
             ("holds".to_string(), c.holds),
-            ("stale stamps".to_string(), c.out_of_order + sync.stale),
-            ("future stamps".to_string(), sync.future),
-            ("dropped stamps".to_string(), sync.overflow),
-            ("incomplete stamps".to_string(), sync.incomplete),
             ("missed periods".to_string(), self.ticker.missed()),
             ("undecodable".to_string(), self.io.decode_errors()),
         ];
+        values.extend(sync.values());
         values.extend(self.rejections.values());
-        let rejected = self.rejections.total()
-            + c.out_of_order
-            + sync.stale
-            + sync.future
-            + self.io.decode_errors();
+        let rejected = self.rejections.total() + sync.refused() + self.io.decode_errors();
         let message = format!("{} steps, {rejected} inputs rejected", c.steps);
         self.diagnostics
             .publish(clock.now(), message, rejected, &values);
@@ -388,9 +384,7 @@ impl<'n> Shell<'n> {
         let mut warned_stall = false;
         while !shutdown.requested() {
             self.apply_parameter_changes();
-            let now = clock
-                .high_water_secs()
-                .map(|t| stamp_key(&pneumarm_node::time::time_from_secs(t)));
+            let now = clock_stamp(clock);
             self.buffer(now);
             // The complete stamps, oldest first (normally one).
             loop {

@@ -40,7 +40,7 @@ mod io;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use config::{Config, Mode, OwnArgs};
+use config::Config;
 use io::Io;
 use nalgebra::SVector;
 use pneumarm_description::Side;
@@ -49,13 +49,22 @@ use pneumarm_interfaces::pneumarm_msgs::{PressureCommand, SacState};
 use pneumarm_model::plausible::Plausibility;
 use pneumarm_model::ArmModel;
 use pneumarm_node::diagnostics::{Diagnostics, Rejections};
-use pneumarm_node::sync::{stamp_key, stamp_time, ExactTime, Stamp};
+use pneumarm_node::runtime::{self, Context, Failure, Mode, Spec, Tick, Ticker};
+use pneumarm_node::sync::{clock_stamp, stamp_key, stamp_time, ExactTime};
 use pneumarm_node::time::secs_from_time;
-use pneumarm_node::{Clock, Node, ParamRules, ParamServer, RosArgs, Shutdown, WaitSet};
+use pneumarm_node::{Clock, ParamRules, ParamServer, Shutdown, WaitSet};
 use pneumarm_sac::{Arm, ArmInput, ArmSac, SacInput};
 
-/// The node's name unless `-r __node:=` says otherwise.
-const NODE_NAME: &str = "sac_controller";
+const SPEC: Spec = Spec {
+    name: "sac_controller",
+    usage: config::USAGE,
+    defaults: Some((
+        "built-in params/sac.yaml",
+        pneumarm_sac::params::DEFAULT_YAML,
+    )),
+    lock_step: runtime::LOCK_STEP,
+    follows_clock: true,
+};
 
 /// Lock-step: at most this many stamps wait for their partner; older ones are dropped.
 const MAX_PENDING: usize = 200;
@@ -64,60 +73,37 @@ const MAX_PENDING: usize = 200;
 const MAX_AHEAD_S: f64 = 1.0;
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err((code, message)) => {
-            eprintln!("{NODE_NAME}: error: {message}");
-            ExitCode::from(code)
-        }
-    }
+    runtime::main(&SPEC, runtime::no_args, |start| start.run(configure, run))
 }
 
-/// Exit status 2 for a bad configuration, 1 for a failure at run time.
-type Failure = (u8, String);
-
-fn config_error(e: impl std::fmt::Display) -> Failure {
-    (2, e.to_string())
-}
-
-fn run() -> Result<(), Failure> {
-    let args = RosArgs::from_env().map_err(config_error)?;
-    let own = OwnArgs::parse(&args.node_args).map_err(config_error)?;
-    if own.help {
-        print!("{}", config::USAGE);
-        return Ok(());
-    }
-    let shutdown = Shutdown::install().map_err(|e| (1, format!("signal handlers: {e}")))?;
-    pneumarm_node::logging::init(args.node_name(NODE_NAME), &args.log_levels);
-
-    // Everything is checked before the node joins DDS.
-    let pending = Node::builder(NODE_NAME)
-        .args(args)
-        .default_params(
-            "built-in params/sac.yaml",
-            pneumarm_sac::params::DEFAULT_YAML,
-        )
-        .load()
-        .map_err(config_error)?;
-    let cfg = config::load(pending.parameters()).map_err(config_error)?;
-    let sac = ArmSac::new(&cfg.sac).map_err(config_error)?;
-    let side = match cfg.arm {
+fn side(arm: Arm) -> Side {
+    match arm {
         Arm::Left => Side::Left,
         Arm::Right => Side::Right,
-    };
-    let limits = Plausibility::of(
-        &ArmModel::from_description(side).map_err(|e| (1, format!("arm model: {e}")))?,
-    );
-    let node = pending.join().map_err(|e| (1, e.to_string()))?;
-    let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
-    let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
-    let params = node
-        .serve_parameters(
-            ParamRules::read_only(&config::read_only_keys(cfg.arm)),
-            config::load,
-        )
-        .map_err(|e| (1, e.to_string()))?;
+    }
+}
 
+/// Everything checked before the node joins DDS.
+fn configure(
+    p: &pneumarm_node::Parameters,
+    _: &(),
+) -> Result<(Config, ArmSac, Plausibility), Failure> {
+    let cfg = config::load(p)?;
+    let sac = ArmSac::new(&cfg.sac).map_err(Failure::config)?;
+    let model = ArmModel::from_description(side(cfg.arm)).map_err(Failure::of("arm model"))?;
+    Ok((cfg, sac, Plausibility::of(&model)))
+}
+
+fn run(
+    ctx: Context<'_, ()>,
+    (cfg, sac, limits): (Config, ArmSac, Plausibility),
+) -> Result<(), Failure> {
+    let node = ctx.node;
+    let io = Io::new(node)?;
+    let params = ctx.serve_parameters(
+        ParamRules::read_only(&config::read_only_keys(cfg.arm)),
+        config::load,
+    )?;
     let (published, subscribed) = io.topics();
     log::info!(
         "{} on {}; {} arm, subsystems {:?}; {}",
@@ -125,14 +111,7 @@ fn run() -> Result<(), Failure> {
         node.dds_config(),
         cfg.arm.key(),
         cfg.subsystems,
-        match own.mode {
-            Mode::RealTime => format!(
-                "real time every {} s of the {} clock",
-                cfg.period_s,
-                if clock.is_sim() { "/clock" } else { "system" }
-            ),
-            Mode::LockStep => "lock-step on joint_states + impedance_state".to_string(),
-        },
+        ctx.describe_mode(cfg.period_s, "lock-step on joint_states + impedance_state"),
     );
     log::info!(
         "publishes {}; subscribes {}",
@@ -164,17 +143,14 @@ fn run() -> Result<(), Failure> {
         ],
     );
 
-    let diagnostics = Diagnostics::new(&node).map_err(|e| (1, e.to_string()))?;
+    let diagnostics = Diagnostics::new(node)?;
     let mut shell = Shell::new(cfg, sac, io, params, limits, diagnostics);
-    let result = match own.mode {
-        Mode::LockStep => shell.run_lock_step(&shutdown, &clock),
-        Mode::RealTime => shell.run_real_time(&shutdown, &clock),
+    let result = match ctx.mode {
+        Mode::LockStep => shell.run_lock_step(ctx.shutdown, ctx.clock),
+        Mode::RealTime => shell.run_real_time(ctx.shutdown, ctx.clock),
     };
     shell.report();
-    drop(shell);
-    drop(clock);
-    drop(node);
-    shutdown.outcome(result)
+    result.map_err(Failure::run)
 }
 
 /// One checked input: (θ, θ̇, zeros) or (θ_m, θ̇_m, τ_ff), and its stamp.
@@ -208,14 +184,6 @@ impl Pair {
     }
 }
 
-/// The newest time of the node's clock as a stamp, None before the first `/clock` under sim
-/// time.
-fn clock_now(clock: &Clock<'_>) -> Option<Stamp> {
-    clock
-        .high_water_secs()
-        .map(|t| stamp_key(&pneumarm_node::time::time_from_secs(t)))
-}
-
 /// The three inputs, for "waiting" warnings.
 const INPUTS: [&str; 3] = ["joint_states", "impedance_state", "chamber_pressures"];
 
@@ -246,6 +214,8 @@ struct Shell<'n> {
     last_target: Option<Sample>,
     /// Whether the joints are held at the last impedance state's θ_m now.
     holding: bool,
+    /// Real time: the period.
+    ticker: Ticker,
 }
 
 impl<'n> Shell<'n> {
@@ -257,11 +227,9 @@ impl<'n> Shell<'n> {
         limits: Plausibility,
         diagnostics: Diagnostics<'n>,
     ) -> Shell<'n> {
-        let side = match cfg.arm {
-            Arm::Left => Side::Left,
-            Arm::Right => Side::Right,
-        };
+        let side = side(cfg.arm);
         Shell {
+            ticker: Ticker::new(cfg.period_s),
             joint_names: side.joint_names(),
             chambers: io::chamber_names(side),
             cylinders: io::cylinder_names(side),
@@ -462,7 +430,7 @@ impl<'n> Shell<'n> {
         while !shutdown.requested() {
             self.apply_parameter_changes();
             let (joints, targets) = self.take_inputs();
-            let now = clock_now(clock);
+            let now = clock_stamp(clock);
             for (samples, into) in [(joints, 0), (targets, 1)] {
                 for s in samples {
                     match self.sync.slot(stamp_key(&s.stamp), now) {
@@ -565,16 +533,14 @@ impl<'n> Shell<'n> {
         let sync = self.sync.counts();
         let mut values = vec![
             ("steps".to_string(), self.counts.steps),
-            ("stale stamps".to_string(), sync.stale),
-            ("future stamps".to_string(), sync.future),
-            ("incomplete stamps".to_string(), sync.incomplete),
-            ("overflowed stamps".to_string(), sync.overflow),
             ("skipped periods".to_string(), self.counts.skipped_periods),
             ("reference holds".to_string(), self.counts.reference_holds),
+            ("missed periods".to_string(), self.ticker.missed()),
             ("undecodable".to_string(), self.io.decode_errors()),
         ];
+        values.extend(sync.values());
         values.extend(self.rejections.values());
-        let rejected = self.rejections.total() + sync.stale + sync.future + self.io.decode_errors();
+        let rejected = self.rejections.total() + sync.refused() + self.io.decode_errors();
         let message = format!("{} steps, {rejected} inputs rejected", self.counts.steps);
         self.diagnostics
             .publish(clock.now(), message, rejected, &values);
@@ -646,7 +612,6 @@ impl<'n> Shell<'n> {
 
     fn run_real_time(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
         let period = self.cfg.period_s;
-        let mut next_due: Option<f64> = None;
         let mut last_step: Option<f64> = None;
         let mut skip_warned = false;
         while !shutdown.requested() {
@@ -659,12 +624,9 @@ impl<'n> Shell<'n> {
                 self.newest[1] = Some(s);
             }
             self.warn_missing();
-            let now = clock.now_secs();
-            // Under sim time, nothing until the first /clock.
-            let running = !(clock.is_sim() && now == 0.0);
-            if running {
-                let due = *next_due.get_or_insert(now);
-                if now >= due {
+            match self.ticker.poll(clock) {
+                Tick::Due(stamp) => {
+                    let now = secs_from_time(&stamp);
                     match self.unusable(now) {
                         Some(why) => {
                             self.counts.skipped_periods += 1;
@@ -682,28 +644,16 @@ impl<'n> Shell<'n> {
                             };
                             let j = self.newest[0].clone().expect("checked");
                             let t = self.targets_at(now);
-                            let stamp = clock.now();
                             let (command, state) = self.step(&stamp, &j.value, &t, dt);
                             self.io.publish(command, state);
                             last_step = Some(now);
                         }
                     }
-                    let mut next = due + period;
-                    if next <= now {
-                        next = now + period;
-                    }
-                    next_due = Some(next);
-                } else if clock.is_sim() && now < due - 10.0 * period {
-                    // The simulated clock went back (a restart): follow it.
-                    next_due = Some(now);
-                    last_step = None;
                 }
+                Tick::ClockWentBack => last_step = None,
+                Tick::Wait => {}
             }
-            let wait = match (clock.is_sim(), next_due) {
-                (false, Some(d)) => (d - clock.now_secs()).clamp(0.0, period),
-                _ => 0.001,
-            };
-            std::thread::sleep(Duration::from_secs_f64(wait));
+            self.ticker.sleep(clock);
         }
         Ok(())
     }
@@ -720,15 +670,12 @@ impl<'n> Shell<'n> {
             "stopping: steps {}, rejected joint states {}, impedance states {}, chamber \
              pressures {}; stale stamps {}, future stamps {}, skipped periods {}, reference \
              holds {} periods in {}, core holds {}, undecodable {}, unpublished {}, parameter \
-             changes {}",
+             changes {}, missed periods {}",
             c.steps,
             self.rejections.of(INPUTS[0]),
             self.rejections.of(INPUTS[1]),
             self.rejections.of(INPUTS[2]),
-            {
-                let s = self.sync.counts();
-                s.stale + s.incomplete + s.overflow
-            },
+            self.sync.counts().total() - self.sync.counts().future,
             self.sync.counts().future,
             c.skipped_periods,
             c.reference_holds,
@@ -737,6 +684,7 @@ impl<'n> Shell<'n> {
             self.io.decode_errors(),
             self.io.publish_failures(),
             c.parameter_changes,
+            self.ticker.missed(),
         );
     }
 }

@@ -43,42 +43,6 @@ reference_model and the other arm's gains are read-only. The service mapping fol
 RMW_IMPLEMENTATION (rmw_cyclonedds_cpp: Cyclone's; otherwise Fast DDS's).
 ";
 
-/// How the node is driven.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
-    /// On its own timer.
-    RealTime,
-    /// One step per matched stamp.
-    LockStep,
-}
-
-/// The node's own command-line arguments (before `--ros-args`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct OwnArgs {
-    /// `--lock-step`.
-    pub mode: Mode,
-    /// `--help`.
-    pub help: bool,
-}
-
-impl OwnArgs {
-    /// Parses the node's own arguments.
-    pub fn parse(args: &[String]) -> Result<OwnArgs, String> {
-        let mut out = OwnArgs {
-            mode: Mode::RealTime,
-            help: false,
-        };
-        for a in args {
-            match a.as_str() {
-                "--lock-step" => out.mode = Mode::LockStep,
-                "-h" | "--help" => out.help = true,
-                other => return Err(format!("unknown argument {other:?} (see --help)")),
-            }
-        }
-        Ok(out)
-    }
-}
-
 /// The top-level keys of [`ShellParams`].
 pub const SHELL_KEYS: &[&str] = &["arm", "subsystems", "input_timeout_s", "input_wait_warn_s"];
 
@@ -251,22 +215,4 @@ pub fn load(p: &Parameters) -> Result<Config, ParamError> {
         subsystems,
         sac,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn own(s: &str) -> Result<OwnArgs, String> {
-        OwnArgs::parse(&s.split_whitespace().map(String::from).collect::<Vec<_>>())
-    }
-
-    #[test]
-    fn own_arguments() {
-        let a = own("").unwrap();
-        assert_eq!((a.mode, a.help), (Mode::RealTime, false));
-        assert_eq!(own("--lock-step").unwrap().mode, Mode::LockStep);
-        assert!(own("--help").unwrap().help);
-        assert!(own("--fast").is_err());
-    }
 }
