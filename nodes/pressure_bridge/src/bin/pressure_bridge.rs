@@ -14,8 +14,9 @@
 //! last 10).
 //!
 //! `--lock-step`: once commands for all 14 cylinders stamped t_k have arrived, the core takes
-//! them, updates at t_k and the set points and state go out stamped t_k; stamps not newer
-//! than the last processed are ignored and counted. Real time (default): as soon as every
+//! them, updates at t_k and the set points and state go out stamped t_k; stale, future and
+//! incomplete stamps are refused and counted by the rule of `pneumarm_node::sync` (a command
+//! refused for its content is counted by that first). Real time (default): as soon as every
 //! cylinder's command for one new stamp has come, the core takes it and updates at once (the
 //! loop's delay is then the transport's, not up to a period of this node's own tick); 1.5
 //! control_period_s of the node's clock without that (then every period), the newest command (every cylinder
@@ -39,22 +40,32 @@ mod config;
 #[path = "pressure_bridge/io.rs"]
 mod io;
 
-use std::collections::BTreeMap;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use config::{Backend, Config, Mode, OwnArgs};
+use config::{Backend, Config};
 use io::{CylinderMap, DdsBackend, Io};
 use pneumarm_bridge::Mode as BridgeMode;
 use pneumarm_bridge::{CommandError, PressureBridge, CHAMBERS, CYLINDERS};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_node::diagnostics::{Diagnostics, Rejections};
-use pneumarm_node::sync::{stamp_key, stamp_time, Stamp};
+use pneumarm_node::runtime::{self, Context, Failure, Mode, Spec};
+use pneumarm_node::sync::{
+    clock_stamp, is_future, stamp_key, stamp_time, ExactTime, Refused, Stamp,
+};
 use pneumarm_node::time::secs_from_time;
-use pneumarm_node::{Clock, Node, ParamRules, RosArgs, Shutdown, WaitSet};
+use pneumarm_node::{Clock, Shutdown, WaitSet};
 
-/// The node's name unless `-r __node:=` says otherwise.
-const NODE_NAME: &str = "pressure_bridge";
+const SPEC: Spec = Spec {
+    name: "pressure_bridge",
+    usage: config::USAGE,
+    defaults: Some((
+        "built-in params/pressure_bridge.yaml",
+        pneumarm_bridge::DEFAULT_YAML,
+    )),
+    lock_step: runtime::LOCK_STEP,
+    follows_clock: true,
+};
 
 /// A command stamped more than this after the node's clock is refused as from the future, s.
 const MAX_AHEAD_S: f64 = 1.0;
@@ -63,67 +74,28 @@ const MAX_AHEAD_S: f64 = 1.0;
 const MAX_PENDING: usize = 200;
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err((code, message)) => {
-            eprintln!("{NODE_NAME}: error: {message}");
-            ExitCode::from(code)
-        }
-    }
+    runtime::main(&SPEC, runtime::no_args, |start| {
+        start.run(|p, _| Ok(config::load(p)?), run)
+    })
 }
 
-/// Exit status 2 for a bad configuration, 1 for a failure at run time.
-type Failure = (u8, String);
-
-fn config_error(e: impl std::fmt::Display) -> Failure {
-    (2, e.to_string())
-}
-
-fn run() -> Result<(), Failure> {
-    let args = RosArgs::from_env().map_err(config_error)?;
-    let own = OwnArgs::parse(&args.node_args).map_err(config_error)?;
-    if own.help {
-        print!("{}", config::USAGE);
-        return Ok(());
-    }
-    let shutdown = Shutdown::install().map_err(|e| (1, format!("signal handlers: {e}")))?;
-    pneumarm_node::logging::init(args.node_name(NODE_NAME), &args.log_levels);
-
-    // Everything is checked before the node joins DDS.
-    let pending = Node::builder(NODE_NAME)
-        .args(args)
-        .default_params(
-            "built-in params/pressure_bridge.yaml",
-            pneumarm_bridge::DEFAULT_YAML,
-        )
-        .load()
-        .map_err(config_error)?;
-    let cfg = config::load(pending.parameters()).map_err(config_error)?;
-    let node = pending.join().map_err(|e| (1, e.to_string()))?;
-    let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
-    let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
-    // `ros2 param list|get|describe`; nothing here changes online (docs/PARAMETERS.md).
-    let params = node
-        .serve_parameters(ParamRules::all_read_only(), |_| Ok(()))
-        .map_err(|e| (1, e.to_string()))?;
+fn run(ctx: Context<'_, ()>, cfg: Config) -> Result<(), Failure> {
+    let node = ctx.node;
+    let io = Io::new(node)?;
+    let _params = ctx.serve_read_only_parameters()?;
     let backend = match cfg.backend {
-        Backend::Dds => DdsBackend::new(&node).map_err(|e| (1, e.to_string()))?,
+        Backend::Dds => DdsBackend::new(node)?,
     };
-
     let (published, subscribed) = io.topics();
     log::info!(
         "{} on {}; backend {}; {}",
         node.fully_qualified_name(),
         node.dds_config(),
         cfg.shell.backend,
-        match own.mode {
-            Mode::RealTime => format!(
-                "real time every {} s of the {} clock",
-                cfg.shell.control_period_s,
-                if clock.is_sim() { "/clock" } else { "system" }
-            ),
-            Mode::LockStep => "lock-step on complete pressure commands".to_string(),
-        },
+        ctx.describe_mode(
+            cfg.shell.control_period_s,
+            "lock-step on complete pressure commands"
+        ),
     );
     log::info!(
         "publishes {} {}; subscribes {}",
@@ -141,21 +113,18 @@ fn run() -> Result<(), Failure> {
         bridge: None,
         counts: Counts::default(),
         rejections: Rejections::new(),
-        diagnostics: Diagnostics::new(&node).map_err(|e| (1, e.to_string()))?,
+        diagnostics: Diagnostics::new(node)?,
         stop_requested: false,
         release_pending: false,
         last_mode: None,
+        sync: ExactTime::new(MAX_PENDING, MAX_AHEAD_S),
     };
-    let result = match own.mode {
-        Mode::LockStep => shell.run_lock_step(&shutdown, &clock),
-        Mode::RealTime => shell.run_real_time(&shutdown, &clock),
+    let result = match ctx.mode {
+        Mode::LockStep => shell.run_lock_step(ctx.shutdown, ctx.clock),
+        Mode::RealTime => shell.run_real_time(ctx.shutdown, ctx.clock),
     };
     shell.report();
-    drop(shell);
-    drop(clock);
-    drop(params);
-    drop(node);
-    shutdown.outcome(result)
+    result.map_err(Failure::run)
 }
 
 /// What the shell itself refused or dropped, for the report.
@@ -165,9 +134,10 @@ struct Counts {
     rejected_messages: u64,
     /// Chamber-pressure messages refused as the start.
     rejected_pressures: u64,
-    /// Lock-step: parts stamped no later than the last processed stamp, or dropped unmatched.
+    /// Real time: parts stamped before the newest of their cylinder (lock-step: the
+    /// synchroniser's counts).
     stale_stamps: u64,
-    /// Commands stamped more than MAX_AHEAD_S after the node's clock.
+    /// Real time: commands stamped more than MAX_AHEAD_S after the node's clock.
     future_stamps: u64,
     /// Updates published.
     updates: u64,
@@ -176,8 +146,18 @@ struct Counts {
 /// One command part: cylinder index, ΔPc.
 type Part = (usize, f64);
 
-/// Lock-step: the parts merged so far per stamp (exact sec, nanosec), by cylinder.
-type Pending = BTreeMap<(i32, u32), (Time, [Option<f64>; CYLINDERS])>;
+/// The commands of one stamp: one message's parts, from one arm's topic.
+struct Command {
+    arm: usize,
+    stamp: Time,
+    parts: Vec<Part>,
+}
+
+/// Lock-step: the parts of one stamp merged so far, by cylinder.
+type Slot = [Option<f64>; CYLINDERS];
+
+/// The two command topics, by arm.
+const COMMAND_TOPICS: [&str; 2] = ["left_arm/pressure_command", "right_arm/pressure_command"];
 
 struct Shell<'n> {
     cfg: Config,
@@ -195,11 +175,8 @@ struct Shell<'n> {
     release_pending: bool,
     /// The mode of the last update, for the log.
     last_mode: Option<BridgeMode>,
-}
-
-/// The newest time of the node's clock, s; None before the first `/clock` under sim time.
-fn clock_now(clock: &Clock<'_>) -> Option<f64> {
-    clock.high_water_secs()
+    /// Lock-step: the commands by stamp.
+    sync: ExactTime<Slot>,
 }
 
 impl Shell<'_> {
@@ -214,6 +191,10 @@ impl Shell<'_> {
             .map(|b| b.counters())
             .unwrap_or_default();
         let c = &self.counts;
+        let mut sync = self.sync.counts();
+        // Real time: the stamps the loop refused itself.
+        sync.stale += c.stale_stamps;
+        sync.future += c.future_stamps;
         let mut values = vec![
             ("updates".to_string(), c.updates),
             ("commands accepted".to_string(), core.accepted),
@@ -221,13 +202,12 @@ impl Shell<'_> {
             ("holds".to_string(), core.holds),
             ("vents".to_string(), core.vents),
             ("emergency stops".to_string(), core.stops),
-            ("stale stamps".to_string(), c.stale_stamps),
-            ("future stamps".to_string(), c.future_stamps),
             ("undecodable".to_string(), self.io.decode_errors()),
         ];
+        values.extend(sync.values());
         values.extend(self.rejections.values());
         let rejected =
-            self.rejections.total() + core.rejected + c.future_stamps + self.io.decode_errors();
+            self.rejections.total() + core.rejected + sync.future + self.io.decode_errors();
         let mode = self.bridge.as_ref().map_or("not started".to_string(), |b| {
             format!("{:?}", b.mode()).to_lowercase()
         });
@@ -237,8 +217,8 @@ impl Shell<'_> {
     }
 
     /// Takes the chamber pressures (the first good one starts the bridge) and every waiting
-    /// command: the good ones' stamps and parts.
-    fn take_inputs(&mut self, now: Option<f64>) -> Vec<(Time, Vec<Part>)> {
+    /// command: the good ones (their content checked; their stamps are the caller's to judge).
+    fn take_inputs(&mut self) -> Vec<Command> {
         while let Some(msg) = self.io.emergency_stop.take() {
             self.emergency_stop(msg.data);
         }
@@ -279,21 +259,14 @@ impl Shell<'_> {
         }
         let mut out = Vec::new();
         let max_pa = self.cfg.bridge.max_delta_p_pa;
-        for arm in 0..2 {
-            let topic = ["left_arm/pressure_command", "right_arm/pressure_command"][arm];
+        for (arm, topic) in COMMAND_TOPICS.iter().enumerate() {
             while let Some(msg) = self.io.commands[arm].take() {
-                let t = secs_from_time(&msg.header.stamp);
-                if now.is_some_and(|n| t > n + MAX_AHEAD_S) {
-                    self.counts.future_stamps += 1;
-                    self.rejections.warn(
-                        topic,
-                        "stamp in the future",
-                        &format!("stamped {t:.6} s, clock {:.6} s", now.unwrap_or(0.0)),
-                    );
-                    continue;
-                }
                 match self.map.parts(&msg, arm, max_pa) {
-                    Ok(parts) => out.push((msg.header.stamp, parts)),
+                    Ok(parts) => out.push(Command {
+                        arm,
+                        stamp: msg.header.stamp,
+                        parts,
+                    }),
                     Err((kind, e)) => {
                         self.counts.rejected_messages += 1;
                         self.rejections.reject(topic, kind, &e);
@@ -302,6 +275,20 @@ impl Shell<'_> {
             }
         }
         out
+    }
+
+    /// Logs a command refused for its stamp `t` (`why`; counted where it was refused).
+    fn refused(&mut self, arm: usize, why: &str, t: Stamp, now: Option<Stamp>) {
+        let secs = |k: Stamp| secs_from_time(&stamp_time(k));
+        self.rejections.warn(
+            COMMAND_TOPICS[arm],
+            why,
+            &format!(
+                "stamped {:.6} s, clock {:.6} s",
+                secs(t),
+                now.map_or(0.0, secs)
+            ),
+        );
     }
 
     /// One `/emergency_stop` message: true stops the core (latched), false asks for a release
@@ -393,46 +380,31 @@ impl Shell<'_> {
     fn run_lock_step(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
         let mut waitset = self.inputs_waitset()?;
         let period = self.cfg.shell.control_period_s;
-        let mut pending: Pending = BTreeMap::new();
-        let mut last: Option<((i32, u32), f64)> = None;
+        let mut last: Option<f64> = None;
         while !shutdown.requested() {
             self.publish_diagnostics(clock);
-            for (stamp, parts) in self.take_inputs(clock_now(clock)) {
-                let k = stamp_key(&stamp);
-                if last.is_some_and(|(lk, _)| k <= lk) {
-                    self.counts.stale_stamps += 1;
-                    continue;
-                }
-                let entry = pending
-                    .entry(k)
-                    .or_insert_with(|| (stamp, [None; CYLINDERS]));
-                for (i, v) in parts {
-                    entry.1[i] = Some(v);
-                }
-                while pending.len() > MAX_PENDING {
-                    pending.pop_first();
-                    self.counts.stale_stamps += 1;
+            let now = clock_stamp(clock);
+            for c in self.take_inputs() {
+                let k = stamp_key(&c.stamp);
+                match self.sync.slot(k, now) {
+                    Ok(slot) => c.parts.iter().for_each(|&(i, v)| slot[i] = Some(v)),
+                    Err(why) => self.refused(c.arm, why.name(), k, now),
                 }
             }
             while self.bridge.is_some() {
-                let Some(k) = pending
-                    .iter()
-                    .find(|(_, (_, v))| v.iter().all(Option::is_some))
-                    .map(|(k, _)| *k)
+                let Some((k, values)) = self.sync.take_complete(|s| s.iter().all(Option::is_some))
                 else {
                     break;
                 };
-                let (stamp, values) = pending.remove(&k).expect("present");
-                let keep = pending.split_off(&k);
-                self.counts.stale_stamps += std::mem::replace(&mut pending, keep).len() as u64;
+                let stamp = stamp_time(k);
                 let t = secs_from_time(&stamp);
                 let dt = match last {
-                    Some((_, lt)) if t > lt => t - lt,
+                    Some(lt) if t > lt => t - lt,
                     _ => period,
                 };
                 let command = values.map(|v| v.expect("complete"));
                 self.update(Some((&command, t)), &stamp, t, dt);
-                last = Some((k, t));
+                last = Some(t);
             }
             waitset
                 .wait(Duration::from_millis(50))
@@ -464,10 +436,16 @@ impl Shell<'_> {
         let mut tick_after = period;
         while !shutdown.requested() {
             self.publish_diagnostics(clock);
-            let inputs = self.take_inputs(clock_now(clock));
+            let clock_now = clock_stamp(clock);
+            let inputs = self.take_inputs();
             let now = wall0.elapsed().as_secs_f64();
-            for (stamp, parts) in inputs {
+            for Command { arm, stamp, parts } in inputs {
                 let k = stamp_key(&stamp);
+                if is_future(k, clock_now, MAX_AHEAD_S) {
+                    self.counts.future_stamps += 1;
+                    self.refused(arm, Refused::Future.name(), k, clock_now);
+                    continue;
+                }
                 for (i, v) in parts {
                     match newest[i] {
                         // Stamps a second older than the last: the plant restarted.
@@ -572,7 +550,7 @@ impl Shell<'_> {
             core.stops,
             core.ignored_while_stopped,
             core.backend_errors,
-            self.counts.stale_stamps,
+            self.counts.stale_stamps + self.sync.counts().total(),
             self.counts.rejected_pressures,
             self.io.decode_errors(),
             self.io.publish_failures(),

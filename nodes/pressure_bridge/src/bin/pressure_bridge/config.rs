@@ -34,42 +34,6 @@ commands are ignored; false releases, restarting from the measured pressures); p
 /pressure_setpoints (backend dds) and pressure_bridge/state.
 ";
 
-/// How the node is driven.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
-    /// On its own timer.
-    RealTime,
-    /// One update per complete stamp.
-    LockStep,
-}
-
-/// The node's own command-line arguments (before `--ros-args`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct OwnArgs {
-    /// `--lock-step`.
-    pub mode: Mode,
-    /// `--help`.
-    pub help: bool,
-}
-
-impl OwnArgs {
-    /// Parses the node's own arguments.
-    pub fn parse(args: &[String]) -> Result<OwnArgs, String> {
-        let mut out = OwnArgs {
-            mode: Mode::RealTime,
-            help: false,
-        };
-        for a in args {
-            match a.as_str() {
-                "--lock-step" => out.mode = Mode::LockStep,
-                "-h" | "--help" => out.help = true,
-                other => return Err(format!("unknown argument {other:?} (see --help)")),
-            }
-        }
-        Ok(out)
-    }
-}
-
 /// Which valve backend the set points go to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Backend {
@@ -152,22 +116,4 @@ pub fn load(p: &Parameters) -> Result<Config, ParamError> {
         backend,
         bridge,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn own(s: &str) -> Result<OwnArgs, String> {
-        OwnArgs::parse(&s.split_whitespace().map(String::from).collect::<Vec<_>>())
-    }
-
-    #[test]
-    fn own_arguments() {
-        let a = own("").unwrap();
-        assert_eq!((a.mode, a.help), (Mode::RealTime, false));
-        assert_eq!(own("--lock-step").unwrap().mode, Mode::LockStep);
-        assert!(own("--help").unwrap().help);
-        assert!(own("--fast").is_err());
-    }
 }
