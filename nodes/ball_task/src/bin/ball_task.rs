@@ -18,84 +18,55 @@ mod io;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use config::{Config, Mode, OwnArgs};
+use config::Config;
 use io::{Io, JointPicker};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::BridgeState;
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_model::plausible::Plausibility;
 use pneumarm_model::ArmModel;
-use pneumarm_node::time::{secs_from_time, time_from_secs};
-use pneumarm_node::{Clock, Node, ParamRules, RosArgs, Shutdown, WaitSet};
+use pneumarm_node::runtime::{self, Context, Failure, Mode, Spec, Tick, Ticker};
+use pneumarm_node::sync::{clock_stamp, stamp_key, stamp_time, ExactTime, Refused, SyncCounts};
+use pneumarm_node::time::secs_from_time;
+use pneumarm_node::{Clock, Shutdown, WaitSet};
 use pneumarm_task::{BallTask, Phase, Side, TaskSample};
 
-/// The node's name unless `-r __node:=` says otherwise.
-const NODE_NAME: &str = "ball_task";
+const SPEC: Spec = Spec {
+    name: "ball_task",
+    usage: config::USAGE,
+    defaults: Some((
+        "built-in params/ball_task.yaml",
+        pneumarm_task::params::DEFAULT_YAML,
+    )),
+    lock_step: runtime::LOCK_STEP,
+    follows_clock: true,
+};
 
 /// A joint state stamped more than this after the node's clock is refused as from the
 /// future, s.
 const MAX_AHEAD_S: f64 = 1.0;
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err((code, message)) => {
-            eprintln!("{NODE_NAME}: error: {message}");
-            ExitCode::from(code)
-        }
-    }
+    runtime::main(&SPEC, runtime::no_args, |start| start.run(configure, run))
 }
 
-/// Exit status 2 for a bad configuration, 1 for a failure at run time.
-type Failure = (u8, String);
-
-fn config_error(e: impl std::fmt::Display) -> Failure {
-    (2, e.to_string())
+/// Everything checked before the node joins DDS.
+fn configure(p: &pneumarm_node::Parameters, _: &()) -> Result<(Config, [ArmModel; 2]), Failure> {
+    let cfg = config::load(p)?;
+    let [left, right] = [Side::Left, Side::Right]
+        .map(|s| ArmModel::from_description(s).map_err(Failure::of("arm model")));
+    Ok((cfg, [left?, right?]))
 }
 
-fn run() -> Result<(), Failure> {
-    let args = RosArgs::from_env().map_err(config_error)?;
-    let own = OwnArgs::parse(&args.node_args).map_err(config_error)?;
-    if own.help {
-        print!("{}", config::USAGE);
-        return Ok(());
-    }
-    let shutdown = Shutdown::install().map_err(|e| (1, format!("signal handlers: {e}")))?;
-    pneumarm_node::logging::init(args.node_name(NODE_NAME), &args.log_levels);
-
-    let pending = Node::builder(NODE_NAME)
-        .args(args)
-        .default_params(
-            "built-in params/ball_task.yaml",
-            pneumarm_task::params::DEFAULT_YAML,
-        )
-        .load()
-        .map_err(config_error)?;
-    let cfg = config::load(pending.parameters()).map_err(config_error)?;
-    let arms = [Side::Left, Side::Right]
-        .map(|s| ArmModel::from_description(s).map_err(|e| (1, format!("arm model: {e}"))));
-    let [left, right] = arms;
-    let arms = [left?, right?];
-    let node = pending.join().map_err(|e| (1, e.to_string()))?;
-    let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
-    let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
-    // `ros2 param list|get|describe`; nothing here changes online (docs/PARAMETERS.md).
-    let params = node
-        .serve_parameters(ParamRules::all_read_only(), |_| Ok(()))
-        .map_err(|e| (1, e.to_string()))?;
-
+fn run(ctx: Context<'_, ()>, (cfg, arms): (Config, [ArmModel; 2])) -> Result<(), Failure> {
+    let node = ctx.node;
+    let io = Io::new(node)?;
+    let _params = ctx.serve_read_only_parameters()?;
     log::info!(
         "{} on {}; {}; ball at [{:.3}, {:.3}, {:.3}] m, radius {} m",
         node.fully_qualified_name(),
         node.dds_config(),
-        match own.mode {
-            Mode::RealTime => format!(
-                "real time every {} s of the {} clock",
-                cfg.shell.control_period_s,
-                if clock.is_sim() { "/clock" } else { "system" }
-            ),
-            Mode::LockStep => "lock-step on joint_states".to_string(),
-        },
+        ctx.describe_mode(cfg.shell.control_period_s, "lock-step on joint_states"),
         cfg.ball.centre.x,
         cfg.ball.centre.y,
         cfg.ball.centre.z,
@@ -123,34 +94,32 @@ fn run() -> Result<(), Failure> {
         io,
         task: None,
         rejected: 0,
-        stale: 0,
-        future: 0,
+        sync: SyncCounts::default(),
         published: 0,
         done_since: None,
         last_answer: None,
         waiting: Waiting::default(),
+        missed: 0,
     };
-    let result = match own.mode {
-        Mode::LockStep => shell.run_lock_step(&shutdown, &clock),
-        Mode::RealTime => shell.run_real_time(&shutdown, &clock),
+    let result = match ctx.mode {
+        Mode::LockStep => shell.run_lock_step(ctx.shutdown, ctx.clock),
+        Mode::RealTime => shell.run_real_time(ctx.shutdown, ctx.clock),
     };
     log::info!(
         "stopping: references published {}, joint states rejected {}, stale {}, future {}, \
-         undecodable {}, unpublished {}; waited for the valves {} times, {:.3} s in all",
+         undecodable {}, unpublished {}; waited for the valves {} times, {:.3} s in all; \
+         missed periods {}",
         shell.published,
         shell.rejected,
-        shell.stale,
-        shell.future,
+        shell.sync.stale,
+        shell.sync.future,
         shell.io.joint_states.decode_errors(),
         shell.io.publish_failures(),
         shell.waiting.count,
         shell.task.as_ref().map_or(0.0, |t| t.paused_s),
+        shell.missed,
     );
-    drop(shell);
-    drop(clock);
-    drop(params);
-    drop(node);
-    shutdown.outcome(result)
+    result.map_err(Failure::run)
 }
 
 /// The task, once started, with its start time on the node's clock.
@@ -252,15 +221,16 @@ struct Shell<'n> {
     io: Io<'n>,
     task: Option<Started>,
     rejected: u64,
-    /// Joint states stamped before the last one used, or after the clock by MAX_AHEAD_S.
-    stale: u64,
-    future: u64,
+    /// Lock-step: the joint states refused for their stamps.
+    sync: SyncCounts,
     published: u64,
     /// The stamp DONE was first published with.
     done_since: Option<f64>,
     /// When the last joint state was answered (wall time).
     last_answer: Option<Instant>,
     waiting: Waiting,
+    /// Real time: the periods missed.
+    missed: u64,
 }
 
 impl Shell<'_> {
@@ -366,37 +336,37 @@ impl Shell<'_> {
         waitset
             .add(&mut self.io.joint_states)
             .map_err(|e| format!("wait set: {e}"))?;
-        let mut last: Option<f64> = None;
+        // The rule of pneumarm_node::sync: a stamp before the last one answered is stale (the
+        // last one again is the plant's start-up heartbeat, answered again), one more than
+        // MAX_AHEAD_S after the node's clock is from the future (it would jump the task to
+        // its end).
+        let mut sync: ExactTime<()> = ExactTime::answering_repeats(1, MAX_AHEAD_S);
         while !shutdown.requested() {
             while let Some(js) = self.io.joint_states.take() {
+                let (k, now) = (stamp_key(&js.header.stamp), clock_stamp(clock));
                 let t = secs_from_time(&js.header.stamp);
-                // The rule of pneumarm_node::sync: a stamp not after the last one used is
-                // stale, one more than MAX_AHEAD_S after the node's clock is from the future
-                // (it would jump the task to its end).
-                let now = clock.high_water_secs().unwrap_or(f64::INFINITY);
-                if last.is_some_and(|l| t < l) {
-                    self.stale += 1;
-                    continue;
-                }
-                if t > now + MAX_AHEAD_S {
-                    self.future += 1;
-                    if self.future == 1 {
+                if let Err(why) = sync.slot(k, now) {
+                    if why == Refused::Future && sync.counts().future == 1 {
                         log::warn!(
                             "refused a joint state stamped {t:.6} s, {:.3} s after the clock \
                              (further ones are counted)",
-                            t - now
+                            t - now.map_or(0.0, |n| secs_from_time(&stamp_time(n)))
                         );
                     }
                     continue;
                 }
                 if !self.start(&js, t) {
+                    // Not started: no stamp answered yet.
+                    sync.restart();
                     continue;
                 }
-                last = Some(t);
+                sync.take_complete(|_| true);
                 if self.publish(t, &js.header.stamp) {
+                    self.sync = sync.counts();
                     return Ok(());
                 }
             }
+            self.sync = sync.counts();
             // The plant stopped sending after DONE: the hold runs out in wall time.
             if self.held_in_wall_time() {
                 return Ok(());
@@ -439,33 +409,20 @@ impl Shell<'_> {
         }
         drop(waitset);
         let t0 = self.task.as_ref().map_or(0.0, |s| s.t0_s);
-        let mut next_due = t0;
+        let mut ticker = Ticker::starting_at(period, t0);
         while !shutdown.requested() {
             // Joint states are not needed any more; keep the queue empty.
             while self.io.joint_states.take().is_some() {}
-            let now = clock.now_secs();
-            if now >= next_due {
-                if self.publish(now, &time_from_secs(now)) {
+            if let Tick::Due(stamp) = ticker.poll(clock) {
+                self.missed = ticker.missed();
+                if self.publish(secs_from_time(&stamp), &stamp) {
                     return Ok(());
                 }
-                next_due += period;
-                if next_due <= now {
-                    // Behind (or the clock jumped): the next tick one period from now.
-                    next_due = now + period;
-                }
-            } else if clock.is_sim() && now < next_due - 10.0 * period {
-                // The simulated clock went back (a restart): follow it.
-                next_due = now;
             }
             if self.held_in_wall_time() {
                 return Ok(());
             }
-            let wait = if clock.is_sim() {
-                0.001
-            } else {
-                (next_due - clock.now_secs()).clamp(0.0, period)
-            };
-            std::thread::sleep(Duration::from_secs_f64(wait));
+            ticker.sleep(clock);
         }
         Ok(())
     }

@@ -25,42 +25,6 @@ where it starts from. Parameters: see params/ball_task.yaml; the ball and its st
 from the plant's parameter file (plant_params_file, default the built-in params/plant.yaml).
 ";
 
-/// How the node is driven.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
-    /// On its own timer.
-    RealTime,
-    /// One reference per joint-state message.
-    LockStep,
-}
-
-/// The node's own command-line arguments (before `--ros-args`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct OwnArgs {
-    /// `--lock-step`.
-    pub mode: Mode,
-    /// `--help`.
-    pub help: bool,
-}
-
-impl OwnArgs {
-    /// Parses the node's own arguments.
-    pub fn parse(args: &[String]) -> Result<OwnArgs, String> {
-        let mut out = OwnArgs {
-            mode: Mode::RealTime,
-            help: false,
-        };
-        for a in args {
-            match a.as_str() {
-                "--lock-step" => out.mode = Mode::LockStep,
-                "-h" | "--help" => out.help = true,
-                other => return Err(format!("unknown argument {other:?} (see --help)")),
-            }
-        }
-        Ok(out)
-    }
-}
-
 /// The parameters of the node itself; the rest are the task's.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -136,22 +100,4 @@ pub fn load(p: &Parameters) -> Result<Config, ParamError> {
         task,
         ball: Ball::from_plant(&plant),
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn own(s: &str) -> Result<OwnArgs, String> {
-        OwnArgs::parse(&s.split_whitespace().map(String::from).collect::<Vec<_>>())
-    }
-
-    #[test]
-    fn own_arguments() {
-        let a = own("").unwrap();
-        assert_eq!((a.mode, a.help), (Mode::RealTime, false));
-        assert_eq!(own("--lock-step").unwrap().mode, Mode::LockStep);
-        assert!(own("--help").unwrap().help);
-        assert!(own("--fast").is_err());
-    }
 }
