@@ -20,15 +20,25 @@ mod setpoints;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use config::{Config, Mode, OwnArgs};
+use config::{Config, OwnArgs};
 use io::Io;
-use pneumarm_node::{Node, ParamRules, RosArgs, Shutdown, WaitSet};
+use pneumarm_node::runtime::{self, Context, Failure, Mode, Spec};
+use pneumarm_node::{Node, Parameters, Shutdown, WaitSet};
 use pneumarm_plant::tf_tree::TfTree;
 use pneumarm_plant::{Plant, CHAMBERS};
 use setpoints::{check_age, Delays, SetpointMap};
 
-/// The node's name unless `-r __node:=` says otherwise.
-const NODE_NAME: &str = "plant";
+const SPEC: Spec = Spec {
+    name: "plant",
+    usage: config::USAGE,
+    defaults: Some((
+        "built-in params/plant.yaml",
+        pneumarm_plant::params::DEFAULT_YAML,
+    )),
+    lock_step: Some("--stepped"),
+    // The plant makes the simulated time.
+    follows_clock: false,
+};
 
 /// In stepped mode, the state is re-published this often until the first set point comes,
 /// for a controller that subscribes late.
@@ -42,114 +52,83 @@ const MAX_LAG: Duration = Duration::from_millis(100);
 const AWAIT_TIMEOUT: Duration = Duration::from_secs(60);
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err((code, message)) => {
-            eprintln!("{NODE_NAME}: error: {message}");
-            ExitCode::from(code)
-        }
-    }
+    runtime::main(&SPEC, OwnArgs::parse, |start| {
+        start.run_rejoining(configure, run)
+    })
 }
 
-/// Exit status 2 for a bad configuration, 1 for a failure at run time.
-type Failure = (u8, String);
-
-fn config_error(e: impl std::fmt::Display) -> Failure {
-    (2, e.to_string())
-}
-
-fn run() -> Result<(), Failure> {
-    let args = RosArgs::from_env().map_err(config_error)?;
-    let own = OwnArgs::parse(&args.node_args).map_err(config_error)?;
-    if own.help {
-        print!("{}", config::USAGE);
-        return Ok(());
-    }
-    let shutdown = Shutdown::install().map_err(|e| (1, format!("signal handlers: {e}")))?;
-    pneumarm_node::logging::init(args.node_name(NODE_NAME), &args.log_levels);
-
-    // Everything is checked before the node joins DDS.
-    let pending = Node::builder(NODE_NAME)
-        .args(args)
-        .default_params(
-            "built-in params/plant.yaml",
-            pneumarm_plant::params::DEFAULT_YAML,
-        )
-        .load()
-        .map_err(config_error)?;
-    let cfg = config::load(pending.parameters()).map_err(config_error)?;
-    let plant = Plant::new(cfg.plant.clone()).map_err(|e| (1, format!("plant: {e}")))?;
+/// Everything checked before the node joins DDS.
+fn configure(p: &Parameters, _: &OwnArgs) -> Result<(Config, TfTree, Kept), Failure> {
+    let cfg = config::load(p)?;
+    let plant = Plant::new(cfg.plant.clone()).map_err(Failure::of("plant"))?;
     let tree = TfTree::from_urdf(pneumarm_description::URDF, &plant.joint_names())
-        .map_err(|e| (1, e.to_string()))?;
-    let mut carried = Carried::new(plant, &cfg);
-    let mut first = true;
-    loop {
-        let node = pending.clone().join().map_err(|e| (1, e.to_string()))?;
-        let io = Io::new(&node, cfg.shell.publish_clock, tree.clone())
-            .map_err(|e| (1, e.to_string()))?;
-        // `ros2 param list|get|describe`; nothing here changes online (docs/PARAMETERS.md).
-        let params = node
-            .serve_parameters(ParamRules::all_read_only(), |_| Ok(()))
-            .map_err(|e| (1, e.to_string()))?;
-        if first {
-            log::info!(
-                "{} on {}; {}, dt {} s, state every {} s{}",
-                node.fully_qualified_name(),
-                node.dds_config(),
-                match own.mode {
-                    Mode::WallClock => "paced by the wall clock",
-                    Mode::Stepped => "stepped by set points",
-                },
-                cfg.plant.dt_s,
-                cfg.shell.publish_period_s,
-                own.duration_s
-                    .map(|d| format!(", for {d} s"))
-                    .unwrap_or_default(),
-            );
-            log::info!(
-                "publishes {}; subscribes {}",
-                io.published_topics().join(" "),
-                io.setpoints.topic()
-            );
-        } else {
-            log::info!(
-                "{} on {} again, with a new DDS participant",
-                node.fully_qualified_name(),
-                node.dds_config()
-            );
-        }
-        let mut shell = Shell::from(carried, io);
-        let result = match own.mode {
-            Mode::WallClock => shell.run_paced(&shutdown, own.duration_s),
-            Mode::Stepped => shell.run_stepped(
-                &node,
-                &shutdown,
-                own.duration_s,
-                own.await_subscribers.filter(|_| first),
-            ),
-        };
-        // Stopped and continued (SIGSTOP, a debugger): RustDDS's threads have ended on EINTR
-        // (pneumarm_node::shutdown). The simulation is this process's state: it goes on, on
-        // a new participant, from where it was.
-        if result.is_ok() && !shutdown.stop_requested() && shutdown.take_continued() {
-            log::warn!(
-                "stopped and continued at t = {:.3} s: the DDS layer's threads ended on EINTR; \
-                 joining DDS again, the simulation goes on",
-                shell.plant.time_s()
-            );
-            carried = shell.into_carried();
-            drop(params);
-            drop(node);
-            first = false;
-            continue;
-        }
-        shell.report();
-        // The endpoints go first, then the node and its DDS context.
-        drop(shell);
-        drop(params);
-        drop(node);
-        return result.map_err(|e| (1, e));
+        .map_err(Failure::run)?;
+    let kept = Kept::new(plant, &cfg);
+    Ok((cfg, tree, kept))
+}
+
+/// The node on one DDS participant; `again` on a new one after a stop and continue, the
+/// simulation going on from where it was.
+fn run(
+    ctx: Context<'_, OwnArgs>,
+    (cfg, tree, kept): &mut (Config, TfTree, Kept),
+    again: bool,
+) -> Result<(), Failure> {
+    let node = ctx.node;
+    let io = Io::new(node, cfg.shell.publish_clock, tree.clone())?;
+    let _params = ctx.serve_read_only_parameters()?;
+    if again {
+        log::info!(
+            "{} on {} again, with a new DDS participant",
+            node.fully_qualified_name(),
+            node.dds_config()
+        );
+    } else {
+        log::info!(
+            "{} on {}; {}, dt {} s, state every {} s{}",
+            node.fully_qualified_name(),
+            node.dds_config(),
+            match ctx.mode {
+                Mode::RealTime => "paced by the wall clock",
+                Mode::LockStep => "stepped by set points",
+            },
+            cfg.plant.dt_s,
+            cfg.shell.publish_period_s,
+            ctx.own
+                .duration_s
+                .map(|d| format!(", for {d} s"))
+                .unwrap_or_default(),
+        );
+        log::info!(
+            "publishes {}; subscribes {}",
+            io.published_topics().join(" "),
+            io.setpoints.topic()
+        );
     }
+    let mut shell = Shell { k: kept, io };
+    let duration_s = ctx.own.duration_s;
+    let result = match ctx.mode {
+        Mode::RealTime => shell.run_paced(ctx.shutdown, duration_s),
+        Mode::LockStep => shell.run_stepped(
+            node,
+            ctx.shutdown,
+            duration_s,
+            ctx.own.await_subscribers.filter(|_| !again),
+        ),
+    };
+    // Stopped and continued (SIGSTOP, a debugger): RustDDS's threads have ended on EINTR
+    // (pneumarm_node::shutdown). The simulation is this process's state: it goes on, on a
+    // new participant, from where it was.
+    if result.is_ok() && ctx.continued() {
+        log::warn!(
+            "stopped and continued at t = {:.3} s: the DDS layer's threads ended on EINTR; \
+             joining DDS again, the simulation goes on",
+            shell.k.plant.time_s()
+        );
+    } else {
+        shell.report();
+    }
+    result.map_err(Failure::run)
 }
 
 /// Bad set points the node itself rejected (the core counts its own).
@@ -160,22 +139,13 @@ struct Rejected {
 }
 
 /// The plant, its topics and the loop state.
-struct Shell<'n> {
-    plant: Plant,
+struct Shell<'n, 'k> {
+    k: &'k mut Kept,
     io: Io<'n>,
-    map: SetpointMap,
-    buffer: [f64; CHAMBERS],
-    steps_per_publish: u64,
-    timeout_s: f64,
-    rejected: Rejected,
-    accepted: u64,
-    overruns: u64,
-    out_of_step: u64,
-    delays: Delays,
 }
 
-/// What the node carries over a new DDS participant: everything but its endpoints.
-struct Carried {
+/// What the node keeps over a new DDS participant: everything but its endpoints.
+struct Kept {
     plant: Plant,
     map: SetpointMap,
     buffer: [f64; CHAMBERS],
@@ -188,10 +158,10 @@ struct Carried {
     delays: Delays,
 }
 
-impl Carried {
-    fn new(plant: Plant, cfg: &Config) -> Carried {
+impl Kept {
+    fn new(plant: Plant, cfg: &Config) -> Kept {
         let map = SetpointMap::new(plant.chamber_names());
-        Carried {
+        Kept {
             plant,
             map,
             buffer: [0.0; CHAMBERS],
@@ -206,65 +176,34 @@ impl Carried {
     }
 }
 
-impl<'n> Shell<'n> {
-    fn from(c: Carried, io: Io<'n>) -> Shell<'n> {
-        Shell {
-            plant: c.plant,
-            io,
-            map: c.map,
-            buffer: c.buffer,
-            steps_per_publish: c.steps_per_publish,
-            timeout_s: c.timeout_s,
-            rejected: c.rejected,
-            accepted: c.accepted,
-            overruns: c.overruns,
-            out_of_step: c.out_of_step,
-            delays: c.delays,
-        }
-    }
-
-    fn into_carried(self) -> Carried {
-        Carried {
-            plant: self.plant,
-            map: self.map,
-            buffer: self.buffer,
-            steps_per_publish: self.steps_per_publish,
-            timeout_s: self.timeout_s,
-            rejected: self.rejected,
-            accepted: self.accepted,
-            overruns: self.overruns,
-            out_of_step: self.out_of_step,
-            delays: self.delays,
-        }
-    }
-
+impl Shell<'_, '_> {
     /// Handles one set-point message: the plant takes it, or it is rejected and counted and
     /// the last valid set points stay.
     fn apply(&mut self, msg: &pneumarm_interfaces::pneumarm_msgs::ChamberPressures) {
-        let result = self
-            .map
-            .reorder(msg, &mut self.buffer)
-            .and_then(|()| check_age(&msg.header.stamp, self.plant.time_s(), self.timeout_s));
+        let result =
+            self.k.map.reorder(msg, &mut self.k.buffer).and_then(|()| {
+                check_age(&msg.header.stamp, self.k.plant.time_s(), self.k.timeout_s)
+            });
         match result {
-            Ok(()) => match self.plant.set_pressure_setpoints(&self.buffer) {
+            Ok(()) => match self.k.plant.set_pressure_setpoints(&self.k.buffer) {
                 Ok(()) => {
-                    self.accepted += 1;
-                    self.delays.record(
-                        self.plant.time_s()
+                    self.k.accepted += 1;
+                    self.k.delays.record(
+                        self.k.plant.time_s()
                             - pneumarm_node::time::secs_from_time(&msg.header.stamp),
                     );
                 }
                 Err(e) => {
-                    if self.plant.counters().rejected_setpoints == 1 {
+                    if self.k.plant.counters().rejected_setpoints == 1 {
                         log::warn!("rejected a set point: {e} (further ones are counted)");
                     }
                 }
             },
             Err(e) => {
-                let first = self.rejected.names + self.rejected.stale == 0;
+                let first = self.k.rejected.names + self.k.rejected.stale == 0;
                 match e {
-                    setpoints::Rejection::Names(_) => self.rejected.names += 1,
-                    setpoints::Rejection::Stale { .. } => self.rejected.stale += 1,
+                    setpoints::Rejection::Names(_) => self.k.rejected.names += 1,
+                    setpoints::Rejection::Stale { .. } => self.k.rejected.stale += 1,
                 }
                 if first {
                     log::warn!("rejected a set point: {e} (further ones are counted)");
@@ -286,35 +225,36 @@ impl<'n> Shell<'n> {
     fn done(&self, shutdown: &Shutdown, duration_s: Option<f64>) -> bool {
         // Half a step of slack against rounding of the accumulated time.
         shutdown.requested()
-            || duration_s.is_some_and(|d| self.plant.time_s() >= d - 0.5 * self.plant.dt_s())
+            || duration_s.is_some_and(|d| self.k.plant.time_s() >= d - 0.5 * self.k.plant.dt_s())
     }
 
     /// Steps of dt against the wall clock; the state every publish period.
     fn run_paced(&mut self, shutdown: &Shutdown, duration_s: Option<f64>) -> Result<(), String> {
-        let dt = Duration::from_secs_f64(self.plant.dt_s());
+        let dt = Duration::from_secs_f64(self.k.plant.dt_s());
         self.io
-            .publish_description(pneumarm_description::URDF, self.plant.time_s());
-        self.io.publish_state(&self.plant);
+            .publish_description(pneumarm_description::URDF, self.k.plant.time_s());
+        self.io.publish_state(&self.k.plant);
         let mut start = Instant::now();
         let mut steps: u32 = 0;
         while !self.done(shutdown, duration_s) {
             self.take_setpoints();
-            self.plant.step();
+            self.k.plant.step();
             steps += 1;
             if self
+                .k
                 .plant
                 .step_count()
-                .is_multiple_of(self.steps_per_publish)
+                .is_multiple_of(self.k.steps_per_publish)
             {
-                self.io.publish_state(&self.plant);
+                self.io.publish_state(&self.k.plant);
             }
             let target = start + dt * steps;
             let now = Instant::now();
             if target > now {
                 std::thread::sleep(target - now);
             } else if now - target > MAX_LAG {
-                self.overruns += 1;
-                if self.overruns == 1 {
+                self.k.overruns += 1;
+                if self.k.overruns == 1 {
                     log::warn!(
                         "fell {:?} behind the wall clock; not catching up",
                         now - target
@@ -376,11 +316,11 @@ impl<'n> Shell<'n> {
             .add(&mut self.io.setpoints)
             .map_err(|e| format!("wait set: {e}"))?;
         self.io
-            .publish_description(pneumarm_description::URDF, self.plant.time_s());
+            .publish_description(pneumarm_description::URDF, self.k.plant.time_s());
         if let Some(n) = await_subscribers {
             self.await_subscribers(node, n, shutdown)?;
         }
-        self.io.publish_state(&self.plant);
+        self.io.publish_state(&self.k.plant);
         let mut last_publish = Instant::now();
         let mut started = false;
         while !self.done(shutdown, duration_s) {
@@ -389,16 +329,16 @@ impl<'n> Shell<'n> {
                 // Lock-step: only the set points for the state just published move the plant;
                 // a repeat for an earlier state (after a heartbeat) is counted and ignored.
                 let age =
-                    self.plant.time_s() - pneumarm_node::time::secs_from_time(&msg.header.stamp);
-                if age.abs() > 0.5 * self.plant.dt_s() {
-                    self.out_of_step += 1;
+                    self.k.plant.time_s() - pneumarm_node::time::secs_from_time(&msg.header.stamp);
+                if age.abs() > 0.5 * self.k.plant.dt_s() {
+                    self.k.out_of_step += 1;
                     continue;
                 }
                 self.apply(&msg);
-                for _ in 0..self.steps_per_publish {
-                    self.plant.step();
+                for _ in 0..self.k.steps_per_publish {
+                    self.k.plant.step();
                 }
-                self.io.publish_state(&self.plant);
+                self.io.publish_state(&self.k.plant);
                 advanced = true;
                 if self.done(shutdown, duration_s) {
                     break;
@@ -410,7 +350,7 @@ impl<'n> Shell<'n> {
                 continue;
             }
             if !started && last_publish.elapsed() >= STEPPED_HEARTBEAT {
-                self.io.publish_state(&self.plant);
+                self.io.publish_state(&self.k.plant);
                 last_publish = Instant::now();
             }
             waitset
@@ -421,22 +361,22 @@ impl<'n> Shell<'n> {
     }
 
     fn report(&self) {
-        let c = self.plant.counters();
+        let c = self.k.plant.counters();
         log::info!(
             "stopping at t = {:.3} s: set points accepted {}, rejected {} (names {}, stale {}, values {}), \
              clamped values {}, undecodable {}, unpublished {}, overruns {}, out of step {}",
-            self.plant.time_s(),
-            self.accepted,
-            self.rejected.names + self.rejected.stale + c.rejected_setpoints,
-            self.rejected.names,
-            self.rejected.stale,
+            self.k.plant.time_s(),
+            self.k.accepted,
+            self.k.rejected.names + self.k.rejected.stale + c.rejected_setpoints,
+            self.k.rejected.names,
+            self.k.rejected.stale,
             c.rejected_setpoints,
             c.clamped_setpoints,
             self.io.setpoints.decode_errors(),
             self.io.publish_failures(),
-            self.overruns,
-            self.out_of_step,
+            self.k.overruns,
+            self.k.out_of_step,
         );
-        log::info!("{}", self.delays.describe());
+        log::info!("{}", self.k.delays.describe());
     }
 }

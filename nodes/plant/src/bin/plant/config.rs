@@ -29,41 +29,23 @@ Parameters of the node itself (besides the plant's, see params/plant.yaml):
   use_sim_time         standard; the plant's time is its own either way
 ";
 
-/// How the node advances time.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
-    /// Steps of dt, paced by the wall clock.
-    WallClock,
-    /// One publish period per set-point message.
-    Stepped,
-}
-
-/// The node's own command-line arguments (before `--ros-args`).
-#[derive(Debug, Clone, PartialEq)]
+/// The node's own command-line arguments (before `--ros-args`) past `--help` and
+/// `--stepped`.
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct OwnArgs {
-    /// `--stepped`.
-    pub mode: Mode,
     /// `--duration SECONDS`.
     pub duration_s: Option<f64>,
     /// `--await-subscribers N` (stepped mode): wait for N joint-state readers first.
     pub await_subscribers: Option<usize>,
-    /// `--help`.
-    pub help: bool,
 }
 
 impl OwnArgs {
     /// Parses the node's own arguments.
     pub fn parse(args: &[String]) -> Result<OwnArgs, String> {
-        let mut out = OwnArgs {
-            mode: Mode::WallClock,
-            duration_s: None,
-            await_subscribers: None,
-            help: false,
-        };
+        let mut out = OwnArgs::default();
         let mut it = args.iter();
         while let Some(a) = it.next() {
             match a.as_str() {
-                "--stepped" => out.mode = Mode::Stepped,
                 "--duration" => {
                     let v = it.next().ok_or("--duration needs a value (seconds)")?;
                     match v.parse::<f64>() {
@@ -78,7 +60,6 @@ impl OwnArgs {
                         _ => return Err(format!("--await-subscribers {v:?}: expected a count")),
                     }
                 }
-                "-h" | "--help" => out.help = true,
                 other => return Err(format!("unknown argument {other:?} (see --help)")),
             }
         }
@@ -185,14 +166,9 @@ mod tests {
 
     #[test]
     fn own_arguments() {
-        let a = own("").unwrap();
-        assert_eq!(
-            (a.mode, a.duration_s, a.help),
-            (Mode::WallClock, None, false)
-        );
-        let a = own("--stepped --duration 2.5").unwrap();
-        assert_eq!((a.mode, a.duration_s), (Mode::Stepped, Some(2.5)));
-        assert!(own("--help").unwrap().help);
+        assert_eq!(own("").unwrap(), OwnArgs::default());
+        let a = own("--duration 2.5 --await-subscribers 6").unwrap();
+        assert_eq!((a.duration_s, a.await_subscribers), (Some(2.5), Some(6)));
         assert!(own("--duration").is_err());
         assert!(own("--duration -1").is_err());
         assert!(own("--duration nan").is_err());
