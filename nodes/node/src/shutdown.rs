@@ -90,18 +90,6 @@ impl Shutdown {
     pub fn mark_continued(&self) {
         self.continued.store(true, Ordering::SeqCst);
     }
-
-    /// A node's exit for `result`: the run's own error, or [`EXIT_DDS_LOST`] when the loop
-    /// ended because the process was stopped and continued.
-    pub fn outcome(&self, result: Result<(), String>) -> Result<(), (u8, String)> {
-        match result {
-            Err(e) => Err((1, e)),
-            Ok(()) if !self.stop_requested() && self.take_continued() => {
-                Err((EXIT_DDS_LOST, DDS_LOST.to_string()))
-            }
-            Ok(()) => Ok(()),
-        }
-    }
 }
 
 #[cfg(test)]
@@ -114,15 +102,9 @@ mod tests {
         assert!(!s.requested());
         s.mark_continued();
         assert!(s.requested() && !s.stop_requested());
-        assert_eq!(
-            s.outcome(Ok(())).unwrap_err().0,
-            EXIT_DDS_LOST,
-            "a continued node exits to be started again"
-        );
+        assert!(s.take_continued());
         assert!(!s.requested(), "taken");
         s.request();
-        s.mark_continued();
-        assert!(s.outcome(Ok(())).is_ok(), "a stop asked for wins");
-        assert_eq!(s.outcome(Err("x".into())), Err((1, "x".to_string())));
+        assert!(s.requested() && s.stop_requested());
     }
 }

@@ -16,17 +16,15 @@ use std::path::Path;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use config::OwnArgs;
+use config::{OwnArgs, Params};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use pneumarm_interfaces::std_msgs::Header;
-use pneumarm_node::{qos, Node, RosArgs, Shutdown, WaitSet};
+use pneumarm_node::runtime::{self, Context, Failure, Spec};
+use pneumarm_node::{qos, Parameters, WaitSet};
 use pneumarm_recorder::{BagWriter, WriterOptions};
 use serde_json::json;
 use topics::{Recorded, TimeSource, TOPICS};
-
-/// The node's name unless `-r __node:=` says otherwise.
-const NODE_NAME: &str = "recorder";
 
 /// The report written beside the bag's files.
 const REPORT_FILE: &str = "recorder_report.json";
@@ -76,32 +74,25 @@ fn diagnostics(node_name: &str, recs: &[Box<dyn Recorded + '_>], stamp: Time) ->
     }
 }
 
+const SPEC: Spec = Spec {
+    name: "recorder",
+    usage: config::USAGE,
+    defaults: None,
+    lock_step: None,
+    // /clock is recorded, and followed, by the recorder itself (TimeSource).
+    follows_clock: false,
+};
+
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err((code, message)) => {
-            eprintln!("{NODE_NAME}: error: {message}");
-            ExitCode::from(code)
-        }
-    }
+    runtime::main(&SPEC, OwnArgs::parse, |start| start.run(configure, run))
 }
 
-/// Exit status 2 for a bad configuration, 1 for a failure at run time.
-type Failure = (u8, String);
+/// The topics to record.
+type Selected = Vec<(&'static str, topics::Kind, topics::QosClass)>;
 
-fn config_error(e: impl std::fmt::Display) -> Failure {
-    (2, e.to_string())
-}
-
-fn run() -> Result<(), Failure> {
-    let args = RosArgs::from_env().map_err(config_error)?;
-    let own = OwnArgs::parse(&args.node_args).map_err(config_error)?;
-    if own.help {
-        print!("{}", config::USAGE);
-        return Ok(());
-    }
-    let output = own.output.clone().expect("checked by OwnArgs::parse");
-    let selected: Vec<_> = match &own.topics {
+/// Everything checked before the node joins DDS: the topics, the parameters and the bag.
+fn configure(p: &Parameters, own: &OwnArgs) -> Result<(Selected, Params, BagWriter), Failure> {
+    let selected: Selected = match &own.topics {
         None => TOPICS.to_vec(),
         Some(list) => {
             let mut out = Vec::new();
@@ -110,7 +101,7 @@ fn run() -> Result<(), Failure> {
                     Some(t) => out.push(*t),
                     None => {
                         let known: Vec<&str> = TOPICS.iter().map(|(n, _, _)| *n).collect();
-                        return Err(config_error(format!(
+                        return Err(Failure::config(format!(
                             "--topics: unknown topic {name:?}; the recorded topics are {}",
                             known.join(" ")
                         )));
@@ -120,21 +111,21 @@ fn run() -> Result<(), Failure> {
             out
         }
     };
-    let shutdown = Shutdown::install().map_err(|e| (1, format!("signal handlers: {e}")))?;
-    pneumarm_node::logging::init(args.node_name(NODE_NAME), &args.log_levels);
-
-    let pending = Node::builder(NODE_NAME)
-        .args(args)
-        .load()
-        .map_err(config_error)?;
-    let params = config::load(pending.parameters()).map_err(config_error)?;
+    let params = config::load(p)?;
     let options = WriterOptions {
         chunk_size: params.chunk_size_kib * 1024,
         flush_interval: Duration::from_secs_f64(params.flush_period_s),
         compress: true,
     };
-    let mut bag = BagWriter::create(&output, options).map_err(config_error)?;
-    let node = pending.join().map_err(|e| (1, e.to_string()))?;
+    let bag = BagWriter::create(&own.output, options).map_err(Failure::config)?;
+    Ok((selected, params, bag))
+}
+
+fn run(
+    ctx: Context<'_, OwnArgs>,
+    (selected, params, mut bag): (Selected, Params, BagWriter),
+) -> Result<(), Failure> {
+    let (node, output) = (ctx.node, &ctx.own.output);
     let mut time = TimeSource {
         sim: node.use_sim_time(),
         latest_clock_ns: 0,
@@ -147,14 +138,14 @@ fn run() -> Result<(), Failure> {
     if time.sim && !records_clock {
         let (n, k, c) = TOPICS[0];
         recs.push(
-            topics::subscribe(&node, &mut bag, n, k, c, params.queue_depth, false)
-                .map_err(|e| (1, e))?,
+            topics::subscribe(node, &mut bag, n, k, c, params.queue_depth, false)
+                .map_err(Failure::run)?,
         );
     }
     for (name, kind, class) in &selected {
         recs.push(
             topics::subscribe(
-                &node,
+                node,
                 &mut bag,
                 name,
                 *kind,
@@ -162,15 +153,14 @@ fn run() -> Result<(), Failure> {
                 params.queue_depth,
                 true,
             )
-            .map_err(|e| (1, e))?,
+            .map_err(Failure::run)?,
         );
     }
     recs.sort_by_key(|r| r.topic() != "/clock");
-    bag.flush().map_err(|e| (1, e.to_string()))?;
-    let mut waitset = WaitSet::new().map_err(|e| (1, format!("wait set: {e}")))?;
+    bag.flush().map_err(Failure::run)?;
+    let mut waitset = WaitSet::new().map_err(Failure::of("wait set"))?;
     for r in recs.iter_mut() {
-        r.watch(&mut waitset)
-            .map_err(|e| (1, format!("wait set: {e}")))?;
+        r.watch(&mut waitset).map_err(Failure::of("wait set"))?;
     }
     log::info!(
         "{} on {}; recording {} topics into {} ({} time, chunks of {} KiB, flushed every {} s)",
@@ -185,11 +175,11 @@ fn run() -> Result<(), Failure> {
 
     let status = node
         .publisher::<DiagnosticArray>("/diagnostics", qos::reliable(10))
-        .map_err(|e| (1, e.to_string()))?;
+        .map_err(Failure::run)?;
     let name = node.fully_qualified_name();
     let mut last_status = Instant::now();
     let mut result = Ok(());
-    while !shutdown.requested() {
+    while !ctx.shutdown.requested() {
         for r in recs.iter_mut() {
             r.drain(&mut bag, &mut time);
         }
@@ -204,11 +194,11 @@ fn run() -> Result<(), Failure> {
             let _ = status.publish(diagnostics(&name, &recs, stamp));
         }
         if let Err(e) = bag.flush_if_due() {
-            result = Err((1, format!("flush: {e}")));
+            result = Err(Failure::run(format!("flush: {e}")));
             break;
         }
         if let Err(e) = waitset.wait(Duration::from_millis(100)) {
-            result = Err((1, format!("wait: {e}")));
+            result = Err(Failure::run(format!("wait: {e}")));
             break;
         }
     }
@@ -217,7 +207,7 @@ fn run() -> Result<(), Failure> {
         r.drain(&mut bag, &mut time);
     }
 
-    let report = report(&recs, &output, time.sim);
+    let report = report(&recs, output, time.sim);
     let summary = bag.finish();
     match &summary {
         Ok(s) => log::info!(
@@ -233,12 +223,11 @@ fn run() -> Result<(), Failure> {
         log::error!("cannot write {}: {e}", path.display());
     }
     drop(recs);
-    drop(node);
-    summary.map_err(|e| (1, e.to_string()))?;
-    result?;
+    summary.map_err(Failure::run)?;
     // Stopped and continued: the bag is closed and whole up to here, but this participant
-    // hears nothing any more (pneumarm_node::shutdown); say so rather than record nothing.
-    shutdown.outcome(Ok(()))
+    // hears nothing any more (pneumarm_node::shutdown); the start-up says so rather than
+    // record nothing.
+    result
 }
 
 /// Logs the counts per topic and returns the JSON report.

@@ -30,27 +30,25 @@ Parameters:
   use_sim_time         standard (default false)
 ";
 
-/// The node's own command-line arguments (before `--ros-args`).
-#[derive(Debug, Clone, PartialEq, Default)]
+/// The node's own command-line arguments (before `--ros-args`) past `--help`.
+#[derive(Debug, Clone, PartialEq)]
 pub struct OwnArgs {
     /// `--output DIR`.
-    pub output: Option<PathBuf>,
+    pub output: PathBuf,
     /// `--topics a,b`.
     pub topics: Option<Vec<String>>,
-    /// `--help`.
-    pub help: bool,
 }
 
 impl OwnArgs {
     /// Parses the node's own arguments.
     pub fn parse(args: &[String]) -> Result<OwnArgs, String> {
-        let mut out = OwnArgs::default();
+        let (mut output, mut topics) = (None, None);
         let mut it = args.iter();
         while let Some(a) = it.next() {
             match a.as_str() {
                 "--output" | "-o" => {
                     let v = it.next().ok_or("--output needs a directory")?;
-                    out.output = Some(PathBuf::from(v));
+                    output = Some(PathBuf::from(v));
                 }
                 "--topics" => {
                     let v = it.next().ok_or("--topics needs a comma-separated list")?;
@@ -63,16 +61,13 @@ impl OwnArgs {
                     if list.is_empty() {
                         return Err("--topics: empty list".to_string());
                     }
-                    out.topics = Some(list);
+                    topics = Some(list);
                 }
-                "-h" | "--help" => out.help = true,
                 other => return Err(format!("unknown argument {other:?} (see --help)")),
             }
         }
-        if out.output.is_none() && !out.help {
-            return Err("--output DIR is required (see --help)".to_string());
-        }
-        Ok(out)
+        let output = output.ok_or("--output DIR is required (see --help)")?;
+        Ok(OwnArgs { output, topics })
     }
 }
 
@@ -136,12 +131,11 @@ mod tests {
     #[test]
     fn own_arguments() {
         let a = own("--output bag --topics /clock,/tf").unwrap();
-        assert_eq!(a.output, Some(PathBuf::from("bag")));
+        assert_eq!(a.output, PathBuf::from("bag"));
         assert_eq!(
             a.topics,
             Some(vec!["/clock".to_string(), "/tf".to_string()])
         );
-        assert!(own("--help").unwrap().help);
         assert!(own("").is_err());
         assert!(own("--output").is_err());
         assert!(own("--output x --topics ,").is_err());
