@@ -50,3 +50,46 @@ pub const fn clock() -> QosProfile {
 pub const fn reliable(depth: usize) -> QosProfile {
     BASE.history(History::KeepLast { depth })
 }
+
+/// A control loop's periodic input (joint states, wrenches, references, controller states,
+/// pressure commands), as its subscriber asks for it.
+///
+/// In lock-step every stamp is a step the chain waits for: reliable, the [`ros_default`]
+/// profile. In real time best effort, keep last 10 (`rmw_qos_profile_sensor_data`'s
+/// reliability): only the newest sample is of use, and a reliable reader hands on no sample
+/// after a lost one until the writer has repaired it (in order, one heartbeat and ACKNACK
+/// round or more: 100 ms when the repair is lost too), so one lost packet would stall a
+/// loop for ten periods or more and then deliver a burst of stale samples. Best effort
+/// loses the one sample and the next period brings a fresh one. The writers stay reliable:
+/// a best-effort reader matches a reliable writer, and the recorder still gets every
+/// sample.
+pub const fn control_input(lock_step: bool) -> QosProfile {
+    if lock_step {
+        ros_default()
+    } else {
+        BASE.reliability(Reliability::BestEffort)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn control_inputs_are_reliable_in_lock_step_and_best_effort_in_real_time() {
+        let lock_step = control_input(true);
+        assert!(matches!(
+            lock_step.reliability,
+            Reliability::Reliable {
+                when_full: WhenFull::Fail
+            }
+        ));
+        let real_time = control_input(false);
+        assert!(matches!(real_time.reliability, Reliability::BestEffort));
+        // Only the reliability differs: volatile, keep last 10 in both.
+        for q in [lock_step, real_time] {
+            assert!(matches!(q.history, History::KeepLast { depth: 10 }));
+            assert!(matches!(q.durability, Durability::Volatile));
+        }
+    }
+}

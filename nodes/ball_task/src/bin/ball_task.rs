@@ -78,7 +78,7 @@ fn run() -> Result<(), Failure> {
     let arms = [left?, right?];
     let node = pending.join().map_err(|e| (1, e.to_string()))?;
     let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
-    let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
+    let io = Io::new(&node, own.mode == Mode::LockStep).map_err(|e| (1, e.to_string()))?;
     // `ros2 param list|get|describe`; nothing here changes online (docs/PARAMETERS.md).
     let params = node
         .serve_parameters(ParamRules::all_read_only(), |_| Ok(()))

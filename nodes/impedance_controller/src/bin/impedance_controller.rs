@@ -5,7 +5,8 @@
 //!
 //! Subscribes `/joint_states` (this arm's seven joints picked by name), `wrench` (the wrist
 //! sensor's reading in `{side}_ft_sensor`) and `impedance_reference`; publishes
-//! `impedance_state` (base_link). All reliable, volatile, keep last 10 (docs/TOPICS.md).
+//! `impedance_state` (base_link). Keep last 10, reliable; the inputs best effort in real time
+//! (docs/TOPICS.md).
 //!
 //! `--lock-step`: the inputs are buffered by `header.stamp`; once joint states, wrench and
 //! reference stamped t_k (exactly) are all there, one step of `control_period_s` and
@@ -106,7 +107,7 @@ fn run() -> Result<(), Failure> {
         .map_err(|e| (1, format!("controller: {e}")))?;
     let node = pending.join().map_err(|e| (1, e.to_string()))?;
     let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
-    let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
+    let io = Io::new(&node, own.mode == Mode::LockStep).map_err(|e| (1, e.to_string()))?;
     let params = node
         .serve_parameters(ParamRules::read_only(config::READ_ONLY_KEYS), config::load)
         .map_err(|e| (1, e.to_string()))?;

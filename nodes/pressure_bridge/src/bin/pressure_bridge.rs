@@ -101,7 +101,7 @@ fn run() -> Result<(), Failure> {
     let cfg = config::load(pending.parameters()).map_err(config_error)?;
     let node = pending.join().map_err(|e| (1, e.to_string()))?;
     let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
-    let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
+    let io = Io::new(&node, own.mode == Mode::LockStep).map_err(|e| (1, e.to_string()))?;
     // `ros2 param list|get|describe`; nothing here changes online (docs/PARAMETERS.md).
     let params = node
         .serve_parameters(ParamRules::all_read_only(), |_| Ok(()))

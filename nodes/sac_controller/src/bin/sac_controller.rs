@@ -110,7 +110,7 @@ fn run() -> Result<(), Failure> {
     );
     let node = pending.join().map_err(|e| (1, e.to_string()))?;
     let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
-    let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
+    let io = Io::new(&node, own.mode == Mode::LockStep).map_err(|e| (1, e.to_string()))?;
     let params = node
         .serve_parameters(
             ParamRules::read_only(&config::read_only_keys(cfg.arm)),

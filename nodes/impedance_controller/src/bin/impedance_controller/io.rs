@@ -27,7 +27,8 @@ pub mod topics {
     pub const STATE: &str = "impedance_state";
 }
 
-/// The node's endpoints; all reliable, volatile, keep last 10 (docs/TOPICS.md "default").
+/// The node's endpoints: volatile, keep last 10, reliable but for the inputs in real time
+/// (docs/TOPICS.md).
 pub struct Io<'n> {
     /// `/joint_states`.
     pub joint_states: Subscription<'n, JointState>,
@@ -39,12 +40,13 @@ pub struct Io<'n> {
 }
 
 impl<'n> Io<'n> {
-    /// Creates every endpoint.
-    pub fn new(node: &'n Node) -> Result<Io<'n>, NodeError> {
+    /// Creates every endpoint; the subscriptions' QoS follow the mode
+    /// ([`qos::control_input`]).
+    pub fn new(node: &'n Node, lock_step: bool) -> Result<Io<'n>, NodeError> {
         Ok(Io {
-            joint_states: node.subscription(topics::JOINT_STATES, qos::ros_default())?,
-            wrench: node.subscription(topics::WRENCH, qos::ros_default())?,
-            reference: node.subscription(topics::REFERENCE, qos::ros_default())?,
+            joint_states: node.subscription(topics::JOINT_STATES, qos::control_input(lock_step))?,
+            wrench: node.subscription(topics::WRENCH, qos::control_input(lock_step))?,
+            reference: node.subscription(topics::REFERENCE, qos::control_input(lock_step))?,
             state: node.publisher(topics::STATE, qos::ros_default())?,
         })
     }

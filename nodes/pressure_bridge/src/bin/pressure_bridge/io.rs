@@ -98,7 +98,8 @@ impl ValveBackend for DdsBackend<'_> {
     }
 }
 
-/// The node's other endpoints (reliable, keep last 10, docs/TOPICS.md "default").
+/// The node's other endpoints (keep last 10; reliable, but for the commands and pressures in
+/// real time: docs/TOPICS.md).
 pub struct Io<'n> {
     /// Both arms' commands, left then right.
     pub commands: [Subscription<'n, PressureCommand>; 2],
@@ -110,14 +111,16 @@ pub struct Io<'n> {
 }
 
 impl<'n> Io<'n> {
-    /// Creates every endpoint but the backend's.
-    pub fn new(node: &'n Node) -> Result<Io<'n>, NodeError> {
+    /// Creates every endpoint but the backend's; the commands' and pressures' QoS follow
+    /// the mode ([`qos::control_input`]).
+    pub fn new(node: &'n Node, lock_step: bool) -> Result<Io<'n>, NodeError> {
         Ok(Io {
             commands: [
-                node.subscription(topics::COMMAND[0], qos::ros_default())?,
-                node.subscription(topics::COMMAND[1], qos::ros_default())?,
+                node.subscription(topics::COMMAND[0], qos::control_input(lock_step))?,
+                node.subscription(topics::COMMAND[1], qos::control_input(lock_step))?,
             ],
-            pressures: node.subscription(topics::CHAMBER_PRESSURES, qos::ros_default())?,
+            pressures: node
+                .subscription(topics::CHAMBER_PRESSURES, qos::control_input(lock_step))?,
             // Reliable, volatile, keep last 10: what `ros2 topic pub` offers by default. A
             // reliable reader does not match a best-effort writer; a stop must not be lost.
             emergency_stop: node.subscription(topics::EMERGENCY_STOP, qos::ros_default())?,

@@ -39,12 +39,14 @@ pub struct Io<'n> {
 }
 
 impl<'n> Io<'n> {
-    /// Creates every endpoint.
-    pub fn new(node: &'n Node) -> Result<Io<'n>, NodeError> {
+    /// Creates every endpoint; the subscriptions' QoS follow the mode
+    /// ([`qos::control_input`]).
+    pub fn new(node: &'n Node, lock_step: bool) -> Result<Io<'n>, NodeError> {
         Ok(Io {
-            joint_states: node.subscription(topics::JOINT_STATES, qos::ros_default())?,
-            impedance: node.subscription(topics::IMPEDANCE_STATE, qos::ros_default())?,
-            pressures: node.subscription(topics::CHAMBER_PRESSURES, qos::ros_default())?,
+            joint_states: node.subscription(topics::JOINT_STATES, qos::control_input(lock_step))?,
+            impedance: node.subscription(topics::IMPEDANCE_STATE, qos::control_input(lock_step))?,
+            pressures: node
+                .subscription(topics::CHAMBER_PRESSURES, qos::control_input(lock_step))?,
             command: node.publisher(topics::PRESSURE_COMMAND, qos::ros_default())?,
             state: node.publisher(topics::SAC_STATE, qos::ros_default())?,
         })
