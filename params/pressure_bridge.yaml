@@ -18,3 +18,11 @@
     hold_timeout_s: 0.05         # five control periods
     vent_timeout_s: 2.0          # a controller started again takes over within it (measured 0.1-0.3 s), a node frozen for a second too
     vent_rate_pa_per_s: 2.0e5    # P0 reached within about 2 s from any set point
+    # The link, supervised: when more than link_max_missing_fraction of the updates within
+    # the last link_window_s (while active) had no new command, stop for good: vent to P0 as
+    # the emergency stop does, commands ignored until released. Between
+    # what the two-host runs measured (README, "Two hosts"): about 3 % of the periods without
+    # a new command at 2 % packet loss, where the ball is held, and about 20 % at 10 %,
+    # where the joint loops, fed commands a period old or more, begin to oscillate.
+    link_window_s: 1.0
+    link_max_missing_fraction: 0.15

@@ -4,6 +4,7 @@ uint8 ACTIVE=0
 uint8 HOLDING=1
 uint8 VENTING=2
 uint8 STOPPED=3
+uint8 LINK_LOST=4
 
 # Time of the update.
 std_msgs/Header header
@@ -11,7 +12,9 @@ std_msgs/Header header
 # The mode, one of the constants above: ACTIVE follows commands, HOLDING keeps the last set
 # points (no command for hold_timeout_s), VENTING ramps to P0 (vent_timeout_s); STOPPED is
 # the latched emergency stop (/emergency_stop true): it ramps to P0 as VENTING does and
-# ignores commands until /emergency_stop false.
+# ignores commands until /emergency_stop false. LINK_LOST is the latched stop for a lossy
+# link (more than link_max_missing_fraction of the updates within link_window_s had no new
+# command): it ramps to P0 as STOPPED does and ignores commands until /emergency_stop false.
 uint8 mode
 
 # Commands accepted and refused (NaN, wrong length, out of range) since start.

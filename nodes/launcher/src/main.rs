@@ -45,7 +45,7 @@ use nix::unistd::Pid;
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::diagnostic_msgs::DiagnosticArray;
 use pneumarm_interfaces::geometry_msgs::PoseStamped;
-use pneumarm_interfaces::pneumarm_msgs::TaskPhase;
+use pneumarm_interfaces::pneumarm_msgs::{BridgeState, TaskPhase};
 use pneumarm_interfaces::rosgraph_msgs::Clock;
 use pneumarm_node::{qos, DdsConfig, Node, NodeError, RosArgs, Shutdown, Subscription};
 
@@ -165,6 +165,8 @@ struct Outcome {
     sim_s: f64,
     /// The node that exited and was not started again, and how.
     node_failure: Option<String>,
+    /// The suite stopped safely before the task's end (the bridge's stop on a lost link), why.
+    safe_stop: Option<String>,
     /// The nodes started again during the run (`--respawn`).
     respawned: Vec<serde_json::Value>,
 }
@@ -720,6 +722,10 @@ struct Monitor<'n> {
     /// to send).
     phase: Subscription<'n, TaskPhase>,
     ball: Subscription<'n, PoseStamped>,
+    /// The bridge's mode, for its stop on a lost link.
+    bridge: Subscription<'n, BridgeState>,
+    /// When the bridge stopped for a lost link (its state's stamp), s.
+    link_lost_s: Option<f64>,
     status: progress::Status,
     /// The newest `/clock`, ns.
     clock_ns: Option<i128>,
@@ -759,6 +765,8 @@ impl<'n> Monitor<'n> {
             diagnostics: node.subscription("/diagnostics", qos::reliable(10))?,
             phase: node.subscription("/task_phase", qos::clock())?,
             ball: node.subscription("/ball/pose", qos::clock())?,
+            bridge: node.subscription("/pressure_bridge/state", qos::ros_default())?,
+            link_lost_s: None,
             status: progress::Status::default(),
             clock_ns: None,
             latest: HashMap::new(),
@@ -779,6 +787,11 @@ impl<'n> Monitor<'n> {
         for m in self.ball.take_all() {
             let t = ns(&m.header.stamp) as f64 * 1e-9;
             self.status.ball(t, m.pose.position.z);
+        }
+        for m in self.bridge.take_all() {
+            if m.mode == BridgeState::LINK_LOST && self.link_lost_s.is_none() {
+                self.link_lost_s = Some(ns(&m.header.stamp) as f64 * 1e-9);
+            }
         }
         for m in self.diagnostics.take_all() {
             for status in m.status.iter().filter(|s| s.name.ends_with("recorder")) {
@@ -1115,6 +1128,7 @@ fn run() -> Result<(), (u8, String)> {
     let events = serde_json::json!({
         "respawned": outcome.respawned,
         "node_failure": outcome.node_failure,
+        "safe_stop": outcome.safe_stop,
     });
     let events_path = run_dir.join("faults.json");
     fs::write(
@@ -1153,6 +1167,10 @@ fn run() -> Result<(), (u8, String)> {
         if let Some(why) = &outcome.node_failure {
             println!("RESULT: FAILED: {why}");
             return Err((1, format!("a node failed: {why}")));
+        }
+        if let Some(why) = &outcome.safe_stop {
+            println!("RESULT: FAILED: safe stop: {why}");
+            return Err((3, format!("the experiment stopped safely: {why}")));
         }
         match experiment_failure(&run_dir.join("summary.json")) {
             Ok(None) => println!("RESULT: passed (the task completed, the ball was held)"),
@@ -1369,6 +1387,31 @@ fn experiment(
             last_t = t;
             last_progress = Instant::now();
         }
+        if let Some(t) = monitor.link_lost_s {
+            progress.finish();
+            let why = format!(
+                "the pressure bridge stopped for a lost link at t = {t:.2} s and vented (too \
+                 many periods without a new command; see {})",
+                launch.log_path("pressure_bridge").display()
+            );
+            log::error!(
+                "{why}; the suite runs on {:.0} s, then stops",
+                SAFE_STOP.as_secs_f64()
+            );
+            println!("warning: {why}");
+            let until = Instant::now() + SAFE_STOP;
+            while Instant::now() < until && !shutdown.requested() {
+                std::thread::sleep(Duration::from_millis(50));
+                monitor.drain();
+            }
+            return Ok(Outcome {
+                wall_s: start.elapsed().as_secs_f64(),
+                sim_s: monitor.clock_ns.map_or(t, |c| c as f64 * 1e-9),
+                node_failure: None,
+                safe_stop: Some(why),
+                respawned,
+            });
+        }
         let sim_s = if last_t == i128::MIN {
             0.0
         } else {
@@ -1411,6 +1454,7 @@ fn experiment(
                     wall_s: start.elapsed().as_secs_f64(),
                     sim_s,
                     node_failure: None,
+                    safe_stop: None,
                     respawned,
                 });
             }
@@ -1444,6 +1488,7 @@ fn experiment(
                 wall_s: start.elapsed().as_secs_f64(),
                 sim_s,
                 node_failure: Some(why),
+                safe_stop: None,
                 respawned,
             });
         }

@@ -14,6 +14,20 @@
 //! drives the arm any more; it settles against friction and its stops. A valid command
 //! resumes normal operation from where the set points are (rate-limited, no jump).
 //!
+//! **The link**, supervised. Commands that arrive, but not every period (a lossy network
+//! between the control computer and the valves), are worse than none: each period without a
+//! fresh command applies one a period old or more, and the joint loops' margin for delay is
+//! small (a constant 20 ms drops the ball, `nodes/control_stack/tests/ball_in_process.rs`).
+//! While active, the bridge counts the updates that had no new command; when more than
+//! `link_max_missing_fraction` of those within the last `link_window_s` had none, it stops
+//! for good, [`Mode::LinkLost`]: it ramps every chamber to P0 as the emergency stop does and
+//! ignores commands, latched until [`PressureBridge::release`]. Not a hold: pressures held
+//! are forces held, and those of a loop that has begun to oscillate drive the arm away from
+//! where it stood (a hold of minutes is no stop for a pneumatic arm under pressure control);
+//! balanced cylinders exert none. Periods the watchdog
+//! holds or vents are the watchdog's (a controller gone, not a lossy link) and are not
+//! counted; venting empties the window, so a controller that takes over later starts afresh.
+//!
 //! **Emergency stop**, latching: [`PressureBridge::emergency_stop`] puts the bridge in
 //! [`Mode::Stopped`], which ramps every chamber to P0 exactly as venting does, whatever the
 //! watchdog says, and ignores commands (counted, not refused as bad). Only
@@ -44,6 +58,8 @@ pub struct BridgeParams {
     pub hold_timeout_s: f64,
     pub vent_timeout_s: f64,
     pub vent_rate_pa_per_s: f64,
+    pub link_window_s: f64,
+    pub link_max_missing_fraction: f64,
 }
 
 /// Errors from the parameters.
@@ -120,6 +136,18 @@ impl BridgeParams {
                 "must be positive",
             ));
         }
+        if !pos(self.link_window_s - self.hold_timeout_s) {
+            return Err(ParamError::Invalid(
+                "link_window_s",
+                "must exceed hold_timeout_s",
+            ));
+        }
+        if !(self.link_max_missing_fraction > 0.0 && self.link_max_missing_fraction <= 1.0) {
+            return Err(ParamError::Invalid(
+                "link_max_missing_fraction",
+                "must lie in (0, 1]",
+            ));
+        }
         Ok(self)
     }
 }
@@ -136,6 +164,9 @@ pub enum CommandError {
     /// The emergency stop is on: commands are ignored until it is released.
     #[error("emergency stop: commands are ignored until it is released")]
     Stopped,
+    /// The bridge stopped for a lost link.
+    #[error("stopped for a lost link: commands are ignored until it is released")]
+    LinkLost,
     /// Beyond ±max_delta_p_pa.
     #[error("command {index} = {value} Pa is beyond ±{max} Pa")]
     OutOfRange {
@@ -181,6 +212,9 @@ pub enum Mode {
     /// Emergency stop (latched until released): ramping to P0 as when venting, commands
     /// ignored.
     Stopped,
+    /// The link lost too many commands (latched until released): ramping to P0 as when
+    /// venting, commands ignored.
+    LinkLost,
 }
 
 /// Counts for reports.
@@ -198,8 +232,46 @@ pub struct BridgeCounters {
     pub backend_errors: u64,
     /// Emergency stops taken (a repeated stop while stopped is not counted again).
     pub stops: u64,
-    /// Commands ignored because the emergency stop was on.
+    /// Commands ignored because the emergency stop was on or the link was lost.
     pub ignored_while_stopped: u64,
+    /// Stops for a lost link.
+    pub link_stops: u64,
+}
+
+/// The newest window of the link supervision: whether each active update had a new command,
+/// over the last `link_window_s` of active time (updates while the watchdog holds or vents
+/// are not in it).
+#[derive(Debug, Clone, Default)]
+struct LinkWindow {
+    /// (the update's dt, it had no new command), oldest first.
+    updates: std::collections::VecDeque<(f64, bool)>,
+    span_s: f64,
+    missing: usize,
+}
+
+impl LinkWindow {
+    /// Adds an update of `dt`; the fraction without a new command once the window spans
+    /// `window_s`.
+    fn push(&mut self, dt: f64, missing: bool, window_s: f64) -> Option<f64> {
+        self.updates.push_back((dt, missing));
+        self.span_s += dt;
+        self.missing += usize::from(missing);
+        while let Some(&(d, m)) = self.updates.front() {
+            if self.span_s - d < window_s - 1e-9 {
+                break;
+            }
+            self.updates.pop_front();
+            self.span_s -= d;
+            self.missing -= usize::from(m);
+        }
+        (self.span_s >= window_s - 1e-9).then(|| self.missing as f64 / self.updates.len() as f64)
+    }
+
+    fn clear(&mut self) {
+        self.updates.clear();
+        self.span_s = 0.0;
+        self.missing = 0;
+    }
 }
 
 /// The bridge core.
@@ -211,6 +283,11 @@ pub struct PressureBridge {
     last_command_s: Option<f64>,
     mode: Mode,
     counters: BridgeCounters,
+    /// A command was accepted since the last update.
+    fresh: bool,
+    link: LinkWindow,
+    /// The missing fraction that stopped the bridge for a lost link.
+    link_lost_fraction: Option<f64>,
 }
 
 impl PressureBridge {
@@ -231,6 +308,9 @@ impl PressureBridge {
             last_command_s: None,
             mode: Mode::Active,
             counters: BridgeCounters::default(),
+            fresh: false,
+            link: LinkWindow::default(),
+            link_lost_fraction: None,
             params,
         }
     }
@@ -241,6 +321,10 @@ impl PressureBridge {
         if self.mode == Mode::Stopped {
             self.counters.ignored_while_stopped += 1;
             return Err(CommandError::Stopped);
+        }
+        if self.mode == Mode::LinkLost {
+            self.counters.ignored_while_stopped += 1;
+            return Err(CommandError::LinkLost);
         }
         let refuse = |this: &mut Self, e| {
             this.counters.rejected += 1;
@@ -274,6 +358,7 @@ impl PressureBridge {
         }
         self.last_command_s = Some(time_s);
         self.mode = Mode::Active;
+        self.fresh = true;
         self.counters.accepted += 1;
         Ok(())
     }
@@ -283,17 +368,18 @@ impl PressureBridge {
     /// second stop changes nothing.
     pub fn emergency_stop(&mut self) {
         if self.mode != Mode::Stopped {
+            self.link_lost_fraction = None;
             self.mode = Mode::Stopped;
             self.counters.stops += 1;
         }
     }
 
-    /// Releases the emergency stop: the set points restart from `measured` (the chamber
+    /// Releases the emergency stop or the stop for a lost link: the set points restart from `measured` (the chamber
     /// pressures now, clamped into range; a non-finite one from P0), as [`new`](Self::new)
     /// does, and the bridge is active again with its watchdog restarted, so commands are
     /// followed from there, rate-limited. Does nothing unless stopped.
     pub fn release(&mut self, measured: &[f64; CHAMBERS]) {
-        if self.mode != Mode::Stopped {
+        if !matches!(self.mode, Mode::Stopped | Mode::LinkLost) {
             return;
         }
         let (lo, hi, p0) = (
@@ -306,11 +392,20 @@ impl PressureBridge {
         self.target = start;
         self.last_command_s = None;
         self.mode = Mode::Active;
+        self.fresh = false;
+        self.link.clear();
+        self.link_lost_fraction = None;
     }
 
     /// Whether the emergency stop is on.
     pub fn stopped(&self) -> bool {
         self.mode == Mode::Stopped
+    }
+
+    /// The fraction of updates without a new command that stopped the bridge for a lost
+    /// link, while it is stopped so.
+    pub fn link_lost_fraction(&self) -> Option<f64> {
+        self.link_lost_fraction
     }
 
     /// Advances the set points by `dt` at time `time_s` (watchdog, rate limit) and sends them.
@@ -322,9 +417,11 @@ impl PressureBridge {
     ) -> [f64; CHAMBERS] {
         // The watchdog runs from the first update: a bridge that never had a command holds its
         // initial set points, then vents, like one whose controller went silent.
+        let dt = if dt.is_finite() { dt.max(0.0) } else { 0.0 };
         let since = time_s - *self.last_command_s.get_or_insert(time_s);
-        let mode = if self.mode == Mode::Stopped {
-            Mode::Stopped
+        let fresh = std::mem::take(&mut self.fresh);
+        let mode = if matches!(self.mode, Mode::Stopped | Mode::LinkLost) {
+            self.mode
         } else if since > self.params.vent_timeout_s {
             Mode::Venting
         } else if since > self.params.hold_timeout_s {
@@ -332,19 +429,36 @@ impl PressureBridge {
         } else {
             Mode::Active
         };
+        let mode = match mode {
+            Mode::Active => {
+                let p = &self.params;
+                match self.link.push(dt, !fresh, p.link_window_s) {
+                    Some(f) if f > p.link_max_missing_fraction => {
+                        self.link_lost_fraction = Some(f);
+                        self.counters.link_stops += 1;
+                        Mode::LinkLost
+                    }
+                    _ => Mode::Active,
+                }
+            }
+            Mode::Venting => {
+                self.link.clear();
+                mode
+            }
+            other => other,
+        };
         if mode != self.mode {
             match mode {
                 Mode::Holding => self.counters.holds += 1,
                 Mode::Venting => self.counters.vents += 1,
-                Mode::Active | Mode::Stopped => {}
+                Mode::Active | Mode::Stopped | Mode::LinkLost => {}
             }
             self.mode = mode;
         }
-        let dt = if dt.is_finite() { dt.max(0.0) } else { 0.0 };
         let (goal, rate) = match self.mode {
             Mode::Active => (self.target, self.params.rate_limit_pa_per_s),
             Mode::Holding => (self.setpoint, self.params.rate_limit_pa_per_s),
-            Mode::Venting | Mode::Stopped => (
+            Mode::Venting | Mode::Stopped | Mode::LinkLost => (
                 [self.params.p0_pa; CHAMBERS],
                 self.params.vent_rate_pa_per_s,
             ),

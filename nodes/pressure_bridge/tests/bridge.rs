@@ -283,3 +283,103 @@ fn release_restarts_the_watchdog() {
     }
     assert_eq!(b.mode(), Mode::Venting);
 }
+
+/// Runs `b` for `periods` control periods from `t0`, commanding in the periods where
+/// `commanded(k)`; the time after the last.
+fn run_periods(
+    b: &mut PressureBridge,
+    t0: f64,
+    periods: usize,
+    commanded: impl Fn(usize) -> bool,
+    cmd: &[f64; CYLINDERS],
+) -> f64 {
+    let dt = 0.01;
+    let mut t = t0;
+    let mut be = RecordingBackend::default();
+    for k in 0..periods {
+        if commanded(k) {
+            let _ = b.command(cmd, t);
+        }
+        t += dt;
+        b.update(t, dt, &mut be);
+    }
+    t
+}
+
+/// The link supervision: one period in ten without a new command (a 10 % lossy link one way,
+/// more than the 2 % link of the two-host runs shows) goes on for a minute; one in four
+/// (more than the 10 % link shows) stops the bridge within the window, latched: the set points
+/// ramp to P0 as in an emergency stop, commands are ignored and counted, until a release
+/// starts it again.
+#[test]
+fn a_lossy_link_stops_the_bridge_and_vents() {
+    let (mut b, p) = bridge();
+    assert_eq!((p.link_window_s, p.link_max_missing_fraction), (1.0, 0.15));
+    let cmd = [20_000.0; CYLINDERS];
+    let t = run_periods(&mut b, 0.0, 6000, |k| k % 10 != 3, &cmd);
+    assert_eq!(b.mode(), Mode::Active);
+    assert_eq!(b.counters().link_stops, 0);
+    assert_eq!(b.link_lost_fraction(), None);
+
+    let mut stopped_at = None;
+    let mut t = t;
+    let dt = 0.01;
+    let mut be = RecordingBackend::default();
+    for k in 0..300 {
+        if k % 4 != 0 {
+            let _ = b.command(&cmd, t);
+        }
+        t += dt;
+        b.update(t, dt, &mut be);
+        if b.mode() == Mode::LinkLost && stopped_at.is_none() {
+            stopped_at = Some(k);
+        }
+    }
+    // Within one window: the window slides, so the new losses add to the old ones.
+    let k = stopped_at.expect("stopped");
+    assert!(k <= 100, "stopped after {k} periods");
+    let f = b.link_lost_fraction().expect("the fraction that stopped it");
+    assert!(f > 0.15 && f < 0.35, "{f}");
+    assert_eq!(b.counters().link_stops, 1);
+    // From the stop on, every set point moves towards P0 at the venting rate, never away.
+    for w in be.sent[k..].windows(2) {
+        for (a, c) in w[0].1.iter().zip(&w[1].1) {
+            assert!((c - a).abs() <= p.vent_rate_pa_per_s * dt + 1e-9);
+            assert!((c - p.p0_pa).abs() <= (a - p.p0_pa).abs());
+        }
+    }
+    assert!(be.sent[k].1 != be.sent[k + 5].1, "it ramps");
+    let ignored = b.counters().ignored_while_stopped;
+    assert!(ignored as usize >= (300 - k) / 2, "{ignored}");
+    assert_eq!(b.command(&cmd, t), Err(CommandError::LinkLost));
+    assert_eq!(b.counters().rejected, 0, "ignored commands are not bad ones");
+    // Latched however long good commands come.
+    let t = run_periods(&mut b, t, 500, |_| true, &cmd);
+    assert_eq!(b.mode(), Mode::LinkLost);
+    assert!(b.setpoints().iter().all(|v| (v - p.p0_pa).abs() < 1e-6));
+    assert_eq!(b.counters().vents, 0, "the link's stop, not the watchdog's");
+
+    b.release(&[p.p0_pa; CHAMBERS]);
+    assert_eq!(b.mode(), Mode::Active);
+    assert_eq!(b.link_lost_fraction(), None);
+    run_periods(&mut b, t, 500, |_| true, &cmd);
+    assert_eq!(b.mode(), Mode::Active);
+    assert_eq!(b.counters().link_stops, 1);
+}
+
+/// A controller gone is the watchdog's, not a lossy link: silences of 1 s (held) and of 3 s
+/// (vented), each followed by commands every period, never stop the bridge for the link.
+#[test]
+fn a_silent_controller_is_the_watchdogs_not_a_lost_link() {
+    let (mut b, p) = bridge();
+    let cmd = [20_000.0; CYLINDERS];
+    let mut t = run_periods(&mut b, 0.0, 200, |_| true, &cmd);
+    for (silence, expect) in [(100, Mode::Holding), (300, Mode::Venting)] {
+        t = run_periods(&mut b, t, silence, |_| false, &cmd);
+        assert_eq!(b.mode(), expect, "after {silence} silent periods");
+        t = run_periods(&mut b, t, 300, |_| true, &cmd);
+        assert_eq!(b.mode(), Mode::Active);
+    }
+    assert_eq!(b.counters().link_stops, 0);
+    assert!(p.vent_timeout_s < 3.0 && p.vent_timeout_s > 1.0);
+}

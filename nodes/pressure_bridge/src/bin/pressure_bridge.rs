@@ -317,8 +317,10 @@ impl Shell<'_> {
                 log::warn!("emergency stop: venting to P0, commands ignored until released");
             }
             bridge.emergency_stop();
-        } else if bridge.stopped() && !self.release_pending {
-            log::warn!("emergency stop release asked: waiting for the chamber pressures");
+        } else if matches!(bridge.mode(), BridgeMode::Stopped | BridgeMode::LinkLost)
+            && !self.release_pending
+        {
+            log::warn!("release asked: waiting for the chamber pressures");
             self.release_pending = true;
         }
     }
@@ -338,7 +340,8 @@ impl Shell<'_> {
         };
         if let Some((c, heard_s)) = command {
             if let Err(e) = bridge.command(c, heard_s.min(t_s)) {
-                if bridge.counters().rejected == 1 && !matches!(e, CommandError::Stopped) {
+                let ignored = matches!(e, CommandError::Stopped | CommandError::LinkLost);
+                if bridge.counters().rejected == 1 && !ignored {
                     log::warn!("refused a command: {e} (further ones are counted)");
                 }
             }
@@ -363,6 +366,14 @@ impl Shell<'_> {
                 }
                 BridgeMode::Venting => log::warn!("{at}: VENTING to P0 (no command)"),
                 BridgeMode::Stopped => log::warn!("{at}: STOPPED (emergency stop)"),
+                BridgeMode::LinkLost => log::error!(
+                    "{at}: LINK LOST: {:.0} % of the updates in the last {} s had no new \
+                     command (more than {:.0} %): venting to P0, commands ignored until \
+                     released (/emergency_stop false)",
+                    bridge.link_lost_fraction().unwrap_or(f64::NAN) * 100.0,
+                    bridge.params().link_window_s,
+                    bridge.params().link_max_missing_fraction * 100.0
+                ),
             }
             self.last_mode = Some(mode);
         }
@@ -559,7 +570,8 @@ impl Shell<'_> {
             .unwrap_or_default();
         log::info!(
             "stopping: updates {}, commands accepted {}, refused {} (by the core {}, \
-             malformed {}), holds {}, vents {}, emergency stops {} (commands ignored {}), \
+             malformed {}), holds {}, vents {}, emergency stops {}, link stops {} (commands \
+             ignored {}), \
              backend errors {}, stale stamps {}, rejected chamber pressures {}, undecodable {}, \
              unpublished {}",
             self.counts.updates,
@@ -570,6 +582,7 @@ impl Shell<'_> {
             core.holds,
             core.vents,
             core.stops,
+            core.link_stops,
             core.ignored_while_stopped,
             core.backend_errors,
             self.counts.stale_stamps,

@@ -157,6 +157,7 @@ impl<'n> Io<'n> {
                 Mode::Holding => BridgeState::HOLDING,
                 Mode::Venting => BridgeState::VENTING,
                 Mode::Stopped => BridgeState::STOPPED,
+                Mode::LinkLost => BridgeState::LINK_LOST,
             },
             accepted: counters.accepted,
             rejected: counters.rejected + shell_rejected,
