@@ -11,7 +11,7 @@
 //!   with discovery SUBNET on its own host, the pair never appeared in the test's own network
 //!   namespace, and no process is left in either namespace after the run (so they are gone);
 //! - 0 % and 2 %: the ball held, `RESULT: passed`;
-//! - 10 %: see [`two_hosts_ten_percent_loss_drops_the_ball_and_says_so`].
+//! - 10 %: a safe stop, see [`two_hosts_ten_percent_loss_stops_safely`].
 //!
 //! `--link-delay` needs the kernel's netem qdisc: [`two_hosts_link_delay_needs_netem`] checks
 //! that the launcher's answer agrees with a probe of the kernel.
@@ -385,37 +385,56 @@ fn two_hosts_two_percent_loss_holds_the_ball() {
     assert_held(&r);
 }
 
-/// 10 % lost each way: the ball is not held (README, "Two hosts"): losses in both directions,
-/// each holding its stream back until it is repaired while the repair's own packets are lost
-/// too, leave the bridge without a complete command in a quarter of the periods or more; the
-/// arms begin to oscillate and knock the ball off its stand or drop it (held in 1 of 13 runs
-/// here). Neither a hold nor a safe stop, then: what the suite does guarantee at this loss, and
-/// what this test asserts, is that it runs to the end and tells the truth. Every node ran to
-/// the end and stopped cleanly (none exited, none respawned), nothing non-finite reached the
-/// plant, the bridge's watchdog held when commands were missing, and the verdict matches the
-/// ball: held with `RESULT: passed` (exit 0), or dropped with `RESULT: FAILED: ball dropped`
-/// (exit 3).
+/// 10 % lost each way: a safe stop (README, "Two hosts"). Some fifth of the periods pass
+/// without a new command at the bridge, which feeds the joint loops commands a period old or
+/// more, beyond their margin for delay (the arms begin to oscillate, and knocked the ball off
+/// in most runs before the link was supervised). The bridge's supervision stops it: more than
+/// 15 % of the updates within 1 s without a new command, LINK_LOST, venting to P0, commands
+/// ignored. Asserted: the bridge stopped so once, within the first seconds of the run, before
+/// the ball left its stand; the launcher ended the run with `RESULT: FAILED: safe stop`
+/// (exit 3) and says so in faults.json; every node ran to the end and stopped cleanly (none
+/// exited, none respawned); nothing non-finite reached the plant; the task waited from the
+/// stop on (it never completed).
 #[test]
-fn two_hosts_ten_percent_loss_runs_through_and_tells_the_truth() {
+fn two_hosts_ten_percent_loss_stops_safely() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
     let r = two_host_run("two_hosts_10", 88, "10", &[]);
-    let verdict = r.summary["ball"]["verdict"]
-        .as_str()
-        .unwrap_or("")
-        .to_string();
-    println!("10 % loss: the ball {verdict}");
-    match verdict.as_str() {
-        "held" => assert_held(&r),
-        "dropped" => {
-            assert_eq!(r.code, Some(3), "{}", r.stdout);
-            assert!(
-                r.stdout.contains("RESULT: FAILED: ball dropped"),
-                "a dropped ball not reported as such:\n{}",
-                r.stdout
-            );
-        }
-        other => panic!("ball verdict {other:?}: {}", r.summary["ball"]),
-    }
+    let bridge = r.log("pressure_bridge");
+    let stops: Vec<&str> = bridge.lines().filter(|l| l.contains("LINK LOST")).collect();
+    assert_eq!(stops.len(), 1, "one latched stop for the link:\n{bridge}");
+    let at = stops[0]
+        .split("t = ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse::<f64>().ok())
+        .unwrap_or_else(|| panic!("no time in {}", stops[0]));
+    println!("10 % loss: LINK LOST at t = {at:.2} s");
+    assert!(at < 10.0, "the stop came late, at {at} s");
+    assert!(stops[0].contains("venting to P0"), "{}", stops[0]);
+    assert_eq!(r.code, Some(3), "{}", r.stdout);
+    assert!(
+        r.stdout
+            .contains("RESULT: FAILED: safe stop: the pressure bridge stopped for a lost link"),
+        "{}",
+        r.stdout
+    );
+    let ball = &r.summary["ball"];
+    assert_eq!(ball["dropped"], Value::Bool(false), "{ball}");
+    let last = r.summary["phases"]
+        .as_array()
+        .and_then(|p| p.last())
+        .and_then(|p| p["label"].as_str())
+        .unwrap_or("");
+    assert_ne!(last, "done", "the task completed after the stop");
+    let final_report = bridge
+        .lines()
+        .rfind(|l| l.contains("stopping: updates"))
+        .unwrap_or_else(|| panic!("no final report of the bridge:\n{bridge}"));
+    assert!(final_report.contains("link stops 1"), "{final_report}");
+    assert!(
+        count_after(final_report, "(commands ignored").unwrap_or(0) > 0,
+        "the controllers' commands after the stop were not ignored: {final_report}"
+    );
     let launch_log = r.log("pneumarm_launch");
     for (name, _) in NODES {
         assert!(
@@ -430,6 +449,7 @@ fn two_hosts_ten_percent_loss_runs_through_and_tells_the_truth() {
     )
     .expect("faults.json");
     assert_eq!(faults["node_failure"], Value::Null, "{faults}");
+    assert!(faults["safe_stop"].is_string(), "{faults}");
     assert_eq!(faults["respawned"], serde_json::json!([]), "{faults}");
     let plant = r.log("plant");
     let last = plant
@@ -438,11 +458,6 @@ fn two_hosts_ten_percent_loss_runs_through_and_tells_the_truth() {
         .unwrap_or_else(|| panic!("no final report of the plant:\n{plant}"));
     // Nothing non-finite reached the valves (the plant refuses such set points, counted).
     assert!(last.contains(", values 0)"), "{last}");
-    let bridge = r.log("pressure_bridge");
-    assert!(
-        bridge.contains("HOLDING the last set points"),
-        "10 % loss and the bridge never held: the loss did not reach the loop?"
-    );
 }
 
 /// `--link-delay` where the kernel has no netem: refused before any node starts, with an

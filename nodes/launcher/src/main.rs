@@ -107,7 +107,8 @@ The run's configuration (structure, plant parameters, overrides) goes to RUN/run
 and into summary.json. Exit status: 0 when the run completed and the experiment passed (the
 task reached DONE, the ball was held: the last line says RESULT: passed); 3 when the run
 completed but the experiment failed (the ball fell or left the hands during the carry, or
-the task did not complete: RESULT: FAILED and why; summary.json has the details); 1 when a
+the task did not complete: RESULT: FAILED and why; summary.json has the details), and
+when the bridge stopped for a lost link (RESULT: FAILED: safe stop, 4 s after it); 1 when a
 node failed for good (RESULT: FAILED names it; the plots and the summary are still made;
 RUN/faults.json lists the nodes started again and the failure), the chain stalled or the
 run was interrupted; 2 for bad usage or a bad
