@@ -60,7 +60,7 @@ fn configure(p: &pneumarm_node::Parameters, _: &()) -> Result<(Config, [ArmModel
 
 fn run(ctx: Context<'_, ()>, (cfg, arms): (Config, [ArmModel; 2])) -> Result<(), Failure> {
     let node = ctx.node;
-    let io = Io::new(node)?;
+    let io = Io::new(node, ctx.mode.lock_step())?;
     let _params = ctx.serve_read_only_parameters()?;
     log::info!(
         "{} on {}; {}; ball at [{:.3}, {:.3}, {:.3}] m, radius {} m",

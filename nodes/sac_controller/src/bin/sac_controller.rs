@@ -99,7 +99,7 @@ fn run(
     (cfg, sac, limits): (Config, ArmSac, Plausibility),
 ) -> Result<(), Failure> {
     let node = ctx.node;
-    let io = Io::new(node)?;
+    let io = Io::new(node, ctx.mode.lock_step())?;
     let params = ctx.serve_parameters(
         ParamRules::read_only(&config::read_only_keys(cfg.arm)),
         config::load,
