@@ -84,7 +84,7 @@ impl Side {
 pub enum DescriptionError {
     /// The YAML did not parse into the expected keys and types.
     #[error("arm description parameters: {0}")]
-    Yaml(#[from] serde_yaml::Error),
+    Yaml(#[from] serde_norway::Error),
     /// A value is out of its physical range.
     #[error("arm description parameter `{key}` = {value}: {reason}")]
     Invalid {
@@ -284,7 +284,7 @@ fn invalid(
 impl Description {
     /// Reads and checks the parameters from the YAML text of `params/arm_description.yaml`.
     pub fn from_yaml(yaml: &str) -> Result<Self, DescriptionError> {
-        let file: File = serde_yaml::from_str(yaml)?;
+        let file: File = serde_norway::from_str(yaml)?;
         let d = file.all.params;
         d.validate()?;
         Ok(d)

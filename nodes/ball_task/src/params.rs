@@ -31,7 +31,7 @@ pub const SHELL_KEYS: &[&str] = &["control_period_s", "done_hold_s", "plant_para
 pub enum ParamError {
     /// The YAML did not parse into the expected keys and types.
     #[error("ball_task parameters: {0}")]
-    Yaml(#[from] serde_yaml::Error),
+    Yaml(#[from] serde_norway::Error),
     /// A value is out of range.
     #[error("ball_task parameter `{key}` = {value}: {reason}")]
     Invalid {
@@ -168,7 +168,7 @@ struct File {
 #[derive(Deserialize)]
 struct Section {
     #[serde(rename = "ros__parameters")]
-    params: serde_yaml::Mapping,
+    params: serde_norway::Mapping,
 }
 
 fn check(
@@ -202,10 +202,10 @@ impl TaskParams {
     /// The task's parameters of a whole ROS 2 parameter file (`/**: ros__parameters: ...`);
     /// the node's own keys ([`SHELL_KEYS`]) are skipped.
     pub fn from_yaml(yaml: &str) -> Result<Self, ParamError> {
-        let file: File = serde_yaml::from_str(yaml)?;
+        let file: File = serde_norway::from_str(yaml)?;
         let mut m = file.all.params;
         m.retain(|k, _| k.as_str().is_none_or(|k| !SHELL_KEYS.contains(&k)));
-        let p: TaskParams = serde_yaml::from_value(serde_yaml::Value::Mapping(m))?;
+        let p: TaskParams = serde_norway::from_value(serde_norway::Value::Mapping(m))?;
         p.validated()
     }
 
@@ -392,7 +392,7 @@ impl TaskParams {
 mod paper_structure_tests {
     use super::*;
     use pneumarm_node::{NodeIdentity, Parameters, RosArgs};
-    use serde_yaml::{Mapping, Value};
+    use serde_norway::{Mapping, Value};
 
     /// The shipped file, then `files`, then `overrides` as the node applies
     /// `-p NAME:=VALUE`, read back as the node reads it.
@@ -413,7 +413,7 @@ mod paper_structure_tests {
         section.insert("ros__parameters".into(), Value::Mapping(p.values().clone()));
         let mut file = Mapping::new();
         file.insert("/**".into(), Value::Mapping(section));
-        TaskParams::from_yaml(&serde_yaml::to_string(&file).unwrap()).unwrap()
+        TaskParams::from_yaml(&serde_norway::to_string(&file).unwrap()).unwrap()
     }
 
     #[test]

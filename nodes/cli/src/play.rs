@@ -46,15 +46,15 @@ struct Offered {
 
 /// A QoS policy value of `offered_qos_profiles`: rosbag2 writes the rmw enum as an integer
 /// (metadata versions up to 8) or its name (version 9, e.g. `reliable`, `keep_last`).
-fn policy(v: &serde_yaml::Value) -> Option<String> {
+fn policy(v: &serde_norway::Value) -> Option<String> {
     match v {
-        serde_yaml::Value::Number(n) => n.as_u64().map(|n| n.to_string()),
-        serde_yaml::Value::String(s) => Some(s.to_ascii_lowercase()),
+        serde_norway::Value::Number(n) => n.as_u64().map(|n| n.to_string()),
+        serde_norway::Value::String(s) => Some(s.to_ascii_lowercase()),
         _ => None,
     }
 }
 
-fn offered(item: &serde_yaml::Value) -> Offered {
+fn offered(item: &serde_norway::Value) -> Offered {
     let get = |k: &str| item.get(k).and_then(policy);
     let reliable = match get("reliability").as_deref() {
         Some("1" | "reliable") => Some(true),
@@ -70,7 +70,7 @@ fn offered(item: &serde_yaml::Value) -> Offered {
         Some("2" | "keep_all") => Some(None),
         _ => item
             .get("depth")
-            .and_then(serde_yaml::Value::as_u64)
+            .and_then(serde_norway::Value::as_u64)
             .filter(|&d| d > 0)
             .map(|d| Some(d as usize)),
     };
@@ -94,11 +94,11 @@ pub fn playback_qos(topic: &str, offered_qos_profiles: &str) -> PlayQos {
     } else {
         PlayQos::DEFAULT
     };
-    let items: Vec<Offered> = match serde_yaml::from_str::<serde_yaml::Value>(offered_qos_profiles)
-    {
-        Ok(serde_yaml::Value::Sequence(s)) => s.iter().map(offered).collect(),
-        _ => Vec::new(),
-    };
+    let items: Vec<Offered> =
+        match serde_norway::from_str::<serde_norway::Value>(offered_qos_profiles) {
+            Ok(serde_norway::Value::Sequence(s)) => s.iter().map(offered).collect(),
+            _ => Vec::new(),
+        };
     if items.is_empty() {
         return fallback;
     }

@@ -3,7 +3,7 @@
 //!
 //! **Printing.** `ros2 topic echo` turns the message into an ordered mapping and dumps it
 //! with PyYAML in block style; [`to_yaml`] writes the same text from the message's serde
-//! form ([`serde_yaml::Value`], whose mappings keep the `.msg` field order): nested messages
+//! form ([`serde_norway::Value`], whose mappings keep the `.msg` field order): nested messages
 //! indented by two spaces, sequences as `- item` lines at their key's indentation (`[]` when
 //! empty), floats as Python's `repr` (`0.0`, `1.0e-05`, `.nan`), strings plain unless YAML
 //! would read them as something else. Sequences and strings longer than the truncation
@@ -19,7 +19,7 @@
 use std::fmt::Write as _;
 
 use pneumarm_interfaces::{type_info, visit_type, RosMessage, TypeVisitor};
-use serde_yaml::{Mapping, Value};
+use serde_norway::{Mapping, Value};
 
 /// How long strings and sequences may be before [`to_yaml`] cuts them: `ros2 topic echo`'s
 /// default `--truncate-length`.
@@ -28,7 +28,7 @@ pub const DEFAULT_TRUNCATE_LENGTH: usize = 128;
 /// The message as `ros2 topic echo` prints it (without the `---` line that follows).
 /// `truncate`: cut strings and sequences longer than this (`None`: `--full-length`).
 pub fn message_to_yaml<T: RosMessage>(msg: &T, truncate: Option<usize>) -> Result<String, String> {
-    let value = serde_yaml::to_value(msg)
+    let value = serde_norway::to_value(msg)
         .map_err(|e| format!("{}: cannot convert to YAML: {e}", T::type_name()))?;
     Ok(to_yaml(&value, truncate))
 }
@@ -143,7 +143,7 @@ fn scalar(v: &Value, truncate: Option<usize>) -> String {
         }
         Value::Tagged(t) => scalar(&t.value, truncate),
         // Not scalars; written in flow style should they ever get here.
-        other => serde_yaml::to_string(other)
+        other => serde_norway::to_string(other)
             .map(|s| s.trim_end().to_string())
             .unwrap_or_default(),
     }
@@ -273,7 +273,7 @@ pub fn message_from_yaml<T: RosMessage>(text: &str) -> Result<T, String> {
     let given: Value = if text.trim().is_empty() {
         Value::Mapping(Mapping::new())
     } else {
-        serde_yaml::from_str(text).map_err(|e| format!("the message is not YAML: {e}"))?
+        serde_norway::from_str(text).map_err(|e| format!("the message is not YAML: {e}"))?
     };
     let full = fill_defaults(&T::type_name(), given)?;
     serde_path_to_error::deserialize::<_, T>(full).map_err(|e| {
@@ -287,7 +287,7 @@ struct DefaultValue;
 impl TypeVisitor for DefaultValue {
     type Output = Result<Value, String>;
     fn visit<T: RosMessage>(self) -> Result<Value, String> {
-        serde_yaml::to_value(T::default()).map_err(|e| format!("{}: {e}", T::type_name()))
+        serde_norway::to_value(T::default()).map_err(|e| format!("{}: {e}", T::type_name()))
     }
 }
 
@@ -406,7 +406,7 @@ mod tests {
             2.0f64.powi(-30),
             6.02214076e23,
         ] {
-            let back: f64 = serde_yaml::from_str(&python_float(x)).unwrap();
+            let back: f64 = serde_norway::from_str(&python_float(x)).unwrap();
             assert_eq!(back, x);
         }
     }
@@ -439,7 +439,7 @@ mod tests {
         ] {
             assert_eq!(quote_string(s), text, "{s:?}");
             // And reads back as the same string.
-            let back: String = serde_yaml::from_str(&quote_string(s)).unwrap();
+            let back: String = serde_norway::from_str(&quote_string(s)).unwrap();
             assert_eq!(back, s);
         }
     }

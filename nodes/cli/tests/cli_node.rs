@@ -120,7 +120,7 @@ fn echoed<T: serde::de::DeserializeOwned>(stdout: &str) -> Vec<T> {
     stdout
         .split("---\n")
         .filter(|d| !d.trim().is_empty())
-        .map(|d| serde_yaml::from_str(d).unwrap_or_else(|e| panic!("not a message: {e}\n{d}")))
+        .map(|d| serde_norway::from_str(d).unwrap_or_else(|e| panic!("not a message: {e}\n{d}")))
         .collect()
 }
 

@@ -44,9 +44,9 @@ fn main() {
     let mut tp = match value("--task-params") {
         // An overlay of the built-in file, as the node reads it (keys not given keep theirs).
         Some(f) => {
-            fn merge(a: &mut serde_yaml::Value, b: serde_yaml::Value) {
+            fn merge(a: &mut serde_norway::Value, b: serde_norway::Value) {
                 match (a, b) {
-                    (serde_yaml::Value::Mapping(a), serde_yaml::Value::Mapping(b)) => {
+                    (serde_norway::Value::Mapping(a), serde_norway::Value::Mapping(b)) => {
                         for (k, v) in b {
                             match a.get_mut(&k) {
                                 Some(old) => merge(old, v),
@@ -59,13 +59,13 @@ fn main() {
                     (a, b) => *a = b,
                 }
             }
-            let mut base: serde_yaml::Value =
-                serde_yaml::from_str(pneumarm_task::params::DEFAULT_YAML).unwrap();
+            let mut base: serde_norway::Value =
+                serde_norway::from_str(pneumarm_task::params::DEFAULT_YAML).unwrap();
             merge(
                 &mut base,
-                serde_yaml::from_str(&std::fs::read_to_string(&f).unwrap()).unwrap(),
+                serde_norway::from_str(&std::fs::read_to_string(&f).unwrap()).unwrap(),
             );
-            TaskParams::from_yaml(&serde_yaml::to_string(&base).unwrap()).unwrap()
+            TaskParams::from_yaml(&serde_norway::to_string(&base).unwrap()).unwrap()
         }
         None => TaskParams::shipped(),
     };

@@ -20,7 +20,7 @@ use std::fmt::Write as _;
 
 use pneumarm_plant::PlantParams;
 use pneumarm_task::TaskParams;
-use serde_yaml::Value;
+use serde_norway::Value;
 
 use crate::ball_run::{self, BallRunResult};
 use crate::StackParams;
@@ -59,7 +59,7 @@ fn bad(what: impl Into<String>) -> String {
 impl Ranges {
     /// Reads a ranges file. Errors: a key or a draw that is not understood.
     pub fn from_yaml(yaml: &str) -> Result<Ranges, String> {
-        let v: Value = serde_yaml::from_str(yaml).map_err(|e| format!("ranges: {e}"))?;
+        let v: Value = serde_norway::from_str(yaml).map_err(|e| format!("ranges: {e}"))?;
         let seed = v.get("seed").and_then(Value::as_u64).unwrap_or(1);
         let map = v
             .get("ranges")
@@ -140,7 +140,7 @@ impl Rng {
 
 /// The plant file's parameters as a YAML tree (`ros__parameters`).
 fn shipped_tree() -> Value {
-    let file: Value = serde_yaml::from_str(pneumarm_plant::params::DEFAULT_YAML)
+    let file: Value = serde_norway::from_str(pneumarm_plant::params::DEFAULT_YAML)
         .expect("params/plant.yaml parses");
     file.get("/**")
         .and_then(|v| v.get("ros__parameters"))
@@ -263,11 +263,11 @@ pub fn draw_plant_yaml(
             }
         }
     }
-    let mut file = serde_yaml::Mapping::new();
-    let mut params = serde_yaml::Mapping::new();
+    let mut file = serde_norway::Mapping::new();
+    let mut params = serde_norway::Mapping::new();
     params.insert(Value::from("ros__parameters"), tree);
     file.insert(Value::from("/**"), Value::Mapping(params));
-    let yaml = serde_yaml::to_string(&Value::Mapping(file)).map_err(|e| e.to_string())?;
+    let yaml = serde_norway::to_string(&Value::Mapping(file)).map_err(|e| e.to_string())?;
     Ok((drawn, yaml))
 }
 

@@ -36,7 +36,7 @@ pub const PAPER_STRUCTURE_OVERRIDES: &[(&str, &str)] = &[
 pub enum ParamError {
     /// The YAML did not parse into the expected keys and types.
     #[error("impedance parameters: {0}")]
-    Yaml(#[from] serde_yaml::Error),
+    Yaml(#[from] serde_norway::Error),
     /// No section for the node.
     #[error("impedance parameters: no section `{0}` (nor `/**`)")]
     NoSection(String),
@@ -106,13 +106,13 @@ impl ImpedanceParams {
     /// The section of node `fqn` (e.g. `/left_arm/impedance_controller`), or `/**`, of a ROS 2
     /// parameter file.
     pub fn from_yaml(yaml: &str, fqn: &str) -> Result<Self, ParamError> {
-        let mut all: std::collections::BTreeMap<String, serde_yaml::Value> =
-            serde_yaml::from_str(yaml)?;
+        let mut all: std::collections::BTreeMap<String, serde_norway::Value> =
+            serde_norway::from_str(yaml)?;
         let section = all
             .remove(fqn)
             .or_else(|| all.remove("/**"))
             .ok_or_else(|| ParamError::NoSection(fqn.to_string()))?;
-        let s: Section = serde_yaml::from_value(section)?;
+        let s: Section = serde_norway::from_value(section)?;
         s.params.validated()
     }
 
@@ -228,7 +228,7 @@ impl ImpedanceParams {
 mod paper_structure_tests {
     use super::*;
     use pneumarm_node::{NodeIdentity, Parameters, RosArgs};
-    use serde_yaml::{Mapping, Value};
+    use serde_norway::{Mapping, Value};
 
     /// The shipped file with `overrides` applied as the node in `ns` applies
     /// `-p NAME:=VALUE`, read back as the node reads it.
@@ -245,7 +245,7 @@ mod paper_structure_tests {
         section.insert("ros__parameters".into(), Value::Mapping(p.values().clone()));
         let mut file = Mapping::new();
         file.insert("/**".into(), Value::Mapping(section));
-        ImpedanceParams::from_yaml(&serde_yaml::to_string(&file).unwrap(), "/**").unwrap()
+        ImpedanceParams::from_yaml(&serde_norway::to_string(&file).unwrap(), "/**").unwrap()
     }
 
     #[test]

@@ -446,7 +446,7 @@ impl Configuration {
             let values: serde_json::Map<String, serde_json::Value> = list
                 .iter()
                 .map(|(name, value)| {
-                    let v = serde_yaml::from_str::<serde_json::Value>(value)
+                    let v = serde_norway::from_str::<serde_json::Value>(value)
                         .unwrap_or_else(|_| serde_json::Value::String(value.to_string()));
                     (name.to_string(), v)
                 })
@@ -1581,7 +1581,7 @@ mod tests {
             assert_eq!(parsed.params.len(), list.len(), "{program}");
             for (o, (name, value)) in parsed.params.iter().zip(list.iter()) {
                 assert_eq!(o.name, *name);
-                let v: serde_yaml::Value = serde_yaml::from_str(value).unwrap();
+                let v: serde_norway::Value = serde_norway::from_str(value).unwrap();
                 assert_eq!(o.value, v, "{program} {name}");
             }
             assert!(config(false, None).ros_args(program).is_empty());
@@ -1623,7 +1623,7 @@ mod tests {
         let parsed = RosArgs::parse(argv).unwrap();
         assert_eq!(parsed.params.len(), 1);
         assert_eq!(parsed.params[0].name, "plant_params_file");
-        assert_eq!(parsed.params[0].value, serde_yaml::Value::from(path));
+        assert_eq!(parsed.params[0].value, serde_norway::Value::from(path));
         assert!(c.ros_args("sac_controller").is_empty());
         let json = c.json(&parse(&[]).unwrap());
         assert_eq!(json["plant_params"], path);

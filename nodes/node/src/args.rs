@@ -22,7 +22,7 @@ use std::ffi::OsString;
 use std::fmt;
 use std::path::PathBuf;
 
-use serde_yaml::Value;
+use serde_norway::Value;
 
 /// A remap rule `[NODE:]FROM:=TO` from `-r`.
 #[derive(Debug, Clone, PartialEq)]
@@ -305,7 +305,7 @@ fn parse_param(option: &str, text: &str) -> Result<ParamOverride, ArgsError> {
         return Err(malformed("empty value".to_string()));
     }
     let value: Value =
-        serde_yaml::from_str(value).map_err(|e| malformed(format!("value is not YAML: {e}")))?;
+        serde_norway::from_str(value).map_err(|e| malformed(format!("value is not YAML: {e}")))?;
     Ok(ParamOverride {
         node: node.map(str::to_string),
         name: name.to_string(),

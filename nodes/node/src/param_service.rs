@@ -58,7 +58,7 @@ use ros2_client::rcl_interfaces::{
 };
 use ros2_client::service::{Client, Server, ServiceMapping};
 use ros2_client::{Message, MessageTypeName, Name, QosProfile, ServiceTypeName};
-use serde_yaml::Value;
+use serde_norway::Value;
 
 use crate::node::{Node, NodeError};
 use crate::params::{ParamError, Parameters};
@@ -202,7 +202,7 @@ pub fn value_from_yaml(v: &Value) -> Option<ParameterValue> {
 /// A value as `ros2 param set` reads its argument: YAML text (`0.5`, `[1, 2]`, `true`, `abc`).
 pub fn value_from_text(text: &str) -> Result<ParameterValue, String> {
     let v: Value =
-        serde_yaml::from_str(text).map_err(|e| format!("{text:?} is not a YAML value: {e}"))?;
+        serde_norway::from_str(text).map_err(|e| format!("{text:?} is not a YAML value: {e}"))?;
     value_from_yaml(&v).ok_or_else(|| format!("{text:?} has no ROS parameter type"))
 }
 
@@ -267,7 +267,7 @@ pub fn value_to_text(v: &ParameterValue) -> String {
 pub fn flatten(params: &Parameters) -> BTreeMap<String, ParameterValue> {
     fn walk(
         prefix: &str,
-        m: &serde_yaml::Mapping,
+        m: &serde_norway::Mapping,
         out: &mut BTreeMap<String, ParameterValue>,
         node: &str,
     ) {

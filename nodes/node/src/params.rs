@@ -30,7 +30,7 @@ use std::fmt;
 use std::path::Path;
 
 use serde::de::DeserializeOwned;
-use serde_yaml::{Mapping, Value};
+use serde_norway::{Mapping, Value};
 
 use crate::args::{ParamOverride, RosArgs};
 use crate::names::NodeIdentity;
@@ -141,7 +141,7 @@ impl Parameters {
             key,
             message,
         };
-        let doc: Value = serde_yaml::from_str(text)
+        let doc: Value = serde_norway::from_str(text)
             .map_err(|e| file_error(None, format!("not valid YAML: {e}")))?;
         let mut sections = Vec::new();
         match &doc {

@@ -2,7 +2,7 @@
 
 use pneumarm_node::args::{ArgsError, LogLevel, RosArgs};
 use pneumarm_node::names::{expand_topic_name, NodeIdentity, Resolver};
-use serde_yaml::Value;
+use serde_norway::Value;
 
 fn parse(s: &str) -> Result<RosArgs, ArgsError> {
     RosArgs::parse(s.split_whitespace())
@@ -47,7 +47,7 @@ fn remaps_params_files_log_levels() {
     assert_eq!(p.value, Value::from(0.05));
     assert_eq!(
         a.params[1].value,
-        serde_yaml::from_str::<Value>("[1, 2]").unwrap()
+        serde_norway::from_str::<Value>("[1, 2]").unwrap()
     );
     assert_eq!(a.params[2].value, Value::Bool(true));
     assert_eq!(a.params[3].value, Value::from("hello"));

@@ -132,7 +132,10 @@ plant:
     .unwrap();
     assert_eq!(p.typed::<PlantNode>().unwrap().pressure.tau_s, 0.2);
     assert!(!p.use_sim_time().unwrap());
-    assert_eq!(p.get("pressure.tau_s"), Some(&serde_yaml::Value::from(0.2)));
+    assert_eq!(
+        p.get("pressure.tau_s"),
+        Some(&serde_norway::Value::from(0.2))
+    );
 
     // Built-in defaults sit under everything.
     let args = RosArgs::parse(["--ros-args", "-p", "stepped:=true"]).unwrap();

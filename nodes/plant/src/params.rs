@@ -10,7 +10,7 @@ pub const DEFAULT_YAML: &str = include_str!("../../../params/plant.yaml");
 pub enum ParamError {
     /// The YAML did not parse into the expected keys and types.
     #[error("plant parameters: {0}")]
-    Yaml(#[from] serde_yaml::Error),
+    Yaml(#[from] serde_norway::Error),
     /// A value is out of range.
     #[error("plant parameter `{key}` = {value}: {reason}")]
     Invalid {
@@ -349,7 +349,7 @@ fn non_negative(v: f64) -> bool {
 impl PlantParams {
     /// The parameters of a whole ROS 2 parameter file (`/**: ros__parameters: ...`).
     pub fn from_yaml(yaml: &str) -> Result<Self, ParamError> {
-        let file: File = serde_yaml::from_str(yaml)?;
+        let file: File = serde_norway::from_str(yaml)?;
         file.all.params.validated()
     }
 

@@ -51,7 +51,7 @@ pub struct BridgeParams {
 pub enum ParamError {
     /// Not the expected keys and types.
     #[error("pressure bridge parameters: {0}")]
-    Yaml(#[from] serde_yaml::Error),
+    Yaml(#[from] serde_norway::Error),
     /// Out of range.
     #[error("pressure bridge parameter `{0}`: {1}")]
     Invalid(&'static str, &'static str),
@@ -74,7 +74,7 @@ struct Section {
 impl BridgeParams {
     /// From a ROS 2 parameter file with a `/**` section.
     pub fn from_yaml(yaml: &str) -> Result<Self, ParamError> {
-        let f: File = serde_yaml::from_str(yaml)?;
+        let f: File = serde_norway::from_str(yaml)?;
         f.all.params.validated()
     }
 

@@ -48,7 +48,7 @@ pub struct BagMetadata {
     pub files: Vec<FileInformation>,
     /// Free-form key/values (none written).
     #[serde(default)]
-    pub custom_data: Option<serde_yaml::Mapping>,
+    pub custom_data: Option<serde_norway::Mapping>,
     /// The ROS distribution whose conventions the bag follows.
     #[serde(default)]
     pub ros_distro: String,
@@ -141,7 +141,7 @@ impl MetadataFile {
     /// Reads and parses `path`.
     pub fn read(path: &Path) -> Result<MetadataFile, BagError> {
         let text = std::fs::read_to_string(path).map_err(|e| BagError::io(path, e))?;
-        serde_yaml::from_str(&text).map_err(|e| BagError::Format {
+        serde_norway::from_str(&text).map_err(|e| BagError::Format {
             path: path.to_path_buf(),
             reason: format!("not rosbag2 metadata: {e}"),
         })
@@ -150,7 +150,7 @@ impl MetadataFile {
     /// Writes the file atomically (a temporary file renamed over it), so that a reader or a
     /// kill never sees half of it.
     pub fn write(&self, path: &Path) -> Result<(), BagError> {
-        let text = serde_yaml::to_string(self).map_err(|e| BagError::Format {
+        let text = serde_norway::to_string(self).map_err(|e| BagError::Format {
             path: path.to_path_buf(),
             reason: format!("cannot serialize metadata: {e}"),
         })?;

@@ -108,7 +108,7 @@ mod tests {
     #[test]
     fn yaml_parses_with_integer_enums() {
         let s = offered_qos_profiles(&[OfferedQos::ros_default(), OfferedQos::clock()]);
-        let v: serde_yaml::Value = serde_yaml::from_str(&s).unwrap();
+        let v: serde_norway::Value = serde_norway::from_str(&s).unwrap();
         let items = v.as_sequence().unwrap();
         assert_eq!(items.len(), 2);
         assert_eq!(items[0]["history"].as_u64(), Some(1));
@@ -121,8 +121,8 @@ mod tests {
             items[1]["avoid_ros_namespace_conventions"].as_bool(),
             Some(false)
         );
-        let latched: serde_yaml::Value =
-            serde_yaml::from_str(&offered_qos_profiles(&[OfferedQos::latched()])).unwrap();
+        let latched: serde_norway::Value =
+            serde_norway::from_str(&offered_qos_profiles(&[OfferedQos::latched()])).unwrap();
         assert_eq!(latched[0]["durability"].as_u64(), Some(1));
         assert_eq!(offered_qos_profiles(&[]), "");
     }

@@ -74,7 +74,7 @@ pub enum ParamError {
     /// The YAML did not parse into the expected keys and types (the message names the key
     /// path and the line).
     #[error("sac parameters: {0}")]
-    Yaml(#[from] serde_yaml::Error),
+    Yaml(#[from] serde_norway::Error),
     /// A value is out of range or of the wrong length.
     #[error("sac parameter `{key}` = {value}: {reason}")]
     Invalid {
@@ -801,7 +801,7 @@ impl SacConfig {
     /// keys, missing keys, wrong types, wrong lengths and out-of-range values are errors that
     /// name the key.
     pub fn from_yaml(yaml: &str) -> Result<Self, ParamError> {
-        let file: RawFile = serde_yaml::from_str(yaml)?;
+        let file: RawFile = serde_norway::from_str(yaml)?;
         let p = file.all.params;
         let common = Common {
             leak_target: p.sigma_leak_target,
@@ -909,7 +909,7 @@ impl SacConfig {
 mod paper_structure_tests {
     use super::*;
     use pneumarm_node::{NodeIdentity, Parameters, RosArgs};
-    use serde_yaml::{Mapping, Value};
+    use serde_norway::{Mapping, Value};
 
     /// The shipped file with `overrides` applied as the node applies `-p NAME:=VALUE`
     /// (built-in defaults, then each override), read back as the node reads it.
@@ -926,7 +926,7 @@ mod paper_structure_tests {
         section.insert("ros__parameters".into(), Value::Mapping(p.values().clone()));
         let mut file = Mapping::new();
         file.insert("/**".into(), Value::Mapping(section));
-        SacConfig::from_yaml(&serde_yaml::to_string(&file).unwrap()).unwrap()
+        SacConfig::from_yaml(&serde_norway::to_string(&file).unwrap()).unwrap()
     }
 
     #[test]

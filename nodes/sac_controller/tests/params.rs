@@ -109,7 +109,7 @@ fn shipped_parameters_are_the_papers() {
 /// diagonal over random poses within the limits (the inertia the adaptation has to cope with).
 #[test]
 fn nominal_plant_matches_the_urdf_and_the_plant_parameters() {
-    let plant: serde_yaml::Value = serde_yaml::from_str(PLANT_YAML).unwrap();
+    let plant: serde_norway::Value = serde_norway::from_str(PLANT_YAML).unwrap();
     let pp = &plant["/**"]["ros__parameters"];
     let q0: Vec<f64> = pp["initial_joint_positions_rad"]
         .as_sequence()
@@ -118,7 +118,7 @@ fn nominal_plant_matches_the_urdf_and_the_plant_parameters() {
         .map(|v| v.as_f64().unwrap())
         .collect();
     let q0 = JointVector::from_column_slice(&q0);
-    let f = |a: &serde_yaml::Value, k: &str| a[k].as_f64().unwrap();
+    let f = |a: &serde_norway::Value, k: &str| a[k].as_f64().unwrap();
     let cfg = SacConfig::shipped();
     for (side, arm) in [(Side::Left, Arm::Left), (Side::Right, Arm::Right)] {
         let model = ArmModel::from_description(side).unwrap();

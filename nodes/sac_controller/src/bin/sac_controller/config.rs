@@ -5,7 +5,7 @@ use pneumarm_node::params::STANDARD_PARAMETERS;
 use pneumarm_node::{ParamError, Parameters};
 use pneumarm_sac::{Arm, ArmParams, SacConfig};
 use serde::Deserialize;
-use serde_yaml::{Mapping, Value};
+use serde_norway::{Mapping, Value};
 
 /// The usage text for `--help`.
 pub const USAGE: &str = "\
@@ -157,7 +157,7 @@ fn sac_config(p: &Parameters) -> Result<SacConfig, ParamError> {
     section.insert(Value::from("ros__parameters"), Value::Mapping(own));
     let mut file = Mapping::new();
     file.insert(Value::from("/**"), Value::Mapping(section));
-    let text = serde_yaml::to_string(&Value::Mapping(file))
+    let text = serde_norway::to_string(&Value::Mapping(file))
         .map_err(|e| p.error_at("", format!("cannot re-serialise the parameters: {e}")))?;
     SacConfig::from_yaml(&text).map_err(|e| match e {
         pneumarm_sac::ParamError::Invalid { key, value, reason } => {
@@ -167,9 +167,9 @@ fn sac_config(p: &Parameters) -> Result<SacConfig, ParamError> {
     })
 }
 
-/// A serde_yaml error ("path: message at line …") as an error naming the key (the lines are
+/// A serde_norway error ("path: message at line …") as an error naming the key (the lines are
 /// those of the merged set, not of a file: dropped).
-fn yaml_error(p: &Parameters, e: &serde_yaml::Error) -> ParamError {
+fn yaml_error(p: &Parameters, e: &serde_norway::Error) -> ParamError {
     let text = e.to_string();
     let text = match text.rfind(" at line ") {
         Some(i) => text[..i].to_string(),
