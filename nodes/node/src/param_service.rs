@@ -48,6 +48,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use pneumarm_param::Param;
 use ros2_client::dds::rustdds::mio1;
 use ros2_client::parameters::{raw, ParameterType, ParameterValue};
 use ros2_client::rcl_interfaces::{
@@ -99,6 +100,7 @@ pub fn mapping_from_lookup(lookup: impl Fn(&str) -> Option<String>) -> ServiceMa
 pub struct ParamRules {
     read_only: Vec<String>,
     all_read_only: bool,
+    declared: Vec<Param>,
 }
 
 impl ParamRules {
@@ -110,6 +112,7 @@ impl ParamRules {
         ParamRules {
             read_only,
             all_read_only: false,
+            declared: Vec::new(),
         }
     }
 
@@ -119,12 +122,28 @@ impl ParamRules {
         ParamRules {
             read_only: Vec::new(),
             all_read_only: true,
+            declared: Vec::new(),
         }
+    }
+
+    /// With the parameters' declarations (the core's and the node's own): a declared
+    /// parameter is read-only if its declaration says so (as well as by the rules above), and
+    /// `describe` gives its description, unit and range.
+    pub fn declared(mut self, tables: &[&[Param]]) -> ParamRules {
+        self.declared
+            .extend(tables.iter().flat_map(|t| t.iter().copied()));
+        self
+    }
+
+    /// The declaration of the dotted `name`, if it has one.
+    pub fn declaration(&self, name: &str) -> Option<&Param> {
+        pneumarm_param::find(&self.declared, name)
     }
 
     /// Whether the dotted `name` is read-only.
     pub fn is_read_only(&self, name: &str) -> bool {
         self.all_read_only
+            || self.declaration(name).is_some_and(|p| p.read_only)
             || self.read_only.iter().any(|p| {
                 name == p
                     || name
@@ -404,10 +423,18 @@ impl<T> ParamTable<T> {
                 let v = self.values.get(n)?;
                 let read_only = self.rules.is_read_only(n);
                 let origin = sources.get(n.as_str()).copied().unwrap_or("the default");
+                let declared = self.rules.declaration(n);
+                let description = match declared {
+                    Some(p) if !p.unit.is_empty() => {
+                        format!("{} [{}]; value from {origin}", p.description(), p.unit)
+                    }
+                    Some(p) => format!("{}; value from {origin}", p.description()),
+                    None => format!("value from {origin}"),
+                };
                 Some(raw::ParameterDescriptor {
                     name: n.clone(),
                     r#type: v.to_parameter_type() as u8,
-                    description: format!("value from {origin}"),
+                    description,
                     additional_constraints: if read_only {
                         "fixed at start".to_string()
                     } else {
@@ -417,8 +444,24 @@ impl<T> ParamTable<T> {
                     },
                     read_only,
                     dynamic_typing: false,
-                    floating_point_range: Vec::new(),
-                    integer_range: Vec::new(),
+                    floating_point_range: declared
+                        .and_then(Param::float_range)
+                        .map(|(from_value, to_value)| raw::FloatingPointRange {
+                            from_value,
+                            to_value,
+                            step: 0.0,
+                        })
+                        .into_iter()
+                        .collect(),
+                    integer_range: declared
+                        .and_then(Param::integer_range)
+                        .map(|(from_value, to_value)| raw::IntegerRange {
+                            from_value,
+                            to_value,
+                            step: 0,
+                        })
+                        .into_iter()
+                        .collect(),
                 })
             })
             .collect();

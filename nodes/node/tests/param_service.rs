@@ -319,3 +319,53 @@ fn client_and_server_over_dds_in_the_enhanced_mapping() {
 fn client_and_server_over_dds_in_the_cyclone_mapping() {
     round_trip(ServiceMapping::Cyclone, test_domain(50));
 }
+
+/// Declared parameters: `describe` gives the declaration's description, unit and range, and a
+/// read-only declaration makes the parameter read-only for `set` too.
+#[test]
+fn declared_parameters_are_described_from_their_declaration() {
+    use pneumarm_param::{Kind, Param, Range, Value};
+    const DECLARED: &[Param] = &[
+        Param {
+            name: "gain",
+            kind: Kind::Double,
+            unit: "1/s",
+            default: Value::Double(1.5),
+            range: Range::open_closed(0.0, 10.0),
+            read_only: false,
+            doc: " The gain,\n on two lines. ",
+        },
+        Param {
+            name: "pressure.tau_s",
+            kind: Kind::Double,
+            unit: "s",
+            default: Value::Double(0.05),
+            range: Range::positive(),
+            read_only: true,
+            doc: "The time constant.",
+        },
+    ];
+    let v: Validator<Toy> = Box::new(load);
+    let rules = ParamRules::read_only(&["mode"]).declared(&[DECLARED]);
+    let mut t = ParamTable::new(params("--ros-args"), rules, v);
+    let d = t.describe(&names(&["gain", "pressure.tau_s", "enabled"]));
+    assert_eq!(d.len(), 3);
+    assert_eq!(
+        d[0].description,
+        "The gain, on two lines. [1/s]; value from built-in toy.yaml"
+    );
+    assert!(!d[0].read_only);
+    assert_eq!(d[0].floating_point_range.len(), 1);
+    let r = &d[0].floating_point_range[0];
+    assert_eq!((r.from_value, r.to_value, r.step), (0.0, 10.0, 0.0));
+    assert!(d[0].integer_range.is_empty());
+    assert!(d[1].read_only, "read-only by its declaration");
+    let r = &d[1].floating_point_range[0];
+    assert_eq!((r.from_value, r.to_value), (0.0, f64::MAX));
+    // Not declared: as before.
+    assert_eq!(d[2].description, "value from built-in toy.yaml");
+    assert!(d[2].floating_point_range.is_empty() && !d[2].read_only);
+    let (r, change) = t.set(vec![set_one("pressure.tau_s", ParameterValue::Double(0.1))]);
+    assert!(change.is_none() && !r[0].successful);
+    assert!(r[0].reason.contains(READ_ONLY_REASON), "{}", r[0].reason);
+}

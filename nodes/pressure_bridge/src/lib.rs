@@ -21,7 +21,10 @@
 //! as at start-up: taking over again is bumpless even if the valves did not follow the ramp.
 #![warn(missing_docs)]
 
+use pneumarm_param::{check_above, check_below, declare, Range};
 use serde::Deserialize;
+
+pub use pneumarm_param::CheckError;
 
 /// Twin cylinders of both arms (7 per arm).
 pub const CYLINDERS: usize = 14;
@@ -31,20 +34,60 @@ pub const CHAMBERS: usize = 2 * CYLINDERS;
 /// The shipped parameter file, `params/pressure_bridge.yaml`.
 pub const DEFAULT_YAML: &str = include_str!("../../../params/pressure_bridge.yaml");
 
-/// Parameters (absolute pressures in Pa, times in s).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-#[allow(missing_docs)]
-pub struct BridgeParams {
-    pub atmosphere_pa: f64,
-    pub supply_pa: f64,
-    pub p0_pa: f64,
-    pub max_delta_p_pa: f64,
-    pub rate_limit_pa_per_s: f64,
-    pub hold_timeout_s: f64,
-    pub vent_timeout_s: f64,
-    pub vent_rate_pa_per_s: f64,
+declare! {
+    /// Parameters (absolute pressures in Pa, times in s), declared once: their ranges,
+    /// read-only flags and descriptions are those the node's `describe_parameters` gives and
+    /// docs/PARAMETERS.md lists. The defaults are those of `params/pressure_bridge.yaml` (a test
+    /// checks the two agree).
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct BridgeParams {
+        /// Atmospheric pressure, absolute: the lowest set point.
+        atmosphere_pa: f64 = 101325.0, "Pa", Range::positive(), read_only;
+        /// The supply pressure, absolute (the supply regulator's setting; the plant's shop
+        /// air): the highest set point, above it a set point is clamped. Must exceed
+        /// `atmosphere_pa`.
+        supply_pa: f64 = 801325.0, "Pa", Range::positive(), read_only;
+        /// P0, both chambers' pressure at ΔPc = 0 (eq. 13). Between `atmosphere_pa` and
+        /// `supply_pa`.
+        p0_pa: f64 = 493325.0, "Pa", Range::positive(), read_only;
+        /// A command beyond ±max_delta_p_pa is refused whole (a controller fault), not
+        /// clamped.
+        max_delta_p_pa: f64 = 400000.0, "Pa", Range::positive(), read_only;
+        /// How fast a chamber's set point may move.
+        rate_limit_pa_per_s: f64 = 4.0e6, "Pa/s", Range::positive(), read_only;
+        /// Watchdog: no valid command for this long, the last set points are held.
+        hold_timeout_s: f64 = 0.05, "s", Range::positive(), read_only;
+        /// Watchdog: no valid command for this long, every chamber ramps to P0 (no torque).
+        /// Must exceed `hold_timeout_s`.
+        vent_timeout_s: f64 = 2.0, "s", Range::positive(), read_only;
+        /// The rate of that ramp (and of the emergency stop's).
+        vent_rate_pa_per_s: f64 = 2.0e5, "Pa/s", Range::positive(), read_only;
+    }
 }
+
+declare! {
+    /// The `pressure_bridge` node's own parameters (the node's, not the core's: where set
+    /// points go, the real-time period), declared as the core's are. A missing one takes its
+    /// declared default.
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    pub struct NodeParams {
+        /// Where set points go: `dds` (/pressure_setpoints, the simulated plant).
+        backend: String = "dds", "", Range::OneOf(BACKENDS), read_only;
+        /// Real time: the update period of the node's clock (/clock under use_sim_time).
+        control_period_s: f64 = 0.01, "s", Range::open_closed(0.0, 1.0), read_only;
+    }
+}
+
+impl Default for NodeParams {
+    fn default() -> Self {
+        Self::declared_defaults()
+    }
+}
+
+/// The valve backends known, as the `backend` parameter spells them.
+pub const BACKENDS: &[&str] = &["dds"];
 
 /// Errors from the parameters.
 #[derive(Debug, thiserror::Error)]
@@ -52,9 +95,10 @@ pub enum ParamError {
     /// Not the expected keys and types.
     #[error("pressure bridge parameters: {0}")]
     Yaml(#[from] serde_norway::Error),
-    /// Out of range.
-    #[error("pressure bridge parameter `{0}`: {1}")]
-    Invalid(&'static str, &'static str),
+    /// A value out of its declared range, or inconsistent with another: the parameter's name
+    /// and the values involved.
+    #[error("pressure bridge parameter {0}")]
+    Invalid(#[from] CheckError),
 }
 
 #[derive(Deserialize)]
@@ -75,7 +119,7 @@ impl BridgeParams {
     /// From a ROS 2 parameter file with a `/**` section.
     pub fn from_yaml(yaml: &str) -> Result<Self, ParamError> {
         let f: File = serde_norway::from_str(yaml)?;
-        f.all.params.validated()
+        Ok(f.all.params.validated()?)
     }
 
     /// The shipped parameters.
@@ -84,42 +128,24 @@ impl BridgeParams {
             .expect("params/pressure_bridge.yaml is valid (a test checks it)")
     }
 
-    /// Checks ranges.
-    pub fn validated(self) -> Result<Self, ParamError> {
-        let pos = |v: f64| v.is_finite() && v > 0.0;
-        if !pos(self.atmosphere_pa) || !pos(self.supply_pa - self.atmosphere_pa) {
-            return Err(ParamError::Invalid(
-                "supply_pa",
-                "must exceed atmosphere_pa > 0",
-            ));
-        }
-        if !(self.p0_pa > self.atmosphere_pa && self.p0_pa < self.supply_pa) {
-            return Err(ParamError::Invalid(
-                "p0_pa",
-                "must lie between atmosphere and supply",
-            ));
-        }
-        if !pos(self.max_delta_p_pa) {
-            return Err(ParamError::Invalid("max_delta_p_pa", "must be positive"));
-        }
-        if !pos(self.rate_limit_pa_per_s) {
-            return Err(ParamError::Invalid(
-                "rate_limit_pa_per_s",
-                "must be positive",
-            ));
-        }
-        if !pos(self.hold_timeout_s) || !pos(self.vent_timeout_s - self.hold_timeout_s) {
-            return Err(ParamError::Invalid(
-                "vent_timeout_s",
-                "must exceed hold_timeout_s > 0",
-            ));
-        }
-        if !pos(self.vent_rate_pa_per_s) {
-            return Err(ParamError::Invalid(
-                "vent_rate_pa_per_s",
-                "must be positive",
-            ));
-        }
+    /// Checks each value against its declared range, then their order: atmosphere < P0 <
+    /// supply, hold timeout < vent timeout.
+    pub fn validated(self) -> Result<Self, CheckError> {
+        self.check_ranges()?;
+        check_above(
+            "supply_pa",
+            self.supply_pa,
+            "atmosphere_pa",
+            self.atmosphere_pa,
+        )?;
+        check_above("p0_pa", self.p0_pa, "atmosphere_pa", self.atmosphere_pa)?;
+        check_below("p0_pa", self.p0_pa, "supply_pa", self.supply_pa)?;
+        check_above(
+            "vent_timeout_s",
+            self.vent_timeout_s,
+            "hold_timeout_s",
+            self.hold_timeout_s,
+        )?;
         Ok(self)
     }
 }

@@ -283,3 +283,88 @@ fn release_restarts_the_watchdog() {
     }
     assert_eq!(b.mode(), Mode::Venting);
 }
+
+/// The declarations are the parameters: params/pressure_bridge.yaml holds exactly the
+/// declared defaults, and every declared default passes the checks.
+#[test]
+fn the_shipped_file_holds_the_declared_defaults() {
+    assert_eq!(BridgeParams::shipped(), BridgeParams::declared_defaults());
+    let names: Vec<&str> = BridgeParams::PARAMS.iter().map(|p| p.name).collect();
+    assert_eq!(
+        names,
+        [
+            "atmosphere_pa",
+            "supply_pa",
+            "p0_pa",
+            "max_delta_p_pa",
+            "rate_limit_pa_per_s",
+            "hold_timeout_s",
+            "vent_timeout_s",
+            "vent_rate_pa_per_s"
+        ]
+    );
+    assert!(BridgeParams::PARAMS.iter().all(|p| p.read_only));
+    let node = pneumarm_bridge::NodeParams::declared_defaults();
+    assert_eq!(node.check_ranges(), Ok(()));
+    assert_eq!(node, pneumarm_bridge::NodeParams::default());
+}
+
+/// A refused value comes back as the parameter's name and the values involved.
+#[test]
+fn refused_parameters_hold_the_offending_values() {
+    use pneumarm_bridge::CheckError;
+    let p = BridgeParams::shipped();
+    let e = BridgeParams {
+        max_delta_p_pa: -5.0,
+        ..p.clone()
+    }
+    .validated()
+    .unwrap_err();
+    assert!(
+        matches!(&e, CheckError::OutOfRange { name, value, .. }
+            if name == "max_delta_p_pa" && *value == -5.0),
+        "{e:?}"
+    );
+    assert_eq!(e.to_string(), "max_delta_p_pa: -5: must be positive");
+    let e = BridgeParams {
+        p0_pa: 900_000.0,
+        ..p.clone()
+    }
+    .validated()
+    .unwrap_err();
+    assert_eq!(
+        e,
+        CheckError::NotBelow {
+            name: "p0_pa".into(),
+            value: 900_000.0,
+            bound_name: "supply_pa".into(),
+            bound: p.supply_pa,
+        }
+    );
+    let e = BridgeParams {
+        vent_timeout_s: 0.01,
+        ..p.clone()
+    }
+    .validated()
+    .unwrap_err();
+    assert!(
+        matches!(&e, CheckError::NotAbove { name, bound_name, .. }
+            if name == "vent_timeout_s" && bound_name == "hold_timeout_s"),
+        "{e:?}"
+    );
+    let e = BridgeParams {
+        supply_pa: f64::NAN,
+        ..p
+    }
+    .validated()
+    .unwrap_err();
+    assert_eq!(e.name(), "supply_pa");
+    // From a file: the same, inside the library's error.
+    let text = pneumarm_bridge::DEFAULT_YAML.replace("p0_pa: 493325.0", "p0_pa: 50000.0");
+    match BridgeParams::from_yaml(&text) {
+        Err(pneumarm_bridge::ParamError::Invalid(CheckError::NotAbove { name, value, .. })) => {
+            assert_eq!((name.as_str(), value), ("p0_pa", 50_000.0))
+        }
+        other => panic!("{other:?}"),
+    }
+}

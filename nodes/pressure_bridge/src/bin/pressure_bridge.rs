@@ -51,7 +51,7 @@ use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_node::diagnostics::{Diagnostics, Rejections};
 use pneumarm_node::sync::{stamp_key, stamp_time, Stamp};
 use pneumarm_node::time::secs_from_time;
-use pneumarm_node::{Clock, Node, ParamRules, RosArgs, Shutdown, WaitSet};
+use pneumarm_node::{Clock, Node, RosArgs, Shutdown, WaitSet};
 
 /// The node's name unless `-r __node:=` says otherwise.
 const NODE_NAME: &str = "pressure_bridge";
@@ -104,7 +104,7 @@ fn run() -> Result<(), Failure> {
     let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
     // `ros2 param list|get|describe`; nothing here changes online (docs/PARAMETERS.md).
     let params = node
-        .serve_parameters(ParamRules::all_read_only(), |_| Ok(()))
+        .serve_parameters(config::param_rules(), |_| Ok(()))
         .map_err(|e| (1, e.to_string()))?;
     let backend = match cfg.backend {
         Backend::Dds => DdsBackend::new(&node).map_err(|e| (1, e.to_string()))?,

@@ -2,8 +2,7 @@
 //! the bridge core's (params/pressure_bridge.yaml), all checked before the node joins DDS.
 
 use pneumarm_bridge::BridgeParams;
-use pneumarm_node::{ParamError, Parameters};
-use serde::Deserialize;
+use pneumarm_node::{ParamError, ParamRules, Parameters};
 
 /// The usage text for `--help`.
 pub const USAGE: &str = "\
@@ -77,30 +76,20 @@ pub enum Backend {
     Dds,
 }
 
-/// The backends known, as the parameter spells them.
-pub const BACKENDS: &[&str] = &["dds"];
+/// The parameters of the node itself, declared in the library; the rest are the bridge
+/// core's.
+pub use pneumarm_bridge::NodeParams as ShellParams;
 
 /// The top-level keys of [`ShellParams`].
-pub const SHELL_KEYS: &[&str] = &["backend", "control_period_s"];
-
-/// The parameters of the node itself; the rest are the bridge core's.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ShellParams {
-    /// The backend's name.
-    #[serde(default = "default_backend")]
-    pub backend: String,
-    /// The real-time update period, s.
-    #[serde(default = "default_period")]
-    pub control_period_s: f64,
+pub fn shell_keys() -> Vec<&'static str> {
+    ShellParams::PARAMS.iter().map(|p| p.name).collect()
 }
 
-fn default_backend() -> String {
-    "dds".to_string()
-}
-
-fn default_period() -> f64 {
-    0.01
+/// The rules of the node's parameter service: every declared parameter, the core's and the
+/// node's own, with its description and range; all read-only (the node applies nothing
+/// online).
+pub fn param_rules() -> ParamRules {
+    ParamRules::all_read_only().declared(&[BridgeParams::PARAMS, ShellParams::PARAMS])
 }
 
 /// Everything the node needs, checked.
@@ -116,37 +105,25 @@ pub struct Config {
 
 /// The node's and the core's parameters from the node's merged parameter set.
 pub fn load(p: &Parameters) -> Result<Config, ParamError> {
-    let shell: ShellParams = p.typed_only(SHELL_KEYS)?;
-    let bridge: BridgeParams = p.typed_except(SHELL_KEYS).map_err(|mut e| {
+    let shell_keys = shell_keys();
+    let shell: ShellParams = p.typed_only(&shell_keys)?;
+    let bridge: BridgeParams = p.typed_except(&shell_keys).map_err(|mut e| {
         if e.message.starts_with("unknown key") && e.key.as_ref().is_some_and(|k| !k.contains('.'))
         {
             e.message.push_str(&format!(
                 "; the node's own are {} and use_sim_time",
-                SHELL_KEYS.join(", ")
+                shell_keys.join(", ")
             ));
         }
         e
     })?;
-    let bridge = bridge.validated().map_err(|e| match e {
-        pneumarm_bridge::ParamError::Invalid(key, reason) => p.error_at(key, reason),
-        other => p.error_at("", other.to_string()),
-    })?;
+    let check = |e: pneumarm_bridge::CheckError| p.error_at(e.name(), e.reason());
+    let bridge = bridge.validated().map_err(check)?;
+    shell.check_ranges().map_err(check)?;
     let backend = match shell.backend.as_str() {
         "dds" => Backend::Dds,
-        other => {
-            return Err(p.error_at(
-                "backend",
-                format!(
-                    "{other:?}: unknown backend (known: {})",
-                    BACKENDS.join(", ")
-                ),
-            ))
-        }
+        other => unreachable!("{other:?} is not among the declared backends"),
     };
-    let period = shell.control_period_s;
-    if !(period.is_finite() && period > 0.0 && period <= 1.0) {
-        return Err(p.error_at("control_period_s", format!("{period}: must be in (0, 1] s")));
-    }
     Ok(Config {
         shell,
         backend,
