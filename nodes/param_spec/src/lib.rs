@@ -47,6 +47,12 @@ pub enum Kind {
     Bool,
     /// `string`.
     Text,
+    /// `double array`.
+    DoubleArray,
+    /// `integer array`.
+    IntegerArray,
+    /// `boolean array`.
+    BoolArray,
 }
 
 impl Kind {
@@ -57,6 +63,9 @@ impl Kind {
             Kind::Integer => "integer",
             Kind::Bool => "bool",
             Kind::Text => "string",
+            Kind::DoubleArray => "double array",
+            Kind::IntegerArray => "integer array",
+            Kind::BoolArray => "boolean array",
         }
     }
 }
@@ -72,6 +81,12 @@ pub enum Value {
     Bool(bool),
     /// Text.
     Text(&'static str),
+    /// Doubles.
+    DoubleArray(&'static [f64]),
+    /// Integers.
+    IntegerArray(&'static [i64]),
+    /// Booleans.
+    BoolArray(&'static [bool]),
 }
 
 impl fmt::Display for Value {
@@ -82,6 +97,12 @@ impl fmt::Display for Value {
             Value::Integer(v) => write!(f, "{v}"),
             Value::Bool(v) => write!(f, "{v}"),
             Value::Text(v) => write!(f, "{v:?}"),
+            Value::DoubleArray(v) => {
+                let items: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
+                write!(f, "[{}]", items.join(", "))
+            }
+            Value::IntegerArray(v) => write!(f, "{v:?}"),
+            Value::BoolArray(v) => write!(f, "{v:?}"),
         }
     }
 }
@@ -378,6 +399,26 @@ pub enum CheckError {
         /// That parameter's value.
         bound: f64,
     },
+    /// A list with too few or too many values.
+    WrongCount {
+        /// The dotted name.
+        name: String,
+        /// How many it has.
+        count: usize,
+        /// The fewest allowed.
+        min: usize,
+        /// The most allowed.
+        max: usize,
+    },
+    /// Values that break a rule across parameters, the rule in words.
+    Inconsistent {
+        /// The dotted name of the parameter refused.
+        name: String,
+        /// The values the rule was checked on.
+        values: Vec<f64>,
+        /// The rule.
+        rule: &'static str,
+    },
     /// Must be below another parameter.
     NotBelow {
         /// The dotted name.
@@ -398,7 +439,9 @@ impl CheckError {
             CheckError::OutOfRange { name, .. }
             | CheckError::NotOneOf { name, .. }
             | CheckError::NotAbove { name, .. }
-            | CheckError::NotBelow { name, .. } => name,
+            | CheckError::NotBelow { name, .. }
+            | CheckError::WrongCount { name, .. }
+            | CheckError::Inconsistent { name, .. } => name,
         }
     }
 
@@ -434,6 +477,13 @@ impl CheckError {
                 bound,
                 ..
             } => format!("{value}: must be below {bound_name} = {bound}"),
+            CheckError::WrongCount {
+                count, min, max, ..
+            } if min == max => format!("{count} values: must have {min}"),
+            CheckError::WrongCount {
+                count, min, max, ..
+            } => format!("{count} values: must have {min} to {max}"),
+            CheckError::Inconsistent { values, rule, .. } => format!("{values:?}: {rule}"),
         }
     }
 }
@@ -506,6 +556,28 @@ impl Checked for bool {
     }
 }
 
+/// A list: each element against the range, named `name[i]`.
+impl<T: Checked> Checked for Vec<T> {
+    fn check(&self, name: &str, param: &Param) -> Result<(), CheckError> {
+        self.as_slice().check(name, param)
+    }
+}
+
+impl<T: Checked, const N: usize> Checked for [T; N] {
+    fn check(&self, name: &str, param: &Param) -> Result<(), CheckError> {
+        self.as_slice().check(name, param)
+    }
+}
+
+impl<T: Checked> Checked for [T] {
+    fn check(&self, name: &str, param: &Param) -> Result<(), CheckError> {
+        for (i, v) in self.iter().enumerate() {
+            v.check(&format!("{name}[{i}]"), param)?;
+        }
+        Ok(())
+    }
+}
+
 impl Checked for String {
     fn check(&self, name: &str, param: &Param) -> Result<(), CheckError> {
         param.check_text(name, self)
@@ -520,8 +592,13 @@ pub fn markdown_table(params: &[Param]) -> String {
          |---|---|---|---|---|---|---|\n",
     );
     for p in params {
+        let array = matches!(
+            p.kind,
+            Kind::DoubleArray | Kind::IntegerArray | Kind::BoolArray
+        );
         let range = match p.range {
             Range::Any => String::new(),
+            r if array => format!("each {r}"),
             r => r.to_string(),
         };
         out.push_str(&format!(
@@ -544,72 +621,158 @@ pub fn markdown_table(params: &[Param]) -> String {
 /// declare! {
 ///     /// doc of the struct
 ///     #[derive(...)] #[serde(...)]      // any attributes
-///     pub struct Name {
+///     pub struct Name {                 // or `pub struct Name in "prefix" {`: a section
 ///         /// description of the field (its doc comment)
 ///         field: f64 = DEFAULT, "UNIT", RANGE, read_only;   // or `online`
+///         list: [f64] = [1.0, 2.0], "UNIT", RANGE, online;  // a Vec<f64>; RANGE for each
+///         axis: [f64; 3] = [1.0, 0.0, 0.0], "", RANGE, online;
+///         /// a nested section, itself declared `in "sub"`
+///         sub: Sub, section;
 ///     }
 /// }
 /// ```
 ///
 /// Field types: `f64`, `i64`, `i32`, `u32`, `u64`, `usize`, `bool`, `String` (its default a
-/// `&'static str`). Every field is `pub`. Writes `Name::PARAMS` (the declarations in field
-/// order), `Name::declared_defaults()` and `Name::check_ranges()` (each field against its
-/// range, in field order; the first refusal).
+/// `&'static str`), and lists of `f64`, `i64` and `bool` (`[T]`, a `Vec<T>`, or `[T; N]`).
+/// Every field is `pub`. A section's parameters are named `prefix.field`; sections nest one
+/// level. Writes `Name::PARAMS` (the declarations in field order), `Name::TABLES` (`PARAMS`
+/// and each section's), `Name::declared_defaults()` and `Name::check_ranges()` (each field
+/// against its range, sections included, in field order; the first refusal).
 #[macro_export]
 macro_rules! declare {
     (
         $(#[$meta:meta])*
-        $vis:vis struct $name:ident {
-            $(
-                $(#[doc = $doc:literal])*
-                $field:ident : $ty:ident = $default:expr, $unit:literal, $range:expr, $access:ident;
-            )*
+        $vis:vis struct $name:ident $(in $prefix:literal)? {
+            $($body:tt)*
         }
+    ) => {
+        $crate::__declare! {
+            [$(#[$meta])*] [$vis] [$name] [$($prefix)?]
+            fields [] params [] defaults [] checks [] sections []
+            rest [$($body)*]
+        }
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __declare {
+    // A section: a struct declared on its own, `in "field"`.
+    (
+        $meta:tt $vis:tt $name:tt $prefix:tt
+        fields [$($f:tt)*] params [$($p:tt)*] defaults [$($d:tt)*] checks [$($c:tt)*]
+        sections [$($s:tt)*]
+        rest [
+            $(#[doc = $doc:literal])*
+            $field:ident : $ty:ident, section;
+            $($rest:tt)*
+        ]
+    ) => {
+        $crate::__declare! {
+            $meta $vis $name $prefix
+            fields [$($f)* $(#[doc = $doc])* pub $field: $ty,]
+            params [$($p)*]
+            defaults [$($d)* $field: $ty::declared_defaults(),]
+            checks [$($c)* [section $field ()]]
+            sections [$($s)* $ty]
+            rest [$($rest)*]
+        }
+    };
+    // A parameter.
+    (
+        $meta:tt $vis:tt $name:tt [$($prefix:literal)?]
+        fields [$($f:tt)*] params [$($p:tt)*] defaults [$($d:tt)*] checks [$($c:tt)*]
+        sections [$($s:tt)*]
+        rest [
+            $(#[doc = $doc:literal])*
+            $field:ident : $ty:tt = $default:expr, $unit:literal, $range:expr, $access:ident;
+            $($rest:tt)*
+        ]
+    ) => {
+        $crate::__declare! {
+            $meta $vis $name [$($prefix)?]
+            fields [$($f)* $(#[doc = $doc])* pub $field: $crate::__type!($ty),]
+            params [$($p)*
+                $crate::Param {
+                    name: concat!($($prefix, ".",)? stringify!($field)),
+                    kind: $crate::__kind!($ty),
+                    unit: $unit,
+                    default: $crate::__value!($ty, $default),
+                    range: $range,
+                    read_only: $crate::__access!($access),
+                    doc: concat!($($doc, " "),*),
+                },
+            ]
+            defaults [$($d)* $field: $crate::__owned!($ty, $default),]
+            checks [$($c)* [leaf $field (concat!($($prefix, ".",)? stringify!($field)))]]
+            sections [$($s)*]
+            rest [$($rest)*]
+        }
+    };
+    // Everything read: the struct and its declarations.
+    (
+        [$(#[$meta:meta])*] [$vis:vis] [$name:ident] $prefix:tt
+        fields [$($f:tt)*] params [$($p:tt)*] defaults [$($d:tt)*]
+        checks [$([$kind:ident $cf:ident $cn:tt])*]
+        sections [$($s:ident)*]
+        rest []
     ) => {
         $(#[$meta])*
         $vis struct $name {
-            $(
-                $(#[doc = $doc])*
-                pub $field: $ty,
-            )*
+            $($f)*
         }
 
         impl $name {
-            /// The declaration of each parameter, in field order.
-            pub const PARAMS: &'static [$crate::Param] = &[
-                $(
-                    $crate::Param {
-                        name: stringify!($field),
-                        kind: $crate::__kind!($ty),
-                        unit: $unit,
-                        default: $crate::__value!($ty, $default),
-                        range: $range,
-                        read_only: $crate::__access!($access),
-                        doc: concat!($($doc, " "),*),
-                    },
-                )*
-            ];
+            /// The declaration of each parameter, in field order (sections not included).
+            pub const PARAMS: &'static [$crate::Param] = &[$($p)*];
+
+            /// [`Self::PARAMS`], then each section's declarations.
+            #[allow(dead_code)]
+            pub const TABLES: &'static [&'static [$crate::Param]] =
+                &[Self::PARAMS, $($s::PARAMS),*];
 
             /// The declared defaults.
             pub fn declared_defaults() -> Self {
                 $name {
-                    $( $field: $crate::__owned!($ty, $default), )*
+                    $($d)*
                 }
             }
 
-            /// Each field against its declared range, in field order.
+            /// Each field against its declared range, sections included, in field order.
             pub fn check_ranges(&self) -> Result<(), $crate::CheckError> {
-                $(
-                    $crate::Checked::check(
-                        &self.$field,
-                        stringify!($field),
-                        $crate::find(Self::PARAMS, stringify!($field))
-                            .expect("declared by the same macro"),
-                    )?;
-                )*
+                $( $crate::__check!(self, Self::PARAMS, $kind $cf $cn)?; )*
                 Ok(())
             }
         }
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __check {
+    ($this:tt, $params:expr, section $field:ident ()) => {
+        $this.$field.check_ranges()
+    };
+    ($this:tt, $params:expr, leaf $field:ident ($name:expr)) => {
+        $crate::Checked::check(
+            &$this.$field,
+            $name,
+            $crate::find($params, $name).expect("declared by the same macro"),
+        )
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __type {
+    ([$t:ident]) => {
+        Vec<$t>
+    };
+    ([$t:ident; $n:expr]) => {
+        [$t; $n]
+    };
+    ($t:ident) => {
+        $t
     };
 }
 
@@ -624,6 +787,15 @@ macro_rules! __kind {
     };
     (String) => {
         $crate::Kind::Text
+    };
+    ([f64 $($n:tt)*]) => {
+        $crate::Kind::DoubleArray
+    };
+    ([bool $($n:tt)*]) => {
+        $crate::Kind::BoolArray
+    };
+    ([$int:ident $($n:tt)*]) => {
+        $crate::Kind::IntegerArray
     };
     ($int:ident) => {
         $crate::Kind::Integer
@@ -642,6 +814,15 @@ macro_rules! __value {
     (String, $d:expr) => {
         $crate::Value::Text($d)
     };
+    ([f64 $($n:tt)*], $d:expr) => {
+        $crate::Value::DoubleArray(&$d)
+    };
+    ([bool $($n:tt)*], $d:expr) => {
+        $crate::Value::BoolArray(&$d)
+    };
+    ([i64 $($n:tt)*], $d:expr) => {
+        $crate::Value::IntegerArray(&$d)
+    };
     ($int:ident, $d:expr) => {
         $crate::Value::Integer($d as i64)
     };
@@ -653,7 +834,10 @@ macro_rules! __owned {
     (String, $d:expr) => {
         String::from($d)
     };
-    ($other:ident, $d:expr) => {
+    ([$t:ident], $d:expr) => {
+        Vec::from($d)
+    };
+    ($other:tt, $d:expr) => {
         $d
     };
 }
@@ -750,6 +934,53 @@ mod tests {
             "supply_pa: 1: must exceed atmosphere_pa = 2"
         );
         assert!(check_below("p0_pa", 1.0, "supply_pa", 2.0).is_ok());
+    }
+
+    declare! {
+        #[derive(Debug, Clone, PartialEq)]
+        struct Inner in "inner" {
+            /// Heights.
+            heights_m: [f64] = [0.1, 0.2], "m", Range::open_closed(0.0, 0.4), online;
+            /// A switch.
+            to_start: bool = true, "", Range::Any, read_only;
+        }
+    }
+
+    declare! {
+        #[derive(Debug, Clone, PartialEq)]
+        struct Outer {
+            /// An axis.
+            axis: [f64; 3] = [1.0, 0.0, 0.0], "", Range::closed(-1.0, 1.0), online;
+            /// The inner section.
+            inner: Inner, section;
+            /// After the section.
+            gain: f64 = 2.0, "", Range::positive(), online;
+        }
+    }
+
+    #[test]
+    fn sections_and_lists() {
+        assert_eq!(Outer::PARAMS.len(), 2);
+        assert_eq!(Outer::TABLES.len(), 2);
+        assert_eq!(Outer::TABLES[1][0].name, "inner.heights_m");
+        assert_eq!(Outer::TABLES[1][0].kind, Kind::DoubleArray);
+        assert_eq!(Outer::TABLES[1][0].default, Value::DoubleArray(&[0.1, 0.2]));
+        assert_eq!(Outer::PARAMS[0].default.to_string(), "[1.0, 0.0, 0.0]");
+        let mut o = Outer::declared_defaults();
+        assert_eq!(o.inner.heights_m, vec![0.1, 0.2]);
+        assert_eq!(o.check_ranges(), Ok(()));
+        o.inner.heights_m.push(0.5);
+        let e = o.check_ranges().unwrap_err();
+        assert_eq!(e.name(), "inner.heights_m[2]");
+        assert_eq!(e.reason(), "0.5: must be in (0, 0.4] m");
+        o.inner.heights_m.pop();
+        o.axis[1] = f64::NAN;
+        assert_eq!(o.check_ranges().unwrap_err().name(), "axis[1]");
+        let t = markdown_table(Outer::TABLES[1]);
+        assert!(
+            t.contains("| `inner.heights_m` | double array | m | [0.1, 0.2] | each (0, 0.4] |"),
+            "{t}"
+        );
     }
 
     #[test]
