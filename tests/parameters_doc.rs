@@ -22,7 +22,26 @@ fn sections() -> Vec<(&'static str, &'static str, &'static [Param])> {
             "the node's own (`pneumarm_bridge::NodeParams`)",
             pneumarm_bridge::NodeParams::PARAMS,
         ),
+        (
+            "ball_task",
+            "the task core (`pneumarm_task::TaskParams`, params/ball_task.yaml)",
+            task_params(),
+        ),
+        (
+            "ball_task",
+            "the node's own (`pneumarm_task::params::NodeParams`)",
+            pneumarm_task::params::NodeParams::PARAMS,
+        ),
     ]
+}
+
+/// The task core's declarations, its sections' included, in one table.
+fn task_params() -> &'static [Param] {
+    let all: Vec<Param> = pneumarm_task::TaskParams::TABLES
+        .iter()
+        .flat_map(|t| t.iter().copied())
+        .collect();
+    Vec::leak(all)
 }
 
 fn generated() -> String {

@@ -3,7 +3,10 @@
 //! The ball and its stand are not here: they are the plant's (`params/plant.yaml`), read
 //! with [`crate::Ball::from_plant`].
 
+use pneumarm_param::{declare, Range};
 use serde::Deserialize;
+
+pub use pneumarm_param::CheckError;
 
 /// The parameter file shipped with pneumarm, `params/ball_task.yaml`.
 pub const DEFAULT_YAML: &str = include_str!("../../../params/ball_task.yaml");
@@ -32,131 +35,175 @@ pub enum ParamError {
     /// The YAML did not parse into the expected keys and types.
     #[error("ball_task parameters: {0}")]
     Yaml(#[from] serde_norway::Error),
-    /// A value is out of range.
-    #[error("ball_task parameter `{key}` = {value}: {reason}")]
-    Invalid {
-        /// The dotted key.
-        key: String,
-        /// The value, printed.
-        value: String,
-        /// Why it is refused.
-        reason: &'static str,
-    },
+    /// A value out of its declared range, or inconsistent with others: the parameter's name
+    /// and the values involved.
+    #[error("ball_task parameter {0}")]
+    Invalid(#[from] CheckError),
 }
 
-/// APPROACH: from the start poses to the pre-grasp poses.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Approach {
-    /// Hold at the start pose first, s.
-    pub hold_s: f64,
-    /// The move to the pre-grasp pose, s.
-    pub move_s: f64,
+/// A duration that may be zero (a hold that can be left out), s.
+const HOLD: Range = Range::closed(0.0, 600.0);
+/// A duration of a move or ramp: positive, so that the min-jerk segment has finite rates, s.
+const MOVE: Range = Range::open_closed(0.0, 600.0);
+
+declare! {
+    /// APPROACH: from the start poses to the pre-grasp poses.
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Approach in "approach" {
+        /// Hold at the start pose first, while the controllers settle.
+        hold_s: f64 = 2.0, "s", HOLD, read_only;
+        /// The move from the start pose to the pre-grasp pose (orientation slerped to the
+        /// task's).
+        move_s: f64 = 8.0, "s", MOVE, read_only;
+    }
 }
 
-/// GRASP: close in to the ball's surface, then ramp the grip force up.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Grasp {
-    /// From the pre-grasp pose to the ball's surface, s.
-    pub close_s: f64,
-    /// The grip force from 0 to `grip_force_n`, s.
-    pub force_ramp_s: f64,
-    /// Hold with the full grip before lifting, s.
-    pub hold_s: f64,
+declare! {
+    /// GRASP: close in to the ball's surface, then ramp the grip force up.
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Grasp in "grasp" {
+        /// From the pre-grasp pose to the ball's surface.
+        close_s: f64 = 6.0, "s", MOVE, read_only;
+        /// The grip force from 0 to `grip_force_n`.
+        force_ramp_s: f64 = 5.0, "s", MOVE, read_only;
+        /// Hold with the full grip before lifting (the load feedforward is taken on in it).
+        hold_s: f64 = 3.0, "s", HOLD, read_only;
+    }
 }
 
-/// LIFT: the ball carried up and down through heights above its stand, each reached by a
-/// move and then held.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Lift {
-    /// Heights of the hands above their grasp poses, m, in order.
-    pub heights_m: Vec<f64>,
-    /// Duration of the move to each height, s.
-    pub move_s: Vec<f64>,
-    /// Hold at each height, s.
-    pub hold_s: Vec<f64>,
+declare! {
+    /// LIFT: the ball carried up and down through heights above its stand, each reached by a
+    /// move and then held.
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Lift in "lift" {
+        /// Heights of the hands above their grasp poses, in order (1 to 20).
+        heights_m: [f64] = [0.12, 0.04, 0.12], "m", Range::open_closed(0.0, 0.4), read_only;
+        /// Duration of the move to each height (one per height).
+        move_s: [f64] = [10.0, 8.0, 8.0], "s", MOVE, read_only;
+        /// Hold at each height (one per height).
+        hold_s: [f64] = [4.0, 3.0, 5.0], "s", HOLD, read_only;
+    }
 }
 
-/// LOWER: back down onto the stand.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Lower {
-    /// The move down to the grasp poses, s.
-    pub move_s: f64,
-    /// Hold with the ball back on its stand, still gripped, s.
-    pub hold_s: f64,
-    /// How far below the grasp height the hands go down, m: the stand stops the ball, so the
-    /// hands' z impedance unloads the weight they carried onto the pins before the release.
-    pub set_down_m: f64,
+declare! {
+    /// LOWER: back down onto the stand.
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Lower in "lower" {
+        /// The move down to the grasp poses.
+        move_s: f64 = 12.0, "s", MOVE, read_only;
+        /// Hold with the ball back on its stand, still gripped.
+        hold_s: f64 = 6.0, "s", HOLD, read_only;
+        /// How far below the grasp height the hands go down: the stand stops the ball, so the
+        /// hands' z impedance unloads the weight they carried onto the pins before the
+        /// release.
+        set_down_m: f64 = 0.003, "m", Range::closed(0.0, 0.02), read_only;
+    }
 }
 
-/// RELEASE: the grip force ramped to zero, then the hands opened to the pre-grasp poses.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Release {
-    /// The grip force from `grip_force_n` to 0, s.
-    pub force_ramp_s: f64,
-    /// From the ball's surface to the pre-grasp poses, s.
-    pub open_s: f64,
+declare! {
+    /// RELEASE: the grip force ramped to zero, then the hands opened to the pre-grasp poses.
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Release in "release" {
+        /// The grip force from `grip_force_n` to 0.
+        force_ramp_s: f64 = 5.0, "s", MOVE, read_only;
+        /// From the ball's surface to the pre-grasp poses.
+        open_s: f64 = 3.0, "s", MOVE, read_only;
+    }
 }
 
-/// RETRACT: back to where the hands started (or stay at the pre-grasp poses).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Retract {
-    /// The move, s.
-    pub move_s: f64,
-    /// true: back to the measured start poses; false: stay at the pre-grasp poses.
-    pub to_start: bool,
+declare! {
+    /// RETRACT: back to where the hands started (or stay at the pre-grasp poses).
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Retract in "retract" {
+        /// The move.
+        move_s: f64 = 4.0, "s", MOVE, read_only;
+        /// true: back to the measured start poses; false: stay at the pre-grasp poses.
+        to_start: bool = true, "", Range::Any, read_only;
+    }
 }
 
-/// The ball's weight fed forward to the joints while it is carried (not in the paper).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LoadFeedforward {
-    /// The share of the ball's weight each hand is expected to carry, 0..=1 (0: none; 0.5:
-    /// half each).
-    pub share: f64,
-    /// Taking the load on in GRASP's hold (ending `settle_s` before the lift starts) and
-    /// giving it off once the ball is back on its stand, s.
-    pub ramp_s: f64,
-    /// The load is fully taken on this long before the lift starts, s: the joints break
-    /// loose from their seals' static friction, and settle, before the lift adds its own
-    /// motion. `ramp_s + settle_s` is at most `grasp.hold_s`.
-    pub settle_s: f64,
+declare! {
+    /// The ball's weight fed forward to the joints while it is carried (not in the paper).
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct LoadFeedforward in "load_feedforward" {
+        /// The share of the ball's weight each hand is expected to carry (0: none; 0.5: half
+        /// each).
+        share: f64 = 0.5, "", Range::closed(0.0, 1.0), read_only;
+        /// Taking the load on in GRASP's hold (ending `settle_s` before the lift starts) and
+        /// giving it off once the ball is back on its stand. `ramp_s + settle_s` is at most
+        /// `grasp.hold_s`.
+        ramp_s: f64 = 2.0, "s", MOVE, read_only;
+        /// The load is fully taken on this long before the lift starts: the joints break
+        /// loose from their seals' static friction, and settle, before the lift adds its own
+        /// motion.
+        settle_s: f64 = 1.0, "s", Range::at_least(0.0), read_only;
+    }
 }
 
-/// Every parameter of the task core.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TaskParams {
-    /// Gap between each pad and the ball's surface at the pre-grasp poses, m.
-    pub pre_grasp_clearance_m: f64,
-    /// How far inside the ball's surface each pad's reference goes at grasp, m (0: the pad
-    /// reference on the surface; the grip comes from the reference force).
-    pub grasp_squeeze_m: f64,
-    /// |F*_y| of each hand while it holds the ball, N (the paper's 90 N).
-    pub grip_force_n: f64,
-    /// The left hand's tool x axis in base_link (any vector not along y; its part normal to
-    /// y is used). The tool z axis is −y (the pad faces the ball); the right hand is the
-    /// mirror image in the XZ plane.
-    pub left_tool_x_axis: [f64; 3],
-    /// APPROACH.
-    pub approach: Approach,
-    /// GRASP.
-    pub grasp: Grasp,
-    /// LIFT.
-    pub lift: Lift,
-    /// LOWER.
-    pub lower: Lower,
-    /// RELEASE.
-    pub release: Release,
-    /// RETRACT.
-    pub retract: Retract,
-    /// The load feedforward.
-    pub load_feedforward: LoadFeedforward,
+declare! {
+    /// Every parameter of the task core, declared once: ranges, descriptions and read-only
+    /// flags (the node changes nothing online) are those the node's `describe_parameters`
+    /// gives and docs/PARAMETERS.md lists; the defaults are those of `params/ball_task.yaml`
+    /// (a test checks the two agree).
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct TaskParams {
+        /// Gap between each pad and the ball's surface at the pre-grasp poses.
+        pre_grasp_clearance_m: f64 = 0.05, "m", Range::open_closed(0.005, 0.3), read_only;
+        /// How far inside the ball's surface each pad's reference goes at grasp (0: the pad
+        /// reference on the surface; the grip comes from the reference force).
+        grasp_squeeze_m: f64 = 0.0, "m", Range::closed(0.0, 0.02), read_only;
+        /// |F*_y| of each hand while it holds the ball (the paper's 90 N).
+        grip_force_n: f64 = 90.0, "N", Range::closed(0.0, 300.0), read_only;
+        /// The left hand's tool x axis in base_link (any vector not (nearly) along y; its
+        /// part normal to y is used). The tool z axis is −y (the pad faces the ball); the
+        /// right hand is the mirror image in the XZ plane.
+        left_tool_x_axis: [f64; 3] = [1.0, 0.0, 0.0], "", Range::finite(), read_only;
+        /// APPROACH.
+        approach: Approach, section;
+        /// GRASP.
+        grasp: Grasp, section;
+        /// LIFT.
+        lift: Lift, section;
+        /// LOWER.
+        lower: Lower, section;
+        /// RELEASE.
+        release: Release, section;
+        /// RETRACT.
+        retract: Retract, section;
+        /// The load feedforward.
+        load_feedforward: LoadFeedforward, section;
+    }
+}
+
+declare! {
+    /// The `ball_task` node's own parameters (the node's, not the task core's), declared as
+    /// the core's are; their names are [`SHELL_KEYS`]. A missing one takes its declared
+    /// default.
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    pub struct NodeParams {
+        /// Real time: the timer's period (the paper's 10 ms).
+        control_period_s: f64 = 0.01, "s", Range::open_closed(0.0, 1.0), read_only;
+        /// After DONE, keep publishing the final reference this long, then exit.
+        done_hold_s: f64 = 1.0, "s", HOLD, read_only;
+        /// The plant's parameter file with the ball and its stand ("": the built-in copy of
+        /// params/plant.yaml).
+        plant_params_file: String = "", "", Range::Any, read_only;
+    }
+}
+
+impl Default for NodeParams {
+    fn default() -> Self {
+        Self::declared_defaults()
+    }
 }
 
 #[derive(Deserialize)]
@@ -171,33 +218,6 @@ struct Section {
     params: serde_norway::Mapping,
 }
 
-fn check(
-    ok: bool,
-    key: &str,
-    value: impl std::fmt::Debug,
-    reason: &'static str,
-) -> Result<(), ParamError> {
-    if ok {
-        Ok(())
-    } else {
-        Err(ParamError::Invalid {
-            key: key.to_string(),
-            value: format!("{value:?}"),
-            reason,
-        })
-    }
-}
-
-/// A duration that may be zero (a hold that can be left out).
-fn hold(v: f64) -> bool {
-    v.is_finite() && (0.0..=600.0).contains(&v)
-}
-
-/// A duration of a move or ramp: positive, so that the min-jerk segment has finite rates.
-fn moving(v: f64) -> bool {
-    v.is_finite() && v > 0.0 && v <= 600.0
-}
-
 impl TaskParams {
     /// The task's parameters of a whole ROS 2 parameter file (`/**: ros__parameters: ...`);
     /// the node's own keys ([`SHELL_KEYS`]) are skipped.
@@ -206,7 +226,7 @@ impl TaskParams {
         let mut m = file.all.params;
         m.retain(|k, _| k.as_str().is_none_or(|k| !SHELL_KEYS.contains(&k)));
         let p: TaskParams = serde_norway::from_value(serde_norway::Value::Mapping(m))?;
-        p.validated()
+        Ok(p.validated()?)
     }
 
     /// The shipped `params/ball_task.yaml`.
@@ -227,163 +247,47 @@ impl TaskParams {
         self.load_feedforward.share == 0.0
     }
 
-    /// Checks every value's range.
-    pub fn validated(self) -> Result<Self, ParamError> {
-        let p = &self;
-        check(
-            p.pre_grasp_clearance_m.is_finite() && p.pre_grasp_clearance_m > 0.005,
-            "pre_grasp_clearance_m",
-            p.pre_grasp_clearance_m,
-            "must be more than 0.005 m",
-        )?;
-        check(
-            p.pre_grasp_clearance_m <= 0.3,
-            "pre_grasp_clearance_m",
-            p.pre_grasp_clearance_m,
-            "must be at most 0.3 m",
-        )?;
-        check(
-            p.grasp_squeeze_m.is_finite() && (0.0..=0.02).contains(&p.grasp_squeeze_m),
-            "grasp_squeeze_m",
-            p.grasp_squeeze_m,
-            "must be in [0, 0.02] m",
-        )?;
-        check(
-            p.grip_force_n.is_finite() && p.grip_force_n >= 0.0 && p.grip_force_n <= 300.0,
-            "grip_force_n",
-            p.grip_force_n,
-            "must be in [0, 300] N",
-        )?;
-        let x = p.left_tool_x_axis;
+    /// Checks every value against its declared range, then the rules across values: the
+    /// tool axis not (nearly) along y, 1 to 20 lift heights with one move and one hold each,
+    /// the load taken on within GRASP's hold.
+    pub fn validated(self) -> Result<Self, CheckError> {
+        self.check_ranges()?;
+        let x = self.left_tool_x_axis;
         let normal = (x[0] * x[0] + x[2] * x[2]).sqrt();
         let norm = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
-        check(
-            x.iter().all(|v| v.is_finite()) && normal > 0.1 * norm && normal > 1e-6,
-            "left_tool_x_axis",
-            x,
-            "must be finite and not (nearly) along y",
-        )?;
-        check(
-            hold(p.approach.hold_s),
-            "approach.hold_s",
-            p.approach.hold_s,
-            "must be in [0, 600] s",
-        )?;
-        check(
-            moving(p.approach.move_s),
-            "approach.move_s",
-            p.approach.move_s,
-            "must be in (0, 600] s",
-        )?;
-        check(
-            moving(p.grasp.close_s),
-            "grasp.close_s",
-            p.grasp.close_s,
-            "must be in (0, 600] s",
-        )?;
-        check(
-            moving(p.grasp.force_ramp_s),
-            "grasp.force_ramp_s",
-            p.grasp.force_ramp_s,
-            "must be in (0, 600] s",
-        )?;
-        check(
-            hold(p.grasp.hold_s),
-            "grasp.hold_s",
-            p.grasp.hold_s,
-            "must be in [0, 600] s",
-        )?;
-        check(
-            p.load_feedforward.share.is_finite() && (0.0..=1.0).contains(&p.load_feedforward.share),
-            "load_feedforward.share",
-            p.load_feedforward.share,
-            "must be in [0, 1]",
-        )?;
-        check(
-            moving(p.load_feedforward.ramp_s)
-                && p.load_feedforward.settle_s.is_finite()
-                && p.load_feedforward.settle_s >= 0.0
-                && p.load_feedforward.ramp_s + p.load_feedforward.settle_s <= p.grasp.hold_s,
-            "load_feedforward.ramp_s",
-            p.load_feedforward.ramp_s,
-            "must be in (0, 600] s, with settle_s >= 0 and ramp_s + settle_s not longer than \
-             grasp.hold_s (the load is taken on in GRASP's hold, before the lift)",
-        )?;
-        let l = &p.lift;
-        check(
-            !l.heights_m.is_empty() && l.heights_m.len() <= 20,
-            "lift.heights_m",
-            &l.heights_m,
-            "must list 1 to 20 heights",
-        )?;
-        check(
-            l.heights_m
-                .iter()
-                .all(|h| h.is_finite() && *h > 0.0 && *h <= 0.4),
-            "lift.heights_m",
-            &l.heights_m,
-            "each must be in (0, 0.4] m",
-        )?;
-        check(
-            l.move_s.len() == l.heights_m.len(),
-            "lift.move_s",
-            &l.move_s,
-            "must have one duration per height",
-        )?;
-        check(
-            l.move_s.iter().all(|v| moving(*v)),
-            "lift.move_s",
-            &l.move_s,
-            "each must be in (0, 600] s",
-        )?;
-        check(
-            l.hold_s.len() == l.heights_m.len(),
-            "lift.hold_s",
-            &l.hold_s,
-            "must have one duration per height",
-        )?;
-        check(
-            l.hold_s.iter().all(|v| hold(*v)),
-            "lift.hold_s",
-            &l.hold_s,
-            "each must be in [0, 600] s",
-        )?;
-        check(
-            moving(p.lower.move_s),
-            "lower.move_s",
-            p.lower.move_s,
-            "must be in (0, 600] s",
-        )?;
-        check(
-            hold(p.lower.hold_s),
-            "lower.hold_s",
-            p.lower.hold_s,
-            "must be in [0, 600] s",
-        )?;
-        check(
-            (0.0..=0.02).contains(&p.lower.set_down_m),
-            "lower.set_down_m",
-            p.lower.set_down_m,
-            "must be in [0, 0.02] m",
-        )?;
-        check(
-            moving(p.release.force_ramp_s),
-            "release.force_ramp_s",
-            p.release.force_ramp_s,
-            "must be in (0, 600] s",
-        )?;
-        check(
-            moving(p.release.open_s),
-            "release.open_s",
-            p.release.open_s,
-            "must be in (0, 600] s",
-        )?;
-        check(
-            moving(p.retract.move_s),
-            "retract.move_s",
-            p.retract.move_s,
-            "must be in (0, 600] s",
-        )?;
+        if !(normal > 0.1 * norm && normal > 1e-6) {
+            return Err(CheckError::Inconsistent {
+                name: "left_tool_x_axis".to_string(),
+                values: x.to_vec(),
+                rule: "must not be (nearly) along y",
+            });
+        }
+        let l = &self.lift;
+        let count = |name: &str, got: usize, min: usize, max: usize| {
+            if (min..=max).contains(&got) {
+                Ok(())
+            } else {
+                Err(CheckError::WrongCount {
+                    name: name.to_string(),
+                    count: got,
+                    min,
+                    max,
+                })
+            }
+        };
+        let n = l.heights_m.len();
+        count("lift.heights_m", n, 1, 20)?;
+        count("lift.move_s", l.move_s.len(), n, n)?;
+        count("lift.hold_s", l.hold_s.len(), n, n)?;
+        let f = &self.load_feedforward;
+        if f.ramp_s + f.settle_s > self.grasp.hold_s {
+            return Err(CheckError::Inconsistent {
+                name: "load_feedforward.ramp_s".to_string(),
+                values: vec![f.ramp_s, f.settle_s, self.grasp.hold_s],
+                rule: "ramp_s + settle_s must not be longer than grasp.hold_s (the load is \
+                       taken on in GRASP's hold, before the lift)",
+            });
+        }
         Ok(self)
     }
 }

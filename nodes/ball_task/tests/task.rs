@@ -69,7 +69,7 @@ fn shipped_parameters_load_and_bad_ones_name_the_key() {
         TaskParams::from_yaml(&yaml).unwrap_err()
     };
     let key = |e: ParamError| match e {
-        ParamError::Invalid { key, .. } => key,
+        ParamError::Invalid(e) => e.parameter().to_string(),
         other => panic!("expected an invalid value, got {other}"),
     };
     assert_eq!(
@@ -105,12 +105,8 @@ fn node_parameter_errors_name_file_node_and_key() {
         let mut p = Parameters::new(&node);
         p.add_file_text("params/ball_task.yaml", yaml).unwrap();
         let task: TaskParams = p.typed_except(SHELL_KEYS)?;
-        task.validated().map_err(|e| match e {
-            ParamError::Invalid { key, value, reason } => {
-                p.error_at(&key, format!("{value}: {reason}"))
-            }
-            other => panic!("{other}"),
-        })
+        task.validated()
+            .map_err(|e| p.error_at(e.parameter(), e.element_reason()))
     };
     assert_eq!(load(DEFAULT_YAML).unwrap(), TaskParams::shipped());
     let e = load(&DEFAULT_YAML.replacen("open_s: 3.0", "open_s: fast", 1)).unwrap_err();
@@ -614,4 +610,64 @@ fn paper_structure_announces_no_load_and_keeps_the_timeline() {
         }
     }
     assert!(loaded > 0, "the shipped task announces the load");
+}
+
+/// The declarations are the parameters: params/ball_task.yaml holds exactly the declared
+/// defaults (the task's and the node's own), and a refusal holds the values involved.
+#[test]
+fn the_shipped_file_holds_the_declared_defaults() {
+    use pneumarm_task::params::{CheckError, NodeParams, DEFAULT_YAML, SHELL_KEYS};
+    assert_eq!(TaskParams::shipped(), TaskParams::declared_defaults());
+    assert_eq!(
+        NodeParams::PARAMS
+            .iter()
+            .map(|p| p.name)
+            .collect::<Vec<_>>(),
+        SHELL_KEYS
+    );
+    // The node's own values in the file are their declared defaults too.
+    let node = pneumarm_node::NodeIdentity::new("ball_task", "/").unwrap();
+    let mut p = pneumarm_node::Parameters::new(&node);
+    p.add_file_text("params/ball_task.yaml", DEFAULT_YAML)
+        .unwrap();
+    let own: NodeParams = p.typed_only(SHELL_KEYS).unwrap();
+    assert_eq!(own, NodeParams::declared_defaults());
+    let names: Vec<&str> = TaskParams::TABLES
+        .iter()
+        .flat_map(|t| t.iter().map(|p| p.name))
+        .collect();
+    assert_eq!(names.len(), 22, "{names:?}");
+    assert!(names.contains(&"lift.heights_m") && names.contains(&"load_feedforward.settle_s"));
+    assert!(TaskParams::TABLES
+        .iter()
+        .flat_map(|t| t.iter())
+        .all(|p| p.read_only));
+
+    let mut t = TaskParams::shipped();
+    t.lift.hold_s[1] = -3.0;
+    let e = t.clone().validated().unwrap_err();
+    assert!(
+        matches!(&e, CheckError::OutOfRange { name, value, .. }
+            if name == "lift.hold_s[1]" && *value == -3.0),
+        "{e:?}"
+    );
+    t.lift.hold_s = vec![4.0];
+    assert_eq!(
+        t.clone().validated().unwrap_err(),
+        CheckError::WrongCount {
+            name: "lift.hold_s".into(),
+            count: 1,
+            min: 3,
+            max: 3
+        }
+    );
+    let mut t = TaskParams::shipped();
+    t.load_feedforward.ramp_s = 2.5;
+    match t.validated().unwrap_err() {
+        CheckError::Inconsistent { name, values, .. } => {
+            assert_eq!(name, "load_feedforward.ramp_s");
+            assert_eq!(values, [2.5, 1.0, 3.0]);
+        }
+        other => panic!("{other:?}"),
+    }
 }

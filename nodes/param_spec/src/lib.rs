@@ -146,6 +146,16 @@ impl Range {
         }
     }
 
+    /// Any finite double.
+    pub const fn finite() -> Range {
+        Range::Float {
+            min: f64::NEG_INFINITY,
+            max: f64::INFINITY,
+            min_open: true,
+            max_open: true,
+        }
+    }
+
     /// Finite and at least `min`: [min, ∞).
     pub const fn at_least(min: f64) -> Range {
         Range::Float {
@@ -442,6 +452,31 @@ impl CheckError {
             | CheckError::NotBelow { name, .. }
             | CheckError::WrongCount { name, .. }
             | CheckError::Inconsistent { name, .. } => name,
+        }
+    }
+
+    /// The parameter's name: [`CheckError::name`] without an element's index (`lift.hold_s`
+    /// for `lift.hold_s[1]`).
+    pub fn parameter(&self) -> &str {
+        let name = self.name();
+        match name.split_once('[') {
+            Some((p, _)) if name.ends_with(']') => p,
+            _ => name,
+        }
+    }
+
+    /// [`CheckError::reason`], naming the element of a list refused (`element 1: -3: must be
+    /// in [0, 600] s`): with [`CheckError::parameter`], for messages keyed by parameter.
+    pub fn element_reason(&self) -> String {
+        match self.name().strip_prefix(self.parameter()) {
+            Some(index) if !index.is_empty() => {
+                format!(
+                    "element {}: {}",
+                    index.trim_matches(['[', ']']),
+                    self.reason()
+                )
+            }
+            _ => self.reason(),
         }
     }
 
@@ -973,6 +1008,8 @@ mod tests {
         let e = o.check_ranges().unwrap_err();
         assert_eq!(e.name(), "inner.heights_m[2]");
         assert_eq!(e.reason(), "0.5: must be in (0, 0.4] m");
+        assert_eq!(e.parameter(), "inner.heights_m");
+        assert_eq!(e.element_reason(), "element 2: 0.5: must be in (0, 0.4] m");
         o.inner.heights_m.pop();
         o.axis[1] = f64::NAN;
         assert_eq!(o.check_ranges().unwrap_err().name(), "axis[1]");

@@ -26,7 +26,7 @@ use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_model::plausible::Plausibility;
 use pneumarm_model::ArmModel;
 use pneumarm_node::time::{secs_from_time, time_from_secs};
-use pneumarm_node::{Clock, Node, ParamRules, RosArgs, Shutdown, WaitSet};
+use pneumarm_node::{Clock, Node, RosArgs, Shutdown, WaitSet};
 use pneumarm_task::{BallTask, Phase, Side, TaskSample};
 
 /// The node's name unless `-r __node:=` says otherwise.
@@ -81,7 +81,7 @@ fn run() -> Result<(), Failure> {
     let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
     // `ros2 param list|get|describe`; nothing here changes online (docs/PARAMETERS.md).
     let params = node
-        .serve_parameters(ParamRules::all_read_only(), |_| Ok(()))
+        .serve_parameters(config::param_rules(), |_| Ok(()))
         .map_err(|e| (1, e.to_string()))?;
 
     log::info!(

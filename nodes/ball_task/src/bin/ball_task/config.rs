@@ -1,11 +1,10 @@
 //! The ball_task node's configuration: its own command-line arguments and parameters, the
 //! task's, and the ball from the plant's parameters, all checked before the node starts.
 
-use pneumarm_node::{ParamError, Parameters};
+use pneumarm_node::{ParamError, ParamRules, Parameters};
 use pneumarm_plant::PlantParams;
 use pneumarm_task::params::SHELL_KEYS;
 use pneumarm_task::{Ball, TaskParams};
-use serde::Deserialize;
 
 /// The usage text for `--help`.
 pub const USAGE: &str = "\
@@ -61,27 +60,16 @@ impl OwnArgs {
     }
 }
 
-/// The parameters of the node itself; the rest are the task's.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ShellParams {
-    /// The real-time timer's period, s.
-    #[serde(default = "default_period")]
-    pub control_period_s: f64,
-    /// How long to keep publishing after DONE before exiting, s.
-    #[serde(default = "default_hold")]
-    pub done_hold_s: f64,
-    /// The plant's parameter file ("" = built in).
-    #[serde(default)]
-    pub plant_params_file: String,
-}
+/// The parameters of the node itself, declared in the library; the rest are the task's.
+pub use pneumarm_task::params::NodeParams as ShellParams;
 
-fn default_period() -> f64 {
-    0.01
-}
-
-fn default_hold() -> f64 {
-    1.0
+/// The rules of the node's parameter service: every declared parameter, the task's and the
+/// node's own, with its description and range; all read-only (the node applies nothing
+/// online).
+pub fn param_rules() -> ParamRules {
+    let mut tables = TaskParams::TABLES.to_vec();
+    tables.push(ShellParams::PARAMS);
+    ParamRules::all_read_only().declared(&tables)
 }
 
 /// Everything the node needs, checked.
@@ -108,20 +96,10 @@ pub fn load(p: &Parameters) -> Result<Config, ParamError> {
         }
         e
     })?;
-    let task = task.validated().map_err(|e| match e {
-        pneumarm_task::params::ParamError::Invalid { key, value, reason } => {
-            p.error_at(&key, format!("{value}: {reason}"))
-        }
-        other => p.error_at("", other.to_string()),
-    })?;
-    let period = shell.control_period_s;
-    if !(period.is_finite() && period > 0.0 && period <= 1.0) {
-        return Err(p.error_at("control_period_s", format!("{period}: must be in (0, 1] s")));
-    }
-    let hold = shell.done_hold_s;
-    if !(hold.is_finite() && (0.0..=600.0).contains(&hold)) {
-        return Err(p.error_at("done_hold_s", format!("{hold}: must be in [0, 600] s")));
-    }
+    let check =
+        |e: pneumarm_task::params::CheckError| p.error_at(e.parameter(), e.element_reason());
+    let task = task.validated().map_err(check)?;
+    shell.check_ranges().map_err(check)?;
     let plant = if shell.plant_params_file.is_empty() {
         PlantParams::shipped()
     } else {

@@ -117,7 +117,7 @@ pub fn load(p: &Parameters) -> Result<Config, ParamError> {
         }
         e
     })?;
-    let check = |e: pneumarm_bridge::CheckError| p.error_at(e.name(), e.reason());
+    let check = |e: pneumarm_bridge::CheckError| p.error_at(e.parameter(), e.element_reason());
     let bridge = bridge.validated().map_err(check)?;
     shell.check_ranges().map_err(check)?;
     let backend = match shell.backend.as_str() {
