@@ -32,6 +32,17 @@ fn sections() -> Vec<(&'static str, &'static str, &'static [Param])> {
             "the node's own (`pneumarm_task::params::NodeParams`)",
             pneumarm_task::params::NodeParams::PARAMS,
         ),
+        (
+            "impedance_controller",
+            "the controller core (`pneumarm_impedance::ImpedanceParams`, \
+             params/impedance.yaml; where the arms' sections differ, the default of each)",
+            pneumarm_impedance::ImpedanceParams::PARAMS,
+        ),
+        (
+            "impedance_controller",
+            "the node's own (`pneumarm_impedance::params::NodeParams`)",
+            pneumarm_impedance::params::NodeParams::PARAMS,
+        ),
     ]
 }
 

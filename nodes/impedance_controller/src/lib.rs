@@ -166,7 +166,7 @@ impl ImpedanceController {
         model: ArmModel,
         sensor_frame: &str,
     ) -> Result<Self, ImpedanceError> {
-        let params = params.validated()?;
+        let params = params.validated().map_err(params::ParamError::from)?;
         let sensor = model.frame_id(sensor_frame)?;
         let (lower, upper) = joint_bounds(&model, params.joint_limit_margin_rad);
         let dt = params.control_period_s;
@@ -238,7 +238,7 @@ impl ImpedanceController {
     /// Replaces the parameters online, validated as at start. The model's error state is kept,
     /// so y_m, θ_m and the output do not jump (bumpless).
     pub fn set_params(&mut self, params: ImpedanceParams) -> Result<(), ImpedanceError> {
-        let params = params.validated()?;
+        let params = params.validated().map_err(params::ParamError::from)?;
         self.steps = Self::axis_steps(&params, self.step_dt);
         for i in 0..6 {
             if !params.impedance_axis[i] {

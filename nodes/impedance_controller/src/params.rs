@@ -1,6 +1,9 @@
 //! Parameters of an impedance controller, from `params/impedance.yaml`.
 
+use pneumarm_param::{declare, Range, TextValue};
 use serde::Deserialize;
+
+pub use pneumarm_param::CheckError;
 
 /// The parameter file shipped with pneumarm, `params/impedance.yaml`.
 pub const DEFAULT_YAML: &str = include_str!("../../../params/impedance.yaml");
@@ -40,16 +43,10 @@ pub enum ParamError {
     /// No section for the node.
     #[error("impedance parameters: no section `{0}` (nor `/**`)")]
     NoSection(String),
-    /// A value out of range.
-    #[error("impedance parameter `{key}` = {value}: {reason}")]
-    Invalid {
-        /// Key.
-        key: &'static str,
-        /// Value, printed.
-        value: String,
-        /// Why.
-        reason: &'static str,
-    },
+    /// A value out of its declared range, or inconsistent with others: the parameter's name
+    /// and the values involved.
+    #[error("impedance parameter {0}")]
+    Invalid(#[from] CheckError),
 }
 
 /// Which arm a controller drives.
@@ -62,44 +59,113 @@ pub enum ArmName {
     Right,
 }
 
-/// The parameters of one arm's impedance controller; per-axis arrays in the order
-/// [x, y, z, rx, ry, rz]. Units: see `params/impedance.yaml` (SI: kg, N·s/m, N/m; kg·m²,
-/// N·m·s/rad, N·m/rad for orientation).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-#[allow(missing_docs)]
-pub struct ImpedanceParams {
-    pub arm: ArmName,
-    pub mass: [f64; 6],
-    pub damping: [f64; 6],
-    pub stiffness: [f64; 6],
-    pub impedance_axis: [bool; 6],
-    pub force_ref: [f64; 6],
-    pub acceleration_of_error: bool,
-    pub clik_gain_per_s: f64,
-    pub joint_weights: [f64; 7],
-    pub pinv_singular_threshold: f64,
-    pub pinv_max_damping: f64,
-    pub joint_limit_margin_rad: f64,
-    pub null_space_gain_per_s: f64,
-    /// Add g(θ_m) − g(θ_m at start) to the joint torque feedforward: the change of the arm's
-    /// own gravity load since the joint loop took over (not in the paper).
-    pub gravity_feedforward: bool,
-    pub control_period_s: f64,
+impl TextValue for ArmName {
+    fn from_text(text: &str) -> Option<Self> {
+        match text {
+            "left" => Some(ArmName::Left),
+            "right" => Some(ArmName::Right),
+            _ => None,
+        }
+    }
+
+    fn text(&self) -> &'static str {
+        match self {
+            ArmName::Left => "left",
+            ArmName::Right => "right",
+        }
+    }
 }
+
+declare! {
+    /// The parameters of one arm's impedance controller, declared once: ranges,
+    /// descriptions and read-only flags are those the node's `describe_parameters` gives and
+    /// docs/PARAMETERS.md lists; the defaults are each arm's section of
+    /// `params/impedance.yaml` (a test checks the two agree). Per-axis arrays in the order
+    /// [x, y, z, rx, ry, rz] of the base frame; units SI (kg, N·s/m, N/m; kg·m², N·m·s/rad,
+    /// N·m/rad for orientation).
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct ImpedanceParams {
+        /// The arm the controller drives (its section of the parameter file).
+        arm: (ArmName) = per_arm("left", "right"), "", Range::OneOf(&["left", "right"]),
+            read_only;
+        /// M_m of eq. (2), per axis (the paper's numbers times 1000: N/(mm/s²) read as
+        /// 1000 kg).
+        mass: [f64; 6] = [100.0, 750.0, 5000.0, 10.0, 10.0, 10.0], "kg, kg·m²",
+            Range::positive(), online;
+        /// D_m of eq. (2), per axis.
+        damping: [f64; 6] = per_arm(
+            [1500.0, 2130.0, 14200.0, 20.0, 20.0, 20.0],
+            [900.0, 2130.0, 14200.0, 20.0, 20.0, 20.0]
+        ), "N·s/m, N·m·s/rad", Range::at_least(0.0), online;
+        /// K_m of eq. (2), per axis.
+        stiffness: [f64; 6] = per_arm(
+            [1000.0, 1500.0, 10000.0, 10.0, 10.0, 10.0],
+            [200.0, 1500.0, 10000.0, 10.0, 10.0, 10.0]
+        ), "N/m, N·m/rad", Range::at_least(0.0), online;
+        /// Per axis: true an impedance axis, false the paper's '*' (pure position control,
+        /// y_m = y_d).
+        impedance_axis: [bool; 6] = per_arm(
+            [false, true, true, false, false, false],
+            [true, true, true, false, false, false]
+        ), "", Range::Any, online;
+        /// F*, the reference force per axis (unused on '*' axes).
+        force_ref: [f64; 6] = per_arm(
+            [0.0, -90.0, 0.0, 0.0, 0.0, 0.0],
+            [0.0, 90.0, 0.0, 0.0, 0.0, 0.0]
+        ), "N, N·m", Range::finite(), online;
+        /// M_m·ë (e = y_m − y_d), so that with F = F* the model follows y_d exactly; false:
+        /// eq. (2) as printed, M_m·ÿ_m.
+        acceleration_of_error: bool = true, "", Range::Any, online;
+        /// θ̇_m = J⁺(θ_m)·(ẏ_m + clik_gain·(y_m − fk(θ_m))): the correction that keeps θ_m on
+        /// y_m. Below 1/control_period_s.
+        clik_gain_per_s: f64 = 20.0, "1/s", Range::at_least(0.0), online;
+        /// Q of J⁺ = Q⁻¹Jᵀ(J Q⁻¹Jᵀ + λ²I)⁻¹, per joint (the paper's).
+        joint_weights: [f64; 7] = [2.0, 1.0, 1.0, 0.5, 0.5, 0.5, 0.5], "",
+            Range::positive(), online;
+        /// λ² rises from 0 as the smallest singular value of J·Q^-1/2 falls below this.
+        pinv_singular_threshold: f64 = 0.05, "", Range::positive(), online;
+        /// λ²'s largest value, at a singular value of 0.
+        pinv_max_damping: f64 = 0.01, "", Range::positive(), online;
+        /// θ_m is kept this far inside each joint limit.
+        joint_limit_margin_rad: f64 = 0.05, "rad", Range::closed_open(0.0, 0.5), online;
+        /// The push off the joint limits through the null space (I − J⁺J) (not in the
+        /// paper; 0: none).
+        null_space_gain_per_s: f64 = 1.0, "1/s", Range::at_least(0.0), online;
+        /// Add g(θ_m) − g(θ_m at start) to the joint torque feedforward: the change of the
+        /// arm's own gravity load since the joint loop took over (not in the paper).
+        gravity_feedforward: bool = true, "", Range::Any, online;
+        /// The model's discretisation step (the paper's 10 ms).
+        control_period_s: f64 = 0.01, "s", Range::open_closed(0.0, 0.1), read_only;
+    }
+}
+
+declare! {
+    /// The `impedance_controller` node's own parameters (the node's, not the core's),
+    /// declared as the core's are; their names are [`SHELL_KEYS`]. A missing one takes its
+    /// declared default.
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    pub struct NodeParams {
+        /// Real time: an input stamped longer ago than this (on the node's clock) is stale,
+        /// and the controller does not step.
+        input_timeout_s: f64 = 0.1, "s", Range::open_closed(0.0, 60.0), read_only;
+    }
+}
+
+impl Default for NodeParams {
+    fn default() -> Self {
+        Self::declared_defaults()
+    }
+}
+
+/// The top-level keys of the node's own parameters ([`NodeParams`]), not the core's.
+pub const SHELL_KEYS: &[&str] = &["input_timeout_s"];
 
 #[derive(Deserialize)]
 struct Section {
     #[serde(rename = "ros__parameters")]
     params: ImpedanceParams,
-}
-
-fn bad(key: &'static str, value: impl std::fmt::Debug, reason: &'static str) -> ParamError {
-    ParamError::Invalid {
-        key,
-        value: format!("{value:?}"),
-        reason,
-    }
 }
 
 impl ImpedanceParams {
@@ -113,7 +179,7 @@ impl ImpedanceParams {
             .or_else(|| all.remove("/**"))
             .ok_or_else(|| ParamError::NoSection(fqn.to_string()))?;
         let s: Section = serde_norway::from_value(section)?;
-        s.params.validated()
+        Ok(s.params.validated()?)
     }
 
     /// The shipped parameters of one arm.
@@ -143,82 +209,17 @@ impl ImpedanceParams {
             && self.null_space_gain_per_s == 0.0
     }
 
-    /// Checks ranges.
-    pub fn validated(self) -> Result<Self, ParamError> {
-        for i in 0..6 {
-            if !(self.mass[i].is_finite() && self.mass[i] > 0.0) {
-                return Err(bad("mass", self.mass, "each must be positive"));
-            }
-            if !(self.damping[i].is_finite() && self.damping[i] >= 0.0) {
-                return Err(bad("damping", self.damping, "each must be >= 0"));
-            }
-            if !(self.stiffness[i].is_finite() && self.stiffness[i] >= 0.0) {
-                return Err(bad("stiffness", self.stiffness, "each must be >= 0"));
-            }
-            if !self.force_ref[i].is_finite() {
-                return Err(bad("force_ref", self.force_ref, "must be finite"));
-            }
-        }
-        if !(self.clik_gain_per_s.is_finite()
-            && self.clik_gain_per_s >= 0.0
-            && self.clik_gain_per_s * self.control_period_s < 1.0)
-        {
-            return Err(bad(
-                "clik_gain_per_s",
-                self.clik_gain_per_s,
-                "must be >= 0 and below 1/control_period_s",
-            ));
-        }
-        if self
-            .joint_weights
-            .iter()
-            .any(|w| !(w.is_finite() && *w > 0.0))
-        {
-            return Err(bad(
-                "joint_weights",
-                self.joint_weights,
-                "each must be positive",
-            ));
-        }
-        if !(self.pinv_singular_threshold.is_finite() && self.pinv_singular_threshold > 0.0) {
-            return Err(bad(
-                "pinv_singular_threshold",
-                self.pinv_singular_threshold,
-                "must be positive",
-            ));
-        }
-        if !(self.pinv_max_damping.is_finite() && self.pinv_max_damping > 0.0) {
-            return Err(bad(
-                "pinv_max_damping",
-                self.pinv_max_damping,
-                "must be positive",
-            ));
-        }
-        if !(self.joint_limit_margin_rad.is_finite()
-            && (0.0..0.5).contains(&self.joint_limit_margin_rad))
-        {
-            return Err(bad(
-                "joint_limit_margin_rad",
-                self.joint_limit_margin_rad,
-                "must be in [0, 0.5)",
-            ));
-        }
-        if !(self.null_space_gain_per_s.is_finite() && self.null_space_gain_per_s >= 0.0) {
-            return Err(bad(
-                "null_space_gain_per_s",
-                self.null_space_gain_per_s,
-                "must be >= 0",
-            ));
-        }
-        if !(self.control_period_s.is_finite()
-            && self.control_period_s > 0.0
-            && self.control_period_s <= 0.1)
-        {
-            return Err(bad(
-                "control_period_s",
-                self.control_period_s,
-                "must be in (0, 0.1]",
-            ));
+    /// Checks every value against its declared range, then the rule across values: the
+    /// closed-loop correction stable at the control period (clik_gain_per_s ·
+    /// control_period_s below 1).
+    pub fn validated(self) -> Result<Self, CheckError> {
+        self.check_ranges()?;
+        if self.clik_gain_per_s * self.control_period_s >= 1.0 {
+            return Err(CheckError::Inconsistent {
+                name: "clik_gain_per_s".to_string(),
+                values: vec![self.clik_gain_per_s, self.control_period_s],
+                rule: "clik_gain_per_s must be below 1/control_period_s",
+            });
         }
         Ok(self)
     }

@@ -456,3 +456,45 @@ fn impedance_changes_while_running_are_bumpless() {
     assert!(c.set_params(bad).is_err());
     assert_eq!(c.params(), &before);
 }
+
+/// The declarations are the parameters: each arm's section of params/impedance.yaml holds
+/// exactly the declared defaults of that arm, and a refusal holds the values involved.
+#[test]
+fn the_shipped_file_holds_the_declared_defaults() {
+    use pneumarm_impedance::params::CheckError;
+    assert_eq!(
+        ImpedanceParams::shipped(ArmName::Left),
+        ImpedanceParams::declared_defaults_of(false)
+    );
+    assert_eq!(
+        ImpedanceParams::shipped(ArmName::Right),
+        ImpedanceParams::declared_defaults_of(true)
+    );
+    let names: Vec<&str> = ImpedanceParams::PARAMS.iter().map(|p| p.name).collect();
+    assert_eq!(names.len(), 15, "{names:?}");
+    let read_only: Vec<&str> = ImpedanceParams::PARAMS
+        .iter()
+        .filter(|p| p.read_only)
+        .map(|p| p.name)
+        .collect();
+    assert_eq!(read_only, ["arm", "control_period_s"]);
+
+    let mut p = ImpedanceParams::shipped(ArmName::Right);
+    p.damping[3] = -1.0;
+    assert!(
+        matches!(p.clone().validated().unwrap_err(),
+            CheckError::OutOfRange { ref name, value, .. } if name == "damping[3]" && value == -1.0),
+        "{:?}",
+        p.validated()
+    );
+    let mut p = ImpedanceParams::shipped(ArmName::Left);
+    p.clik_gain_per_s = 500.0;
+    assert_eq!(
+        p.validated().unwrap_err(),
+        CheckError::Inconsistent {
+            name: "clik_gain_per_s".into(),
+            values: vec![500.0, 0.01],
+            rule: "clik_gain_per_s must be below 1/control_period_s",
+        }
+    );
+}

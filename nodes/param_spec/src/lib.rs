@@ -87,6 +87,8 @@ pub enum Value {
     IntegerArray(&'static [i64]),
     /// Booleans.
     BoolArray(&'static [bool]),
+    /// One default per arm: the left arm's, then the right arm's.
+    PerArm(&'static [Value; 2]),
 }
 
 impl fmt::Display for Value {
@@ -103,6 +105,7 @@ impl fmt::Display for Value {
             }
             Value::IntegerArray(v) => write!(f, "{v:?}"),
             Value::BoolArray(v) => write!(f, "{v:?}"),
+            Value::PerArm([left, right]) => write!(f, "left: {left}; right: {right}"),
         }
     }
 }
@@ -152,6 +155,16 @@ impl Range {
             min: f64::NEG_INFINITY,
             max: f64::INFINITY,
             min_open: true,
+            max_open: true,
+        }
+    }
+
+    /// `[min, max)`.
+    pub const fn closed_open(min: f64, max: f64) -> Range {
+        Range::Float {
+            min,
+            max,
+            min_open: false,
             max_open: true,
         }
     }
@@ -231,6 +244,9 @@ impl fmt::Display for Range {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             Range::Any => write!(f, "any"),
+            Range::Float { min, max, .. } if min == f64::NEG_INFINITY && max == f64::INFINITY => {
+                write!(f, "finite")
+            }
             Range::Float {
                 min,
                 max,
@@ -650,6 +666,15 @@ pub fn markdown_table(params: &[Param]) -> String {
     out
 }
 
+/// A field whose values are named by text (an enum such as the arm's name): its parameter is a
+/// string, declared with the type in parentheses, `arm: (ArmName) = "left", ...`.
+pub trait TextValue: Sized {
+    /// The value named `text`, if it names one.
+    fn from_text(text: &str) -> Option<Self>;
+    /// The value's name.
+    fn text(&self) -> &'static str;
+}
+
 /// Declares a struct of parameters and, in the same place, each field's [`Param`]:
 ///
 /// ```text
@@ -661,6 +686,10 @@ pub fn markdown_table(params: &[Param]) -> String {
 ///         field: f64 = DEFAULT, "UNIT", RANGE, read_only;   // or `online`
 ///         list: [f64] = [1.0, 2.0], "UNIT", RANGE, online;  // a Vec<f64>; RANGE for each
 ///         axis: [f64; 3] = [1.0, 0.0, 0.0], "", RANGE, online;
+///         /// a default of each arm's (the left arm's, the right arm's)
+///         gain: f64 = per_arm(1.0, 2.0), "", RANGE, online;
+///         /// a text-valued enum implementing [`TextValue`]
+///         arm: (ArmName) = per_arm("left", "right"), "", Range::OneOf(&[..]), read_only;
 ///         /// a nested section, itself declared `in "sub"`
 ///         sub: Sub, section;
 ///     }
@@ -668,11 +697,13 @@ pub fn markdown_table(params: &[Param]) -> String {
 /// ```
 ///
 /// Field types: `f64`, `i64`, `i32`, `u32`, `u64`, `usize`, `bool`, `String` (its default a
-/// `&'static str`), and lists of `f64`, `i64` and `bool` (`[T]`, a `Vec<T>`, or `[T; N]`).
-/// Every field is `pub`. A section's parameters are named `prefix.field`; sections nest one
-/// level. Writes `Name::PARAMS` (the declarations in field order), `Name::TABLES` (`PARAMS`
-/// and each section's), `Name::declared_defaults()` and `Name::check_ranges()` (each field
-/// against its range, sections included, in field order; the first refusal).
+/// `&'static str`), lists of `f64`, `i64` and `bool` (`[T]`, a `Vec<T>`, or `[T; N]`), and
+/// `(T)` for a [`TextValue`] (its default its text). Every field is `pub`. A section's
+/// parameters are named `prefix.field`; sections nest one level. Writes `Name::PARAMS` (the
+/// declarations in field order), `Name::TABLES` (`PARAMS` and each section's),
+/// `Name::declared_defaults()` (the left arm's where the defaults are per arm),
+/// `Name::declared_defaults_of(right_arm)` and `Name::check_ranges()` (each field against its
+/// range, sections included, in field order; the first refusal).
 #[macro_export]
 macro_rules! declare {
     (
@@ -683,7 +714,7 @@ macro_rules! declare {
     ) => {
         $crate::__declare! {
             [$(#[$meta])*] [$vis] [$name] [$($prefix)?]
-            fields [] params [] defaults [] checks [] sections []
+            fields [] params [] left [] right [] checks [] sections []
             rest [$($body)*]
         }
     };
@@ -695,8 +726,8 @@ macro_rules! __declare {
     // A section: a struct declared on its own, `in "field"`.
     (
         $meta:tt $vis:tt $name:tt $prefix:tt
-        fields [$($f:tt)*] params [$($p:tt)*] defaults [$($d:tt)*] checks [$($c:tt)*]
-        sections [$($s:tt)*]
+        fields [$($f:tt)*] params [$($p:tt)*] left [$($l:tt)*] right [$($r:tt)*]
+        checks [$($c:tt)*] sections [$($s:tt)*]
         rest [
             $(#[doc = $doc:literal])*
             $field:ident : $ty:ident, section;
@@ -707,20 +738,21 @@ macro_rules! __declare {
             $meta $vis $name $prefix
             fields [$($f)* $(#[doc = $doc])* pub $field: $ty,]
             params [$($p)*]
-            defaults [$($d)* $field: $ty::declared_defaults(),]
+            left [$($l)* $field: $ty::declared_defaults(),]
+            right [$($r)* $field: $ty::declared_defaults(),]
             checks [$($c)* [section $field ()]]
             sections [$($s)* $ty]
             rest [$($rest)*]
         }
     };
-    // A parameter.
+    // A parameter, its defaults read (below).
     (
         $meta:tt $vis:tt $name:tt [$($prefix:literal)?]
-        fields [$($f:tt)*] params [$($p:tt)*] defaults [$($d:tt)*] checks [$($c:tt)*]
-        sections [$($s:tt)*]
+        fields [$($f:tt)*] params [$($p:tt)*] left [$($l:tt)*] right [$($r:tt)*]
+        checks [$($c:tt)*] sections [$($s:tt)*]
         rest [
-            $(#[doc = $doc:literal])*
-            $field:ident : $ty:tt = $default:expr, $unit:literal, $range:expr, $access:ident;
+            @leaf [$($doc:tt)*] $field:ident $ty:tt [$value:expr] [$lo:expr] [$ro:expr]
+            $unit:tt [$range:expr] $access:ident;
             $($rest:tt)*
         ]
     ) => {
@@ -732,23 +764,71 @@ macro_rules! __declare {
                     name: concat!($($prefix, ".",)? stringify!($field)),
                     kind: $crate::__kind!($ty),
                     unit: $unit,
-                    default: $crate::__value!($ty, $default),
+                    default: $value,
                     range: $range,
                     read_only: $crate::__access!($access),
                     doc: concat!($($doc, " "),*),
                 },
             ]
-            defaults [$($d)* $field: $crate::__owned!($ty, $default),]
-            checks [$($c)* [leaf $field (concat!($($prefix, ".",)? stringify!($field)))]]
+            left [$($l)* $field: $lo,]
+            right [$($r)* $field: $ro,]
+            checks [$($c)* [leaf $field $ty (concat!($($prefix, ".",)? stringify!($field)))]]
             sections [$($s)*]
             rest [$($rest)*]
+        }
+    };
+    // A parameter with a default per arm.
+    (
+        $meta:tt $vis:tt $name:tt $prefix:tt
+        fields $f:tt params $p:tt left $l:tt right $r:tt checks $c:tt sections $s:tt
+        rest [
+            $(#[doc = $doc:literal])*
+            $field:ident : $ty:tt = per_arm($left:expr, $right:expr), $unit:literal,
+            $range:expr, $access:ident;
+            $($rest:tt)*
+        ]
+    ) => {
+        $crate::__declare! {
+            $meta $vis $name $prefix
+            fields $f params $p left $l right $r checks $c sections $s
+            rest [
+                @leaf [$($doc)*] $field $ty
+                [$crate::Value::PerArm(&[
+                    $crate::__value!($ty, $left),
+                    $crate::__value!($ty, $right),
+                ])]
+                [$crate::__owned!($ty, $left)] [$crate::__owned!($ty, $right)]
+                $unit [$range] $access;
+                $($rest)*
+            ]
+        }
+    };
+    // A parameter.
+    (
+        $meta:tt $vis:tt $name:tt $prefix:tt
+        fields $f:tt params $p:tt left $l:tt right $r:tt checks $c:tt sections $s:tt
+        rest [
+            $(#[doc = $doc:literal])*
+            $field:ident : $ty:tt = $default:expr, $unit:literal, $range:expr, $access:ident;
+            $($rest:tt)*
+        ]
+    ) => {
+        $crate::__declare! {
+            $meta $vis $name $prefix
+            fields $f params $p left $l right $r checks $c sections $s
+            rest [
+                @leaf [$($doc)*] $field $ty [$crate::__value!($ty, $default)]
+                [$crate::__owned!($ty, $default)] [$crate::__owned!($ty, $default)]
+                $unit [$range] $access;
+                $($rest)*
+            ]
         }
     };
     // Everything read: the struct and its declarations.
     (
         [$(#[$meta:meta])*] [$vis:vis] [$name:ident] $prefix:tt
-        fields [$($f:tt)*] params [$($p:tt)*] defaults [$($d:tt)*]
-        checks [$([$kind:ident $cf:ident $cn:tt])*]
+        fields [$($f:tt)*] params [$($p:tt)*] left [$($l:tt)*] right [$($r:tt)*]
+        checks [$([$($ck:tt)*])*]
         sections [$($s:ident)*]
         rest []
     ) => {
@@ -766,16 +846,30 @@ macro_rules! __declare {
             pub const TABLES: &'static [&'static [$crate::Param]] =
                 &[Self::PARAMS, $($s::PARAMS),*];
 
-            /// The declared defaults.
+            /// The declared defaults (the left arm's, where they are per arm).
+            #[allow(dead_code)]
             pub fn declared_defaults() -> Self {
-                $name {
-                    $($d)*
+                Self::declared_defaults_of(false)
+            }
+
+            /// The declared defaults of the left arm (`false`) or the right arm (`true`); the
+            /// same for both where a parameter has one default.
+            #[allow(dead_code, clippy::if_same_then_else)]
+            pub fn declared_defaults_of(right_arm: bool) -> Self {
+                if right_arm {
+                    $name {
+                        $($r)*
+                    }
+                } else {
+                    $name {
+                        $($l)*
+                    }
                 }
             }
 
             /// Each field against its declared range, sections included, in field order.
             pub fn check_ranges(&self) -> Result<(), $crate::CheckError> {
-                $( $crate::__check!(self, Self::PARAMS, $kind $cf $cn)?; )*
+                $( $crate::__check!(self, Self::PARAMS, $($ck)*)?; )*
                 Ok(())
             }
         }
@@ -788,7 +882,12 @@ macro_rules! __check {
     ($this:tt, $params:expr, section $field:ident ()) => {
         $this.$field.check_ranges()
     };
-    ($this:tt, $params:expr, leaf $field:ident ($name:expr)) => {
+    ($this:tt, $params:expr, leaf $field:ident ($t:ident) ($name:expr)) => {
+        $crate::find($params, $name)
+            .expect("declared by the same macro")
+            .check_text($name, $crate::TextValue::text(&$this.$field))
+    };
+    ($this:tt, $params:expr, leaf $field:ident $ty:tt ($name:expr)) => {
         $crate::Checked::check(
             &$this.$field,
             $name,
@@ -800,6 +899,9 @@ macro_rules! __check {
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __type {
+    (($t:ident)) => {
+        $t
+    };
     ([$t:ident]) => {
         Vec<$t>
     };
@@ -814,6 +916,9 @@ macro_rules! __type {
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __kind {
+    (($t:ident)) => {
+        $crate::Kind::Text
+    };
     (f64) => {
         $crate::Kind::Double
     };
@@ -840,6 +945,9 @@ macro_rules! __kind {
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __value {
+    (($t:ident), $d:expr) => {
+        $crate::Value::Text($d)
+    };
     (f64, $d:expr) => {
         $crate::Value::Double($d)
     };
@@ -866,6 +974,10 @@ macro_rules! __value {
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __owned {
+    (($t:ident), $d:expr) => {
+        <$t as $crate::TextValue>::from_text($d)
+            .expect("a declared default names a value of its type")
+    };
     (String, $d:expr) => {
         String::from($d)
     };
@@ -1018,6 +1130,69 @@ mod tests {
             t.contains("| `inner.heights_m` | double array | m | [0.1, 0.2] | each (0, 0.4] |"),
             "{t}"
         );
+    }
+
+    /// A text-valued enum, as a controller's arm.
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    enum Hand {
+        Left,
+        Right,
+    }
+
+    impl TextValue for Hand {
+        fn from_text(text: &str) -> Option<Self> {
+            match text {
+                "left" => Some(Hand::Left),
+                "right" => Some(Hand::Right),
+                _ => None,
+            }
+        }
+        fn text(&self) -> &'static str {
+            match self {
+                Hand::Left => "left",
+                Hand::Right => "right",
+            }
+        }
+    }
+
+    declare! {
+        #[derive(Debug, Clone, PartialEq)]
+        struct Arm {
+            /// Which arm.
+            arm: (Hand) = per_arm("left", "right"), "", Range::OneOf(&["left", "right"]), read_only;
+            /// A gain of each arm's.
+            gain: [f64; 2] = per_arm([1.0, 2.0], [3.0, 4.0]), "", Range::positive(), online;
+            /// The same for both.
+            period: f64 = 0.01, "s", Range::open_closed(0.0, 1.0), read_only;
+        }
+    }
+
+    #[test]
+    fn defaults_per_arm_and_text_values() {
+        assert_eq!(Arm::PARAMS[0].kind, Kind::Text);
+        assert_eq!(
+            Arm::PARAMS[0].default,
+            Value::PerArm(&[Value::Text("left"), Value::Text("right")])
+        );
+        assert_eq!(
+            Arm::PARAMS[1].default.to_string(),
+            "left: [1.0, 2.0]; right: [3.0, 4.0]"
+        );
+        let left = Arm::declared_defaults();
+        assert_eq!(left, Arm::declared_defaults_of(false));
+        assert_eq!(
+            (left.arm, left.gain, left.period),
+            (Hand::Left, [1.0, 2.0], 0.01)
+        );
+        let right = Arm::declared_defaults_of(true);
+        assert_eq!(
+            (right.arm, right.gain, right.period),
+            (Hand::Right, [3.0, 4.0], 0.01)
+        );
+        assert_eq!(right.check_ranges(), Ok(()));
+        let mut bad = right;
+        bad.gain[1] = 0.0;
+        assert_eq!(bad.check_ranges().unwrap_err().name(), "gain[1]");
     }
 
     #[test]

@@ -46,7 +46,7 @@ use pneumarm_model::plausible::Plausibility;
 use pneumarm_model::{ArmModel, JointVector};
 use pneumarm_node::diagnostics::{Diagnostics, Rejections};
 use pneumarm_node::time::secs_from_time;
-use pneumarm_node::{Clock, Node, ParamRules, ParamServer, RosArgs, Shutdown, WaitSet};
+use pneumarm_node::{Clock, Node, ParamServer, RosArgs, Shutdown, WaitSet};
 
 /// The node's name unless `-r __node:=` says otherwise.
 const NODE_NAME: &str = "impedance_controller";
@@ -108,7 +108,7 @@ fn run() -> Result<(), Failure> {
     let clock = Clock::for_node(&node).map_err(|e| (1, e.to_string()))?;
     let io = Io::new(&node).map_err(|e| (1, e.to_string()))?;
     let params = node
-        .serve_parameters(ParamRules::read_only(config::READ_ONLY_KEYS), config::load)
+        .serve_parameters(config::param_rules(), config::load)
         .map_err(|e| (1, e.to_string()))?;
 
     log::info!(

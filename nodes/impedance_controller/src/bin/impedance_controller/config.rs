@@ -3,8 +3,7 @@
 
 use pneumarm_impedance::params::ArmName;
 use pneumarm_impedance::ImpedanceParams;
-use pneumarm_node::{ParamError, Parameters};
-use serde::Deserialize;
+use pneumarm_node::{ParamError, ParamRules, Parameters};
 
 /// The usage text for `--help`.
 pub const USAGE: &str = "\
@@ -66,25 +65,16 @@ impl OwnArgs {
     }
 }
 
-/// The parameters of the node itself; the rest are the controller's.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ShellParams {
-    /// Real time: inputs older than this on the node's clock are stale, s.
-    #[serde(default = "default_input_timeout")]
-    pub input_timeout_s: f64,
-}
+/// The parameters of the node itself, declared in the library; the rest are the
+/// controller's.
+pub use pneumarm_impedance::params::{NodeParams as ShellParams, SHELL_KEYS};
 
-/// The top-level keys of [`ShellParams`].
-pub const SHELL_KEYS: &[&str] = &["input_timeout_s"];
-
-/// The parameters that cannot change while the node runs (the parameter services refuse
-/// them): the arm, the control period (the model's discretisation) and the input timeout
-/// (read once by the real-time loop).
-pub const READ_ONLY_KEYS: &[&str] = &["arm", "control_period_s", "input_timeout_s"];
-
-fn default_input_timeout() -> f64 {
-    0.1
+/// The rules of the node's parameter service: every declared parameter, the controller's and
+/// the node's own, with its description and range; read-only as declared (the arm, the
+/// control period, which is the model's discretisation, and the input timeout, read once by
+/// the real-time loop), the rest changes online.
+pub fn param_rules() -> ParamRules {
+    ParamRules::read_only(&[]).declared(&[ImpedanceParams::PARAMS, ShellParams::PARAMS])
 }
 
 /// Everything the node needs, checked.
@@ -140,24 +130,10 @@ pub fn load(p: &Parameters) -> Result<Config, ParamError> {
         }
         e
     })?;
-    let core = core.validated().map_err(|e| match e {
-        pneumarm_impedance::params::ParamError::Invalid { key, value, reason } => {
-            p.error_at(key, format!("{value}: {reason}"))
-        }
-        other => ParamError {
-            origin: "impedance parameters".to_string(),
-            node: Some(p.node().to_string()),
-            key: None,
-            message: other.to_string(),
-        },
-    })?;
-    let timeout = shell.input_timeout_s;
-    if !(timeout.is_finite() && timeout > 0.0 && timeout <= 60.0) {
-        return Err(p.error_at(
-            "input_timeout_s",
-            format!("{timeout}: must be in (0, 60] s"),
-        ));
-    }
+    let check =
+        |e: pneumarm_impedance::params::CheckError| p.error_at(e.parameter(), e.element_reason());
+    let core = core.validated().map_err(check)?;
+    shell.check_ranges().map_err(check)?;
     Ok(Config { shell, core })
 }
 
@@ -167,6 +143,24 @@ mod tests {
 
     fn own(s: &str) -> Result<OwnArgs, String> {
         OwnArgs::parse(&s.split_whitespace().map(String::from).collect::<Vec<_>>())
+    }
+
+    #[test]
+    fn the_read_only_parameters_are_the_declared_ones() {
+        let rules = param_rules();
+        for name in ["arm", "control_period_s", "input_timeout_s", "use_sim_time"] {
+            assert!(rules.is_read_only(name), "{name}");
+        }
+        for name in ["mass", "damping", "clik_gain_per_s", "gravity_feedforward"] {
+            assert!(!rules.is_read_only(name), "{name}");
+        }
+        assert_eq!(
+            ShellParams::PARAMS
+                .iter()
+                .map(|p| p.name)
+                .collect::<Vec<_>>(),
+            SHELL_KEYS
+        );
     }
 
     #[test]
