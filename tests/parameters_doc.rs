@@ -43,6 +43,11 @@ fn sections() -> Vec<(&'static str, &'static str, &'static [Param])> {
             "the node's own (`pneumarm_impedance::params::NodeParams`)",
             pneumarm_impedance::params::NodeParams::PARAMS,
         ),
+        (
+            "recorder",
+            "the node's (`pneumarm_recorder::RecorderParams`; no parameter file)",
+            pneumarm_recorder::RecorderParams::PARAMS,
+        ),
     ]
 }
 

@@ -41,11 +41,13 @@
 use std::path::{Path, PathBuf};
 
 pub mod metadata;
+pub mod params;
 pub mod qos;
 mod reader;
 mod stamp;
 mod writer;
 
+pub use params::RecorderParams;
 pub use qos::{offered_qos_profiles, Durability, OfferedQos, Reliability};
 pub use reader::{
     bag_info, recover, reindex, Bag, BagInfo, BagMessage, Decoded, Recovery, TopicInfo,

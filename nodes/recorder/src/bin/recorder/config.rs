@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 
 use pneumarm_node::{ParamError, Parameters};
-use serde::Deserialize;
 
 /// The usage text for `--help`.
 pub const USAGE: &str = "\
@@ -76,53 +75,15 @@ impl OwnArgs {
     }
 }
 
-/// The node's parameters.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Params {
-    /// Uncompressed chunk size, KiB.
-    #[serde(default = "default_chunk_size_kib")]
-    pub chunk_size_kib: u64,
-    /// Flush period, s.
-    #[serde(default = "default_flush_period_s")]
-    pub flush_period_s: f64,
-    /// Keep-last depth of the subscriptions.
-    #[serde(default = "default_queue_depth")]
-    pub queue_depth: usize,
-}
+/// The node's parameters, declared in the library (`pneumarm_recorder::RecorderParams`).
+pub use pneumarm_recorder::RecorderParams as Params;
 
-fn default_chunk_size_kib() -> u64 {
-    64
-}
-
-fn default_flush_period_s() -> f64 {
-    0.5
-}
-
-fn default_queue_depth() -> usize {
-    1000
-}
-
-/// The parameters, checked.
+/// The parameters, checked against their declarations.
 pub fn load(p: &Parameters) -> Result<Params, ParamError> {
     let params: Params = p.typed()?;
-    if !(1..=64 * 1024).contains(&params.chunk_size_kib) {
-        return Err(p.error_at(
-            "chunk_size_kib",
-            format!("{}: must be 1 to 65536", params.chunk_size_kib),
-        ));
-    }
-    let f = params.flush_period_s;
-    if !(f.is_finite() && f > 0.0 && f <= 60.0) {
-        return Err(p.error_at("flush_period_s", format!("{f}: must be in (0, 60]")));
-    }
-    if !(1..=1_000_000).contains(&params.queue_depth) {
-        return Err(p.error_at(
-            "queue_depth",
-            format!("{}: must be 1 to 1000000", params.queue_depth),
-        ));
-    }
-    Ok(params)
+    params
+        .validated()
+        .map_err(|e| p.error_at(e.parameter(), e.element_reason()))
 }
 
 #[cfg(test)]
