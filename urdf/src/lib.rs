@@ -25,59 +25,13 @@ pub const PARAMS_YAML: &str = include_str!("../../params/arm_description.yaml");
 /// Name of the root link (the torso, fixed to the world).
 pub const BASE_LINK: &str = "base_link";
 
-/// The revolute joints of one arm, in chain order, without the `left_`/`right_` prefix.
-/// Subsystem j of the paper: j=1 `shoulder_rot`; j=2..4 the (bend, roll) pairs.
-pub const JOINT_SUFFIXES: [&str; 7] = [
-    "shoulder_rot",
-    "shoulder_bend",
-    "shoulder_roll",
-    "elbow_bend",
-    "elbow_roll",
-    "wrist_bend",
-    "wrist_roll",
-];
-
-/// Which arm.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Side {
-    /// The left arm, on +y.
-    Left,
-    /// The right arm, on −y: the mirror of the left in the XZ plane.
-    Right,
-}
-
-impl Side {
-    /// Both arms, left first.
-    pub const BOTH: [Side; 2] = [Side::Left, Side::Right];
-
-    /// The name prefix of this arm's links and joints: `left_` or `right_`.
-    pub fn prefix(self) -> &'static str {
-        match self {
-            Side::Left => "left_",
-            Side::Right => "right_",
-        }
-    }
-
-    /// The arm's seven revolute joint names, in chain order.
-    pub fn joint_names(self) -> [String; 7] {
-        JOINT_SUFFIXES.map(|s| format!("{}{s}", self.prefix()))
-    }
-
-    /// The tool-centre frame (centre of the pad surface, z along the pad's outward normal).
-    pub fn tool_frame(self) -> String {
-        format!("{}tool", self.prefix())
-    }
-
-    /// The wrist force/torque sensor frame.
-    pub fn sensor_frame(self) -> String {
-        format!("{}ft_sensor", self.prefix())
-    }
-
-    /// The hand link (the last moving body of the arm).
-    pub fn hand_link(self) -> String {
-        format!("{}hand", self.prefix())
-    }
-}
+pub mod vocab;
+pub use vocab::{
+    arm_delta_p, chamber_names, chamber_pressures_of, cylinder_names, delta_p_of, joint_names,
+    pick_by_name, subsystem_indices, Column, PickError, Side, ARM_CHAMBERS, ARM_CYLINDERS,
+    ARM_JOINTS, CHAMBERS, CYLINDERS, CYLINDER_SUBSYSTEM, JOINTS, JOINT_SUBSYSTEM, JOINT_SUFFIXES,
+    SUBSYSTEMS, SUBSYSTEM_CHAMBERS,
+};
 
 /// Errors from reading or checking the description parameters.
 #[derive(Debug, thiserror::Error)]
@@ -547,11 +501,7 @@ impl Description {
         );
         s.push_str("  </link>\n");
         for side in Side::BOTH {
-            let _ = writeln!(
-                s,
-                "\n  <!-- {} arm -->",
-                if side == Side::Left { "left" } else { "right" }
-            );
+            let _ = writeln!(s, "\n  <!-- {} arm -->", side.name());
             self.write_arm(&mut s, side);
         }
         s.push_str("</robot>\n");

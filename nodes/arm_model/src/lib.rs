@@ -45,7 +45,7 @@ pub use pneumarm_description::Side;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Degrees of freedom of one arm.
-pub const DOF: usize = 7;
+pub const DOF: usize = pneumarm_description::ARM_JOINTS;
 
 /// A vector of the seven joint quantities of one arm, in chain order.
 pub type JointVector = SVector<f64, DOF>;

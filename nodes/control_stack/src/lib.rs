@@ -15,14 +15,12 @@ use pneumarm_impedance::{
     ImpedanceController, ImpedanceError, ImpedanceOutput, ImpedanceParams, Reference, SensorWrench,
 };
 use pneumarm_model::{ArmModel, JointVector, ModelError, Side};
-use pneumarm_sac::{Arm, ArmInput, ArmOutput, ArmSac, SacConfig};
+use pneumarm_sac::{ArmInput, ArmOutput, ArmSac, SacConfig};
 
-/// Joints per arm.
-pub const ARM_JOINTS: usize = 7;
-/// Twin cylinders per arm.
-pub const ARM_CYLINDERS: usize = 7;
+/// Joints and twin cylinders per arm, chambers per arm.
+pub use pneumarm_description::{ARM_CHAMBERS, ARM_CYLINDERS, ARM_JOINTS};
 /// The arms in stack order.
-pub const SIDES: [Side; 2] = [Side::Left, Side::Right];
+pub const SIDES: [Side; 2] = Side::BOTH;
 
 /// Why a stack could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -52,12 +50,8 @@ pub struct StackParams {
 impl StackParams {
     /// The shipped `params/*.yaml`.
     pub fn shipped() -> StackParams {
-        use pneumarm_impedance::params::ArmName;
         StackParams {
-            impedance: [
-                ImpedanceParams::shipped(ArmName::Left),
-                ImpedanceParams::shipped(ArmName::Right),
-            ],
+            impedance: Side::BOTH.map(ImpedanceParams::shipped),
             sac: SacConfig::shipped(),
             bridge: BridgeParams::shipped(),
         }
@@ -134,10 +128,11 @@ pub struct ControlStack {
 /// ΔPc per twin cylinder of one arm from chamber pressures (eq. 13: P1 = P0 − ΔPc,
 /// P2 = P0 + ΔPc, so ΔPc = (P2 − P1)/2), `arm` 0 = left.
 pub fn delta_p_of(pressures: &[f64; CHAMBERS], arm: usize) -> [f64; ARM_CYLINDERS] {
-    std::array::from_fn(|c| {
-        let base = arm * 2 * ARM_CYLINDERS + 2 * c;
-        (pressures[base + 1] - pressures[base]) / 2.0
-    })
+    let base = arm * ARM_CHAMBERS;
+    let chambers: &[f64; ARM_CHAMBERS] = pressures[base..base + ARM_CHAMBERS]
+        .try_into()
+        .expect("an arm's chambers");
+    pneumarm_description::arm_delta_p(chambers)
 }
 
 impl ControlStack {
@@ -152,8 +147,7 @@ impl ControlStack {
             let impedance =
                 ImpedanceController::new(params.impedance[a].clone(), model, &side.sensor_frame())
                     .map_err(|e| StackError::Impedance(key, e))?;
-            let arm = if a == 0 { Arm::Left } else { Arm::Right };
-            let mut sac = ArmSac::new(params.sac.arm(arm)).map_err(|e| StackError::Sac(key, e))?;
+            let mut sac = ArmSac::new(params.sac.arm(side)).map_err(|e| StackError::Sac(key, e))?;
             sac.preset_output(&delta_p_of(pressures, a));
             Ok(ArmStack { impedance, sac })
         });
@@ -161,7 +155,7 @@ impl ControlStack {
         Ok(ControlStack {
             arms: [left?, right?],
             bridge: PressureBridge::new(params.bridge.clone(), pressures),
-            period_s: params.sac.arm(Arm::Left).s1.control_period_s,
+            period_s: params.sac.arm(Side::Left).s1.control_period_s,
         })
     }
 

@@ -1,5 +1,6 @@
 //! Parameters of an impedance controller, from `params/impedance.yaml`.
 
+use pneumarm_description::Side;
 use serde::Deserialize;
 
 /// The parameter file shipped with pneumarm, `params/impedance.yaml`.
@@ -52,16 +53,6 @@ pub enum ParamError {
     },
 }
 
-/// Which arm a controller drives.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ArmName {
-    /// Left.
-    Left,
-    /// Right.
-    Right,
-}
-
 /// The parameters of one arm's impedance controller; per-axis arrays in the order
 /// [x, y, z, rx, ry, rz]. Units: see `params/impedance.yaml` (SI: kg, N·s/m, N/m; kg·m²,
 /// N·m·s/rad, N·m/rad for orientation).
@@ -69,7 +60,8 @@ pub enum ArmName {
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
 pub struct ImpedanceParams {
-    pub arm: ArmName,
+    /// Which arm the controller drives (`left`, `right`).
+    pub arm: Side,
     pub mass: [f64; 6],
     pub damping: [f64; 6],
     pub stiffness: [f64; 6],
@@ -117,18 +109,15 @@ impl ImpedanceParams {
     }
 
     /// The shipped parameters of one arm.
-    pub fn shipped(arm: ArmName) -> Self {
-        let fqn = match arm {
-            ArmName::Left => "/left_arm/impedance_controller",
-            ArmName::Right => "/right_arm/impedance_controller",
-        };
-        Self::from_yaml(DEFAULT_YAML, fqn)
+    pub fn shipped(arm: Side) -> Self {
+        let fqn = format!("/{}/impedance_controller", arm.namespace());
+        Self::from_yaml(DEFAULT_YAML, &fqn)
             .expect("params/impedance.yaml is valid (a test checks it)")
     }
 
     /// The same parameters with every addition of ours off, the paper's structure
     /// ([`PAPER_STRUCTURE_OVERRIDES`]): no gravity feedforward, eq. (2) as printed, no
-    /// null-space motion. E.g. `ImpedanceParams::shipped(ArmName::Left).paper_structure()`.
+    /// null-space motion. E.g. `ImpedanceParams::shipped(Side::Left).paper_structure()`.
     pub fn paper_structure(mut self) -> Self {
         self.gravity_feedforward = false;
         self.acceleration_of_error = false;
@@ -250,7 +239,7 @@ mod paper_structure_tests {
 
     #[test]
     fn paper_structure_turns_every_addition_off_and_matches_the_launchers_overrides() {
-        for (arm, ns) in [(ArmName::Left, "/left_arm"), (ArmName::Right, "/right_arm")] {
+        for (arm, ns) in [(Side::Left, "/left_arm"), (Side::Right, "/right_arm")] {
             let shipped = ImpedanceParams::shipped(arm);
             assert!(shipped.gravity_feedforward && shipped.acceleration_of_error);
             assert!(!shipped.is_paper_structure());

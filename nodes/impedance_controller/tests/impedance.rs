@@ -1,19 +1,14 @@
 //! The impedance core against its equations.
 
 use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};
-use pneumarm_impedance::params::ArmName;
 use pneumarm_impedance::pinv::weighted_damped;
 use pneumarm_impedance::{
     compose, pose_error, ImpedanceController, ImpedanceParams, Reference, SensorWrench, TaskVector,
 };
 use pneumarm_model::{ArmModel, IkOptions, JointVector, Pose, Side};
 
-fn controller(arm: ArmName) -> (ImpedanceController, ArmModel, Side) {
-    let side = if arm == ArmName::Left {
-        Side::Left
-    } else {
-        Side::Right
-    };
+fn controller(arm: Side) -> (ImpedanceController, ArmModel, Side) {
+    let side = arm;
     let model = ArmModel::from_description(side).unwrap();
     let c = ImpedanceController::new(
         ImpedanceParams::shipped(arm),
@@ -81,7 +76,7 @@ fn moving_reference(start: &Pose, t: f64, force_ref: TaskVector) -> Reference {
 /// on every axis, also along a moving reference: y_e stays zero.
 #[test]
 fn with_f_equal_f_star_the_model_follows_the_reference_exactly() {
-    for arm in [ArmName::Left, ArmName::Right] {
+    for arm in [Side::Left, Side::Right] {
         let (mut c, model, side) = controller(arm);
         let q = ik(&model, &beside_ball(side, 0.7, 0.4));
         let start = model.tool_pose(&q);
@@ -111,7 +106,7 @@ fn with_f_equal_f_star_the_model_follows_the_reference_exactly() {
 /// error follows the analytic solution of M·ë + D·ė + K·e = ΔF from rest to 1e-9 m.
 #[test]
 fn a_force_step_gives_the_second_order_response() {
-    let (mut c, model, side) = controller(ArmName::Right);
+    let (mut c, model, side) = controller(Side::Right);
     let q = ik(&model, &beside_ball(side, 0.7, 0.4));
     let start = model.tool_pose(&q);
     let p = c.params().clone();
@@ -214,7 +209,7 @@ fn output_stays_bounded_near_singular_poses() {
         );
     }
     // The controller through the singular pose: finite, bounded targets.
-    let (mut c, _, _) = controller(ArmName::Left);
+    let (mut c, _, _) = controller(Side::Left);
     let q = JointVector::zeros();
     let start = model.tool_pose(&q);
     let dt = c.params().control_period_s;
@@ -235,7 +230,7 @@ fn output_stays_bounded_near_singular_poses() {
 /// a moving reference, and θ_m stays inside the joint limits.
 #[test]
 fn joint_targets_follow_the_model_without_drift() {
-    for arm in [ArmName::Left, ArmName::Right] {
+    for arm in [Side::Left, Side::Right] {
         let (mut c, model, side) = controller(arm);
         let start = beside_ball(side, 0.7, 0.4);
         let q = ik(&model, &start);
@@ -260,7 +255,7 @@ fn joint_targets_follow_the_model_without_drift() {
 /// Bad input never reaches the output: NaN in the wrench or the joints holds the targets.
 #[test]
 fn non_finite_input_holds_the_targets() {
-    let (mut c, model, side) = controller(ArmName::Left);
+    let (mut c, model, side) = controller(Side::Left);
     let start = beside_ball(side, 0.7, 0.4);
     let q = ik(&model, &start);
     let r = Reference {
@@ -285,7 +280,7 @@ fn non_finite_input_holds_the_targets() {
 /// N/(mm/s²)): y and z critically damped (ζ = 1.00 ± 0.01).
 #[test]
 fn shipped_parameters_are_the_papers_critically_damped() {
-    for arm in [ArmName::Left, ArmName::Right] {
+    for arm in [Side::Left, Side::Right] {
         let p = ImpedanceParams::shipped(arm);
         for i in [1, 2] {
             let zeta = p.damping[i] / (2.0 * (p.stiffness[i] * p.mass[i]).sqrt());
@@ -349,7 +344,7 @@ fn torque_feedforward_is_the_virtual_work_of_f_star_and_the_load() {
     let model = ArmModel::from_description(Side::Left).unwrap();
     let side = Side::Left;
     let with_gravity = |on: bool| {
-        let mut p = ImpedanceParams::shipped(ArmName::Left);
+        let mut p = ImpedanceParams::shipped(Side::Left);
         p.gravity_feedforward = on;
         ImpedanceController::new(p, model.clone(), &side.sensor_frame()).unwrap()
     };
@@ -374,7 +369,7 @@ fn torque_feedforward_is_the_virtual_work_of_f_star_and_the_load() {
         assert_eq!(a.theta_m, b.theta_m);
         // J and g at the targets this step started from.
         let jac = model.jacobian(&theta_m);
-        let axes = ImpedanceParams::shipped(ArmName::Left).impedance_axis;
+        let axes = ImpedanceParams::shipped(Side::Left).impedance_axis;
         assert!(!axes[0], "the left hand's x is a '*' axis");
         let pushed = TaskVector::from_fn(|i, _| if axes[i] { force_ref[i] } else { 0.0 } + load[i]);
         for k in 0..7 {
@@ -405,7 +400,7 @@ fn torque_feedforward_is_the_virtual_work_of_f_star_and_the_load() {
 /// afterwards: the error settles to ΔF/K_new, not ΔF/K. A bad set is refused whole.
 #[test]
 fn impedance_changes_while_running_are_bumpless() {
-    let (mut c, model, side) = controller(ArmName::Right);
+    let (mut c, model, side) = controller(Side::Right);
     let q = ik(&model, &beside_ball(side, 0.7, 0.4));
     let start = model.tool_pose(&q);
     let p = c.params().clone();

@@ -12,7 +12,6 @@ use std::time::{Duration, Instant};
 use nalgebra::{
     Matrix3, Quaternion as NaQuaternion, Rotation3, Translation3, UnitQuaternion, Vector3,
 };
-use pneumarm_impedance::params::ArmName;
 use pneumarm_impedance::{
     ImpedanceController, ImpedanceOutput, ImpedanceParams, Reference, SensorWrench, TaskVector,
 };
@@ -115,13 +114,6 @@ fn no_own_errors(log: &str) {
         .filter(|l| l.starts_with("[ERROR]") && !l.contains("] [rustdds"))
         .collect();
     assert!(own.is_empty(), "{own:?}");
-}
-
-fn arm_name(side: Side) -> ArmName {
-    match side {
-        Side::Left => ArmName::Left,
-        Side::Right => ArmName::Right,
-    }
 }
 
 /// The hand beside a ball centred at (x, 0, z), pad facing the centre.
@@ -365,7 +357,7 @@ fn same_as_core(m: &ImpedanceState, out: &ImpedanceOutput, side: Side, what: &st
     assert_eq!(m.joint_names, side.joint_names().to_vec());
     assert_eq!(
         m.impedance_axis,
-        ImpedanceParams::shipped(arm_name(side)).impedance_axis
+        ImpedanceParams::shipped(side).impedance_axis
     );
     let tol = 1e-12;
     close(&m.y_d, out.y_d.as_slice(), tol, &format!("{what} y_d"));
@@ -425,7 +417,7 @@ fn setup(side: Side) -> Setup {
     let f_star = TaskVector::new(0.0, fy, 0.0, 0.0, 0.0, 0.0);
     let reading = sensor_reading(&model, side, &qs, &f_star);
     let core = ImpedanceController::new(
-        ImpedanceParams::shipped(arm_name(side)),
+        ImpedanceParams::shipped(side),
         model.clone(),
         &side.sensor_frame(),
     )

@@ -41,14 +41,8 @@ pub use pneumarm_description::Side;
 use pneumarm_model::{ArmModel, JointVector, MassMatrix, DOF};
 use pneumatics::Line;
 
-/// Joints of both arms.
-pub const JOINTS: usize = 2 * DOF;
-/// Twin cylinders of one arm: one at the shoulder, two in each 2-DOF actuator.
-pub const ARM_CYLINDERS: usize = 7;
-/// Chambers of one arm (two per twin cylinder).
-pub const ARM_CHAMBERS: usize = 2 * ARM_CYLINDERS;
-/// Chambers of both arms.
-pub const CHAMBERS: usize = 2 * ARM_CHAMBERS;
+use pneumarm_description::{chamber_pressures_of, CYLINDER_SUBSYSTEM, JOINT_SUBSYSTEM};
+pub use pneumarm_description::{ARM_CHAMBERS, ARM_CYLINDERS, CHAMBERS, JOINTS};
 
 /// Errors from building the plant.
 #[derive(Debug, thiserror::Error)]
@@ -196,11 +190,6 @@ fn gear_congruence(d: &[f64; ARM_CYLINDERS]) -> MassMatrix {
     m
 }
 
-/// Subsystem j (0-based) of each cylinder.
-const CYLINDER_SUBSYSTEM: [usize; ARM_CYLINDERS] = [0, 1, 1, 2, 2, 3, 3];
-/// Subsystem j (0-based) of each joint.
-const JOINT_SUBSYSTEM: [usize; DOF] = [0, 1, 1, 2, 2, 3, 3];
-
 /// One arm's state and fixed data.
 #[derive(Debug, Clone)]
 struct Arm {
@@ -290,14 +279,7 @@ impl Plant {
             let a = acts[CYLINDER_SUBSYSTEM[(i % ARM_CHAMBERS) / 2]];
             Line::of_actuator(a, if i % 2 == 1 { 1.0 } else { -1.0 }, pn.p0_pa)
         });
-        let mut chamber_names = Vec::with_capacity(CHAMBERS);
-        for side in [Side::Left, Side::Right] {
-            for (j, lines) in [(1, 2), (2, 4), (3, 4), (4, 4)] {
-                for k in 1..=lines {
-                    chamber_names.push(format!("{}s{j}_p{k}", side.prefix()));
-                }
-            }
-        }
+        let chamber_names = pneumarm_description::chamber_names().to_vec();
         let b = &params.ball;
         let st = &b.stand_pins;
         let centre = Vector3::from(st.circle_centre_m);
@@ -431,8 +413,10 @@ impl Plant {
             for c in 0..ARM_CYLINDERS {
                 let d = t[c] / arm.torque_per_pa[c];
                 let base = a * ARM_CHAMBERS + 2 * c;
-                out[base] = (pn.p0_pa - d / 2.0).clamp(pn.atmosphere_pa, pn.supply_pa);
-                out[base + 1] = (pn.p0_pa + d / 2.0).clamp(pn.atmosphere_pa, pn.supply_pa);
+                // Eq. (13) with ΔPc = Δ/2.
+                let (p1, p2) = chamber_pressures_of(pn.p0_pa, d / 2.0);
+                out[base] = p1.clamp(pn.atmosphere_pa, pn.supply_pa);
+                out[base + 1] = p2.clamp(pn.atmosphere_pa, pn.supply_pa);
             }
         }
         out
@@ -973,7 +957,7 @@ pub fn standard_normal(state: &mut u64) -> f64 {
 fn pad_geometry(urdf: &str, side: Side) -> Result<(f64, f64), PlantError> {
     let robot =
         urdf_rs::read_from_string(urdf).map_err(|e| PlantError::Setup(format!("URDF: {e}")))?;
-    let name = format!("{}pad", side.prefix());
+    let name = side.pad_link();
     let link = robot
         .links
         .iter()

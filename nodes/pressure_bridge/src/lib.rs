@@ -23,10 +23,9 @@
 
 use serde::Deserialize;
 
-/// Twin cylinders of both arms (7 per arm).
-pub const CYLINDERS: usize = 14;
-/// Chambers of both arms (two per twin cylinder: P1, P2).
-pub const CHAMBERS: usize = 2 * CYLINDERS;
+/// Twin cylinders of both arms (7 per arm) and their chambers (two per twin cylinder: P1,
+/// P2), in plant order.
+pub use pneumarm_description::{CHAMBERS, CYLINDERS};
 
 /// The shipped parameter file, `params/pressure_bridge.yaml`.
 pub const DEFAULT_YAML: &str = include_str!("../../../params/pressure_bridge.yaml");
@@ -269,8 +268,9 @@ impl PressureBridge {
             self.params.p0_pa,
         );
         for (c, d) in delta_p.iter().enumerate() {
-            self.target[2 * c] = (p0 - d).clamp(lo, hi);
-            self.target[2 * c + 1] = (p0 + d).clamp(lo, hi);
+            let (p1, p2) = pneumarm_description::chamber_pressures_of(p0, *d);
+            self.target[2 * c] = p1.clamp(lo, hi);
+            self.target[2 * c + 1] = p2.clamp(lo, hi);
         }
         self.last_command_s = Some(time_s);
         self.mode = Mode::Active;

@@ -8,7 +8,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::font::{ensure_font, FAMILY};
-use crate::recording::{Arm, PhaseSegment, Recording};
+use crate::recording::{PhaseSegment, Recording, Side};
 use crate::summary::tracking_error;
 use crate::ReportError;
 
@@ -120,7 +120,7 @@ fn runs(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
 /// (mrad).
 pub fn fig10(rec: &Recording) -> Figure {
     let mut panels = Vec::new();
-    for arm in Arm::BOTH {
+    for arm in Side::BOTH {
         let a = &rec.arms[arm.index()];
         let e: Vec<[f64; 6]> =
             a.y.iter()
@@ -165,7 +165,7 @@ pub fn fig10(rec: &Recording) -> Figure {
 /// compliant axes) in the base frame, N.
 pub fn fig11(rec: &Recording) -> Figure {
     let mut panels = Vec::new();
-    for arm in Arm::BOTH {
+    for arm in Side::BOTH {
         let a = &rec.arms[arm.index()];
         let mut lines = Vec::new();
         for (i, axis) in ["x", "y", "z"].iter().enumerate() {
@@ -210,11 +210,7 @@ pub fn fig11(rec: &Recording) -> Figure {
 /// `(subsystem j, arm index)` of a chamber name `{left,right}_s{j}_p{k}`.
 fn chamber_group(name: &str) -> Option<(u32, usize)> {
     let (arm, rest) = name.split_once('_')?;
-    let arm = match arm {
-        "left" => 0,
-        "right" => 1,
-        _ => return None,
-    };
+    let arm = Side::from_name(arm)?.index();
     let (s, p) = rest.split_once('_')?;
     let j: u32 = s.strip_prefix('s')?.parse().ok()?;
     p.strip_prefix('p')?.parse::<u32>().ok()?;
@@ -246,7 +242,7 @@ pub fn chamber_pressures(rec: &Recording) -> Figure {
             let what = titles
                 .get((j as usize).wrapping_sub(1))
                 .map_or(format!("s{j}"), |t| t.to_string());
-            (format!("{} arm: {what}", Arm::BOTH[arm].name()), idx)
+            (format!("{} arm: {what}", Side::BOTH[arm].name()), idx)
         })
         .collect();
     if !other.is_empty() {

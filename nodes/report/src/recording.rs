@@ -50,35 +50,8 @@ pub mod topics {
     ];
 }
 
-/// Which arm.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Arm {
-    /// The left arm (on +y).
-    Left,
-    /// The right arm (on −y).
-    Right,
-}
-
-impl Arm {
-    /// Both arms, left first.
-    pub const BOTH: [Arm; 2] = [Arm::Left, Arm::Right];
-
-    /// `"left"` or `"right"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Arm::Left => "left",
-            Arm::Right => "right",
-        }
-    }
-
-    /// Index in `[left, right]` arrays.
-    pub fn index(self) -> usize {
-        match self {
-            Arm::Left => 0,
-            Arm::Right => 1,
-        }
-    }
-}
+/// Which arm (the suite's one left/right type).
+pub use pneumarm_description::Side;
 
 /// One arm's impedance controller states over time.
 #[derive(Debug, Clone, Default, PartialEq)]

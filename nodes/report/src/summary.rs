@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use pneumarm_interfaces::pneumarm_msgs::TaskPhase;
 use serde::Serialize;
 
-use crate::recording::{Arm, ArmSeries, Recording};
+use crate::recording::{ArmSeries, Recording, Side};
 use crate::rotation;
 
 /// Settings of the analysis.
@@ -105,17 +105,17 @@ pub struct PerArm<T> {
 
 impl<T> PerArm<T> {
     /// The value of one arm.
-    pub fn get(&self, arm: Arm) -> &T {
+    pub fn get(&self, arm: Side) -> &T {
         match arm {
-            Arm::Left => &self.left,
-            Arm::Right => &self.right,
+            Side::Left => &self.left,
+            Side::Right => &self.right,
         }
     }
 
-    fn from_fn(mut f: impl FnMut(Arm) -> T) -> Self {
+    fn from_fn(mut f: impl FnMut(Side) -> T) -> Self {
         PerArm {
-            left: f(Arm::Left),
-            right: f(Arm::Right),
+            left: f(Side::Left),
+            right: f(Side::Right),
         }
     }
 }
@@ -408,10 +408,10 @@ pub fn tracking_error(y: &[f64; 6], y_m: &[f64; 6]) -> [f64; 6] {
 }
 
 /// The sign that turns a hand's F_y into its grip (towards the other hand).
-pub fn grip_sign(arm: Arm) -> f64 {
+pub fn grip_sign(arm: Side) -> f64 {
     match arm {
-        Arm::Left => -1.0,
-        Arm::Right => 1.0,
+        Side::Left => -1.0,
+        Side::Right => 1.0,
     }
 }
 
@@ -665,7 +665,7 @@ fn paper_checks(s: &Summary) -> Vec<Check> {
     // Tracking error: max |e| of x, y, z, both arms, while carrying.
     let mut worst: Option<f64> = None;
     let mut parts = Vec::new();
-    for arm in Arm::BOTH {
+    for arm in Side::BOTH {
         let c = &s.tracking_error.get(arm).carrying;
         for (i, axis) in ["x", "y", "z"].iter().enumerate() {
             if let Some(st) = c.get(i) {
@@ -691,7 +691,7 @@ fn paper_checks(s: &Summary) -> Vec<Check> {
         paper::GRIP_FORCE_N.0 * (1.0 - paper::ABOUT),
         paper::GRIP_FORCE_N.1 * (1.0 + paper::ABOUT),
     );
-    let grips: Vec<(Arm, Stats)> = Arm::BOTH
+    let grips: Vec<(Side, Stats)> = Side::BOTH
         .iter()
         .filter_map(|a| s.grip_force_n.get(*a).map(|st| (*a, st)))
         .collect();
@@ -727,7 +727,7 @@ fn paper_checks(s: &Summary) -> Vec<Check> {
         paper::LIFT_FORCE_N * (1.0 - paper::LIFT_ABOUT),
         paper::LIFT_FORCE_N * (1.0 + paper::LIFT_ABOUT),
     );
-    let lifts: Vec<(Arm, Stats)> = Arm::BOTH
+    let lifts: Vec<(Side, Stats)> = Side::BOTH
         .iter()
         .filter_map(|a| s.lift_force_z_n.get(*a).map(|st| (*a, st)))
         .collect();
@@ -902,7 +902,7 @@ impl Summary {
         }
         let names = ["x mm", "y mm", "z mm", "rx mrad", "ry mrad", "rz mrad"];
         let _ = writeln!(o, "tracking error e = y - y_m (max |e| / rms):");
-        for arm in Arm::BOTH {
+        for arm in Side::BOTH {
             let t = self.tracking_error.get(arm);
             for (label, c) in [("whole run", &t.whole_run), ("carrying", &t.carrying)] {
                 let _ = write!(o, "  {:<5} {:<9}", arm.name(), label);
@@ -923,7 +923,7 @@ impl Summary {
             ("lift force z during LIFT, N", &self.lift_force_z_n),
         ] {
             let _ = writeln!(o, "{title} (min / mean / max):");
-            for arm in Arm::BOTH {
+            for arm in Side::BOTH {
                 let st = v.get(arm);
                 let _ = writeln!(
                     o,

@@ -8,7 +8,7 @@ use std::f64::consts::SQRT_2;
 use std::path::Path;
 use std::process::Command;
 
-use pneumarm_report::recording::Arm;
+use pneumarm_report::recording::Side;
 use pneumarm_report::summary::Stats;
 use pneumarm_report::{read_recording, run, summarize, Options, Summary};
 use support::*;
@@ -76,7 +76,7 @@ fn held_run_summary_matches_the_analytic_values() {
 
     // Tracking error: A·sin(2π t) over whole periods: max |e| = A, RMS = A/√2.
     let n_carry = samples(RAMP_END_S, RELEASE_S);
-    for arm in Arm::BOTH {
+    for arm in Side::BOTH {
         let a = arm.index();
         let t = s.tracking_error.get(arm);
         for i in 0..3 {
@@ -112,7 +112,7 @@ fn held_run_summary_matches_the_analytic_values() {
     }
 
     // Grip while carrying, lift force during LIFT: mean ± amp·sin over whole periods.
-    for arm in Arm::BOTH {
+    for arm in Side::BOTH {
         let (m, a) = GRIP[arm.index()];
         stats_close(
             s.grip_force_n.get(arm).as_ref(),

@@ -3,12 +3,12 @@
 //! step (adaptation, integral, filter, clamp checks) runs.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use pneumarm_sac::{Arm, ArmInput, ArmSac, SacConfig};
+use pneumarm_sac::{ArmInput, ArmSac, SacConfig, Side};
 use std::hint::black_box;
 
 fn arm_step(c: &mut Criterion) {
     let cfg = SacConfig::shipped();
-    let mut arm = ArmSac::new(cfg.arm(Arm::Left)).unwrap();
+    let mut arm = ArmSac::new(cfg.arm(Side::Left)).unwrap();
     // A 10 s recording of inputs, replayed in a loop (its generation is not timed).
     let inputs: Vec<ArmInput> = (0..1000)
         .map(|k| {

@@ -53,8 +53,8 @@ pub mod params;
 use discrete::{derivative_filter, leak_step, HoldStep};
 use nalgebra::{SMatrix, SVector};
 pub use params::{
-    Adaptation, Arm, ArmParams, ChannelMap, Compensator, Hold, LeakTarget, NominalPlant,
-    ParamError, ReferenceModel, SacConfig, SubsystemParams,
+    Adaptation, ArmParams, ChannelMap, Compensator, Hold, LeakTarget, NominalPlant, ParamError,
+    ReferenceModel, SacConfig, Side, SubsystemParams,
 };
 
 /// 1 kgf/cm² in Pa (standard gravity, 9.80665 N per kgf).

@@ -25,6 +25,7 @@
 
 use crate::model::{check_conditions, ConditionReport};
 use nalgebra::{SMatrix, SVector};
+pub use pneumarm_description::Side;
 use serde::Deserialize;
 
 /// The parameter file shipped with pneumarm, `params/sac.yaml`.
@@ -85,28 +86,6 @@ pub enum ParamError {
         /// Why it is refused.
         reason: String,
     },
-}
-
-/// Which arm.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Arm {
-    /// The left arm.
-    Left,
-    /// The right arm.
-    Right,
-}
-
-impl Arm {
-    /// Both arms, left first.
-    pub const BOTH: [Arm; 2] = [Arm::Left, Arm::Right];
-
-    /// `left` or `right`, the key of the arm's block.
-    pub fn key(self) -> &'static str {
-        match self {
-            Arm::Left => "left",
-            Arm::Right => "right",
-        }
-    }
 }
 
 /// How the reference model's input u_r is held over a control period.
@@ -817,8 +796,8 @@ impl SacConfig {
                 hold: p.reference_model.hold,
             },
         };
-        let arm = |arm: Arm, g: &PerSubsystem<RawGains>| -> Result<ArmParams, ParamError> {
-            let a = arm.key();
+        let arm = |arm: Side, g: &PerSubsystem<RawGains>| -> Result<ArmParams, ParamError> {
+            let a = arm.name();
             let fg = &p.friction_compensation.gain;
             let s1 = subsystem::<1, 3>(
                 &common,
@@ -849,8 +828,8 @@ impl SacConfig {
             })
         };
         Ok(SacConfig {
-            left: arm(Arm::Left, &p.left)?,
-            right: arm(Arm::Right, &p.right)?,
+            left: arm(Side::Left, &p.left)?,
+            right: arm(Side::Right, &p.right)?,
         })
     }
 
@@ -860,10 +839,10 @@ impl SacConfig {
     }
 
     /// One arm's parameters.
-    pub fn arm(&self, arm: Arm) -> &ArmParams {
+    pub fn arm(&self, arm: Side) -> &ArmParams {
         match arm {
-            Arm::Left => &self.left,
-            Arm::Right => &self.right,
+            Side::Left => &self.left,
+            Side::Right => &self.right,
         }
     }
 

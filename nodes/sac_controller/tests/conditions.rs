@@ -4,7 +4,7 @@
 
 use nalgebra::{Complex, Matrix2, SMatrix};
 use pneumarm_sac::model::{check_conditions, paper_inequalities, r_tilde, LinearModel};
-use pneumarm_sac::{Arm, ChannelMap, SacConfig, SubsystemParams, KGF_PER_CM2_PA};
+use pneumarm_sac::{ChannelMap, SacConfig, Side, SubsystemParams, KGF_PER_CM2_PA};
 
 fn all_subsystems() -> Vec<(
     String,
@@ -15,11 +15,11 @@ fn all_subsystems() -> Vec<(
         .with_paper_lead()
         .without_friction_compensation();
     let mut v = Vec::new();
-    for arm in Arm::BOTH {
+    for arm in Side::BOTH {
         let a = cfg.arm(arm);
-        v.push((format!("{}.s1", arm.key()), Some(a.s1), None));
+        v.push((format!("{}.s1", arm.name()), Some(a.s1), None));
         for (k, p) in a.s2_to_s4.iter().enumerate() {
-            v.push((format!("{}.s{}", arm.key(), k + 2), None, Some(*p)));
+            v.push((format!("{}.s{}", arm.name(), k + 2), None, Some(*p)));
         }
     }
     v

@@ -7,7 +7,7 @@ mod support;
 
 use nalgebra::{SVector, Vector1, Vector2};
 use pneumarm_sac::{
-    Arm, ArmInput, ArmSac, ChannelMap, Hold, SacConfig, SacInput, SacMimo, SacSubsystem,
+    ArmInput, ArmSac, ChannelMap, Hold, SacConfig, SacInput, SacMimo, SacSubsystem, Side,
     SubsystemParams, KGF_PER_CM2_PA,
 };
 use support::{no_disturbance, run, Plant};
@@ -395,7 +395,7 @@ fn runs_are_deterministic() {
         .with_paper_lead()
         .without_friction_compensation();
     let go = || {
-        let mut arm = ArmSac::new(cfg.arm(Arm::Right)).unwrap();
+        let mut arm = ArmSac::new(cfg.arm(Side::Right)).unwrap();
         let mut out = Vec::new();
         for k in 0..500 {
             let t = k as f64 * 0.01;
@@ -425,7 +425,7 @@ fn arm_routes_joints_and_cylinders_as_the_plant() {
     let cfg = SacConfig::shipped()
         .with_paper_lead()
         .without_friction_compensation();
-    let mut arm = ArmSac::new(cfg.arm(Arm::Left)).unwrap();
+    let mut arm = ArmSac::new(cfg.arm(Side::Left)).unwrap();
     let mut alone_s1 = SacSubsystem::new(cfg.left.s1).unwrap();
     let mut alone: Vec<SacMimo> = cfg
         .left
@@ -578,14 +578,14 @@ fn torque_feedforward_adds_the_nominal_inverse_of_r_tilde_outside_the_law() {
 fn coulomb_compensation_follows_the_sprockets_target_rates() {
     let shipped = SacConfig::shipped();
     assert_eq!(
-        shipped.arm(Arm::Left).s2_to_s4[1].friction_compensation_gain,
+        shipped.arm(Side::Left).s2_to_s4[1].friction_compensation_gain,
         0.8,
         "shipped on s3"
     );
     let cfg = SacConfig::shipped()
         .with_paper_lead()
         .without_friction_compensation();
-    let arm = cfg.arm(Arm::Left);
+    let arm = cfg.arm(Side::Left);
     let mut p = arm.s2_to_s4[1];
     p.friction_compensation_gain = 0.8;
     let (g, v) = (

@@ -5,7 +5,7 @@ use nalgebra::{SMatrix, Vector2};
 use pneumarm_description::Side;
 use pneumarm_model::{ArmModel, JointVector};
 use pneumarm_sac::params::DEFAULT_YAML;
-use pneumarm_sac::{Arm, ArmSac, Hold, LeakTarget, SacConfig};
+use pneumarm_sac::{ArmSac, Hold, LeakTarget, SacConfig};
 
 const PLANT_YAML: &str = include_str!("../../../params/plant.yaml");
 
@@ -19,7 +19,7 @@ fn err(yaml: &str) -> String {
 #[test]
 fn shipped_parameters_are_the_papers() {
     let ours = SacConfig::shipped();
-    for arm in Arm::BOTH {
+    for arm in Side::BOTH {
         ArmSac::new(ours.arm(arm)).unwrap();
         assert_eq!(ours.arm(arm).s1.compensator.d_s[(0, 0)], 0.06);
         for s in &ours.arm(arm).s2_to_s4 {
@@ -27,7 +27,7 @@ fn shipped_parameters_are_the_papers() {
         }
     }
     let cfg = SacConfig::shipped().with_paper_lead();
-    for arm in Arm::BOTH {
+    for arm in Side::BOTH {
         ArmSac::new(cfg.arm(arm)).unwrap();
         let a = cfg.arm(arm);
         assert_eq!(a.s1.control_period_s, 0.01);
@@ -120,10 +120,10 @@ fn nominal_plant_matches_the_urdf_and_the_plant_parameters() {
     let q0 = JointVector::from_column_slice(&q0);
     let f = |a: &serde_yaml::Value, k: &str| a[k].as_f64().unwrap();
     let cfg = SacConfig::shipped();
-    for (side, arm) in [(Side::Left, Arm::Left), (Side::Right, Arm::Right)] {
+    for side in Side::BOTH {
         let model = ArmModel::from_description(side).unwrap();
         let m = model.mass_matrix(&q0);
-        let a = cfg.arm(arm);
+        let a = cfg.arm(side);
         for j in 1..=4 {
             let act = &pp["actuators"][format!("s{j}").as_str()];
             let r = f(act, "sprocket_radius_m");

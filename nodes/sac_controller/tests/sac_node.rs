@@ -19,7 +19,7 @@ use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::Header;
 use pneumarm_node::time::time_from_secs;
 use pneumarm_node::{qos, DdsConfig, Node, Publisher, RosArgs, Subscription};
-use pneumarm_sac::{Arm, ArmInput, ArmSac, SacConfig, SacInput};
+use pneumarm_sac::{ArmInput, ArmSac, SacConfig, SacInput};
 
 const WAIT: Duration = Duration::from_secs(15);
 const P0: f64 = 493_325.0;
@@ -268,7 +268,7 @@ fn stamped<T: pneumarm_interfaces::RosMessage + Clone>(
 
 /// The core as the node runs it: the left arm, preset to the measured ΔPc.
 fn expected_core() -> ArmSac {
-    let mut sac = ArmSac::new(SacConfig::shipped().arm(Arm::Left)).unwrap();
+    let mut sac = ArmSac::new(SacConfig::shipped().arm(Side::Left)).unwrap();
     assert!(sac.preset_output(&measured_delta_p()));
     sac
 }

@@ -7,7 +7,7 @@
 mod support;
 
 use nalgebra::{SVector, Vector1, Vector2};
-use pneumarm_sac::{Arm, LeakTarget, SacConfig, SacSubsystem, SubsystemParams};
+use pneumarm_sac::{LeakTarget, SacConfig, SacSubsystem, Side, SubsystemParams};
 use std::f64::consts::PI;
 use support::{no_disturbance, run, Plant};
 
@@ -38,9 +38,9 @@ fn smooth_target(t: f64) -> (SVector<f64, 2>, SVector<f64, 2>) {
 fn actuators() -> Vec<(String, SubsystemParams<2, 6>)> {
     let cfg = frictionless();
     let mut v = Vec::new();
-    for arm in Arm::BOTH {
+    for arm in Side::BOTH {
         for (k, p) in cfg.arm(arm).s2_to_s4.iter().enumerate() {
-            v.push((format!("{}.s{}", arm.key(), k + 2), *p));
+            v.push((format!("{}.s{}", arm.name(), k + 2), *p));
         }
     }
     v

@@ -45,11 +45,11 @@ fn run(args: &[String]) -> Result<serde_json::Value, String> {
         };
         match flag.as_str() {
             "--arm" => {
-                side = Some(match value()?.as_str() {
-                    "left" => Side::Left,
-                    "right" => Side::Right,
-                    other => return Err(format!("--arm: `{other}` is neither left nor right")),
-                })
+                let v = value()?;
+                side = Some(
+                    Side::from_name(v)
+                        .ok_or_else(|| format!("--arm: `{v}` is neither left nor right"))?,
+                )
             }
             "--q" => q = Some(parse_vector(flag, value()?)?),
             "--qd" => qd = parse_vector(flag, value()?)?,
@@ -80,7 +80,7 @@ fn run(args: &[String]) -> Result<serde_json::Value, String> {
     let mm = arm.mass_matrix(&q);
     let vec = |v: &JointVector| v.iter().copied().collect::<Vec<f64>>();
     Ok(json!({
-        "arm": if side == Side::Left { "left" } else { "right" },
+        "arm": side.name(),
         "joint_names": arm.joint_names(),
         "tool_frame": arm.frame_name(arm.tool_frame()),
         "q": vec(&q),

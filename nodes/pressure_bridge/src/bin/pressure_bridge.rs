@@ -137,7 +137,7 @@ fn run() -> Result<(), Failure> {
         io,
         backend,
         map: CylinderMap::new(),
-        chambers: io::chamber_names(),
+        chambers: pneumarm_description::chamber_names().to_vec(),
         bridge: None,
         counts: Counts::default(),
         rejections: Rejections::new(),

@@ -43,7 +43,6 @@ use std::time::{Duration, Instant};
 use config::{Config, Mode, OwnArgs};
 use io::Io;
 use nalgebra::SVector;
-use pneumarm_description::Side;
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::{PressureCommand, SacState};
 use pneumarm_model::plausible::Plausibility;
@@ -52,7 +51,7 @@ use pneumarm_node::diagnostics::{Diagnostics, Rejections};
 use pneumarm_node::sync::{stamp_key, stamp_time, ExactTime, Stamp};
 use pneumarm_node::time::secs_from_time;
 use pneumarm_node::{Clock, Node, ParamRules, ParamServer, RosArgs, Shutdown, WaitSet};
-use pneumarm_sac::{Arm, ArmInput, ArmSac, SacInput};
+use pneumarm_sac::{ArmInput, ArmSac, SacInput};
 
 /// The node's name unless `-r __node:=` says otherwise.
 const NODE_NAME: &str = "sac_controller";
@@ -101,10 +100,7 @@ fn run() -> Result<(), Failure> {
         .map_err(config_error)?;
     let cfg = config::load(pending.parameters()).map_err(config_error)?;
     let sac = ArmSac::new(&cfg.sac).map_err(config_error)?;
-    let side = match cfg.arm {
-        Arm::Left => Side::Left,
-        Arm::Right => Side::Right,
-    };
+    let side = cfg.arm;
     let limits = Plausibility::of(
         &ArmModel::from_description(side).map_err(|e| (1, format!("arm model: {e}")))?,
     );
@@ -123,7 +119,7 @@ fn run() -> Result<(), Failure> {
         "{} on {}; {} arm, subsystems {:?}; {}",
         node.fully_qualified_name(),
         node.dds_config(),
-        cfg.arm.key(),
+        cfg.arm.name(),
         cfg.subsystems,
         match own.mode {
             Mode::RealTime => format!(
@@ -257,14 +253,11 @@ impl<'n> Shell<'n> {
         limits: Plausibility,
         diagnostics: Diagnostics<'n>,
     ) -> Shell<'n> {
-        let side = match cfg.arm {
-            Arm::Left => Side::Left,
-            Arm::Right => Side::Right,
-        };
+        let side = cfg.arm;
         Shell {
             joint_names: side.joint_names(),
-            chambers: io::chamber_names(side),
-            cylinders: io::cylinder_names(side),
+            chambers: side.chamber_names(),
+            cylinders: side.cylinder_names(),
             cfg,
             sac,
             io,
@@ -405,7 +398,7 @@ impl<'n> Shell<'n> {
             subsystems: Vec::new(),
         };
         for &j in &self.cfg.subsystems {
-            let idx = io::indices(j);
+            let idx: Vec<usize> = pneumarm_description::subsystem_indices(j).collect();
             let (dp, entry): (Vec<f64>, _) = if j == 1 {
                 let pick = |v: &[f64; 7]| SVector::<f64, 1>::new(v[0]);
                 let o = self.sac.s1.step(

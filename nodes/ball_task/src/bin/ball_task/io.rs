@@ -1,6 +1,7 @@
 //! The ball_task node's topics and the messages it builds from the core.
 
 use nalgebra::UnitQuaternion;
+use pneumarm_description::{pick_by_name, Column, PickError, ARM_JOINTS, JOINTS};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::geometry_msgs::{Point, Pose, Quaternion, Twist, Vector3, Wrench};
 use pneumarm_interfaces::pneumarm_msgs::{
@@ -145,47 +146,41 @@ pub fn reference(h: &HandReference, stamp: &Time) -> ImpedanceReference {
     }
 }
 
-/// Picks one arm's seven joint angles out of a joint-state message by name.
+/// Picks both arms' joint angles out of a joint-state message by name.
 #[derive(Debug, Clone)]
 pub struct JointPicker {
-    names: [[String; 7]; 2],
+    names: [String; JOINTS],
 }
 
 impl JointPicker {
     /// For both arms' joints.
     pub fn new() -> JointPicker {
         JointPicker {
-            names: Side::BOTH.map(|s| s.joint_names()),
+            names: pneumarm_description::joint_names(),
         }
     }
 
     /// Both arms' angles (left, right), or why not: every joint must be there once, with a
     /// finite position.
     pub fn pick(&self, msg: &JointState) -> Result<[JointVector; 2], String> {
-        if msg.position.len() != msg.name.len() {
-            return Err(format!(
-                "{} names but {} positions",
-                msg.name.len(),
-                msg.position.len()
-            ));
-        }
-        let mut out = [JointVector::zeros(); 2];
-        for (k, names) in self.names.iter().enumerate() {
-            for (i, n) in names.iter().enumerate() {
-                let mut found = msg.name.iter().enumerate().filter(|(_, m)| *m == n);
-                let Some((j, _)) = found.next() else {
-                    return Err(format!("no joint {n}"));
-                };
-                if found.next().is_some() {
-                    return Err(format!("joint {n} twice"));
-                }
-                let v = msg.position[j];
-                if !v.is_finite() {
-                    return Err(format!("joint {n} at {v}"));
-                }
-                out[k][i] = v;
-            }
-        }
-        Ok(out)
+        let [q] = pick_by_name(
+            &self.names,
+            &msg.name,
+            [Column::required("positions", &msg.position)],
+        )
+        .map_err(|e| match e {
+            PickError::WrongLength {
+                column,
+                names,
+                values,
+            } => format!("{names} names but {values} {column}"),
+            PickError::Missing(n) => format!("no joint {n}"),
+            PickError::Duplicate(n) => format!("joint {n} twice"),
+            PickError::NotFinite { name, value, .. } => format!("joint {name} at {value}"),
+        })?;
+        Ok(Side::BOTH.map(|s| {
+            let base = s.index() * ARM_JOINTS;
+            JointVector::from_column_slice(&q[base..base + ARM_JOINTS])
+        }))
     }
 }

@@ -1,7 +1,6 @@
 //! The impedance_controller node's configuration: its own command-line arguments and
 //! parameters, and the core's, all checked before the node joins DDS.
 
-use pneumarm_impedance::params::ArmName;
 use pneumarm_impedance::ImpedanceParams;
 use pneumarm_node::{ParamError, Parameters};
 use serde::Deserialize;
@@ -99,10 +98,7 @@ pub struct Config {
 impl Config {
     /// The arm the parameters are for.
     pub fn side(&self) -> pneumarm_description::Side {
-        match self.core.arm {
-            ArmName::Left => pneumarm_description::Side::Left,
-            ArmName::Right => pneumarm_description::Side::Right,
-        }
+        self.core.arm
     }
 }
 

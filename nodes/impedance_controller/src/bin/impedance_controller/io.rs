@@ -2,6 +2,7 @@
 //! core's types, with the checks that keep bad input away from the core.
 
 use nalgebra::{Quaternion as NaQuaternion, Translation3, UnitQuaternion, Vector3};
+use pneumarm_description::{pick_by_name, Column, PickError};
 use pneumarm_impedance::{ImpedanceOutput, Reference, SensorWrench, TaskVector};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::geometry_msgs::WrenchStamped;
@@ -113,40 +114,37 @@ impl JointPicker {
     /// The arm's angles, or why not: every joint must be there once, with a finite position
     /// within the arm's limits (plausibility).
     pub fn pick(&self, msg: &JointState) -> Result<JointVector, Rejected> {
-        if msg.position.len() != msg.name.len() {
-            return Err((
-                "wrong length",
-                format!(
-                    "{} names but {} positions",
-                    msg.name.len(),
-                    msg.position.len()
-                ),
-            ));
-        }
-        let mut out = JointVector::zeros();
-        for (i, n) in self.names.iter().enumerate() {
-            let mut found = msg.name.iter().enumerate().filter(|(_, m)| *m == n);
-            let Some((j, _)) = found.next() else {
-                return Err(("missing name", format!("no joint {n}")));
+        // Rates are not used here, but a message with non-finite ones is not a reading.
+        let [q, _] = pick_by_name(
+            &self.names,
+            &msg.name,
+            [
+                Column::required("positions", &msg.position),
+                Column::optional("velocities", &msg.velocity),
+            ],
+        )
+        .map_err(|e| {
+            let detail = match &e {
+                PickError::WrongLength {
+                    column,
+                    names,
+                    values,
+                } => format!("{names} names but {values} {column}"),
+                PickError::Missing(n) => format!("no joint {n}"),
+                PickError::Duplicate(n) => format!("joint {n} twice"),
+                PickError::NotFinite {
+                    name,
+                    column: "velocities",
+                    value,
+                } => format!("joint {name} moving at {value}"),
+                PickError::NotFinite { name, value, .. } => format!("joint {name} at {value}"),
             };
-            if found.next().is_some() {
-                return Err(("duplicate name", format!("joint {n} twice")));
-            }
-            let v = msg.position[j];
-            if !v.is_finite() {
-                return Err(("not finite", format!("joint {n} at {v}")));
-            }
-            // Rates are not used here, but a message with non-finite ones is not a reading.
-            if let Some(w) = msg.velocity.get(j).filter(|w| !w.is_finite()) {
-                return Err(("not finite", format!("joint {n} moving at {w}")));
-            }
-            out[i] = v;
-        }
-        let q: [f64; 7] = std::array::from_fn(|i| out[i]);
+            (e.kind(), detail)
+        })?;
         self.limits
             .joint_angles(&q)
             .map_err(|e| ("implausible", e))?;
-        Ok(out)
+        Ok(JointVector::from(q))
     }
 }
 

@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 
 use pneumarm_bridge::{BridgeCounters, Mode, ValveBackend, CHAMBERS, CYLINDERS};
-use pneumarm_description::Side;
+use pneumarm_description::{pick_by_name, Column, PickError};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::{BridgeState, ChamberPressures, PressureCommand};
 use pneumarm_interfaces::std_msgs::{Bool, Header};
@@ -24,28 +24,6 @@ pub mod topics {
     /// std_msgs/Bool, the emergency stop: true stops (latched), false releases (subscribed).
     /// Absolute: one stop for the whole robot, wherever the bridge's namespace is.
     pub const EMERGENCY_STOP: &str = "/emergency_stop";
-}
-
-/// Chamber names of both arms in plant order (`{side}_s{j}_p{k}`): cylinder c owns chambers
-/// 2c (P1) and 2c + 1 (P2).
-pub fn chamber_names() -> Vec<String> {
-    let mut out = Vec::with_capacity(CHAMBERS);
-    for side in Side::BOTH {
-        for (j, lines) in [(1, 2), (2, 4), (3, 4), (4, 4)] {
-            for k in 1..=lines {
-                out.push(format!("{}s{j}_p{k}", side.prefix()));
-            }
-        }
-    }
-    out
-}
-
-/// Cylinder names of both arms in plant order: `left_c1..7`, then `right_c1..7`.
-pub fn cylinder_names() -> Vec<String> {
-    Side::BOTH
-        .iter()
-        .flat_map(|s| (1..=7).map(move |n| format!("{}c{n}", s.prefix())))
-        .collect()
 }
 
 /// The header of everything published for stamp t.
@@ -69,7 +47,7 @@ impl<'n> DdsBackend<'n> {
     pub fn new(node: &'n Node) -> Result<DdsBackend<'n>, NodeError> {
         Ok(DdsBackend {
             publisher: node.publisher(topics::SETPOINTS, qos::ros_default())?,
-            names: chamber_names(),
+            names: pneumarm_description::chamber_names().to_vec(),
             stamp: None,
         })
     }
@@ -184,29 +162,25 @@ pub fn initial_pressures(
     names: &[String],
     msg: &ChamberPressures,
 ) -> Result<[f64; CHAMBERS], String> {
-    if msg.pressure_pa.len() != msg.name.len() {
-        return Err(format!(
-            "chamber pressures: {} names but {} pressures",
-            msg.name.len(),
-            msg.pressure_pa.len()
-        ));
-    }
-    let mut out = [0.0; CHAMBERS];
-    for (i, n) in names.iter().enumerate() {
-        let mut found = msg.name.iter().enumerate().filter(|(_, m)| *m == n);
-        let Some((j, _)) = found.next() else {
-            return Err(format!("chamber pressures: no chamber {n}"));
-        };
-        if found.next().is_some() {
-            return Err(format!("chamber pressures: chamber {n} twice"));
-        }
-        let v = msg.pressure_pa[j];
-        if !v.is_finite() {
-            return Err(format!("chamber pressures: {n} at {v}"));
-        }
-        out[i] = v;
-    }
-    Ok(out)
+    let names: &[String; CHAMBERS] = names
+        .try_into()
+        .map_err(|_| format!("{} chamber names, not {CHAMBERS}", names.len()))?;
+    let [p] = pick_by_name(
+        names,
+        &msg.name,
+        [Column::required("pressures", &msg.pressure_pa)],
+    )
+    .map_err(|e| match e {
+        PickError::WrongLength {
+            column,
+            names,
+            values,
+        } => format!("chamber pressures: {names} names but {values} {column}"),
+        PickError::Missing(n) => format!("chamber pressures: no chamber {n}"),
+        PickError::Duplicate(n) => format!("chamber pressures: chamber {n} twice"),
+        PickError::NotFinite { name, value, .. } => format!("chamber pressures: {name} at {value}"),
+    })?;
+    Ok(p)
 }
 
 /// Maps a command message's cylinder names onto the 14 cylinders.
@@ -216,10 +190,10 @@ pub struct CylinderMap {
 }
 
 impl CylinderMap {
-    /// For [`cylinder_names`].
+    /// For [`pneumarm_description::cylinder_names`].
     pub fn new() -> CylinderMap {
         CylinderMap {
-            index: cylinder_names()
+            index: pneumarm_description::cylinder_names()
                 .into_iter()
                 .enumerate()
                 .map(|(i, n)| (n, i))
@@ -288,17 +262,6 @@ impl CylinderMap {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn names() {
-        let c = chamber_names();
-        assert_eq!(c.len(), CHAMBERS);
-        assert_eq!(c[0], "left_s1_p1");
-        assert_eq!(c[14], "right_s1_p1");
-        assert_eq!(c[27], "right_s4_p4");
-        let n = cylinder_names();
-        assert_eq!((n[0].as_str(), n[13].as_str()), ("left_c1", "right_c7"));
-    }
 
     #[test]
     fn parts_by_name() {

@@ -3,7 +3,7 @@
 
 use pneumarm_node::params::STANDARD_PARAMETERS;
 use pneumarm_node::{ParamError, Parameters};
-use pneumarm_sac::{Arm, ArmParams, SacConfig};
+use pneumarm_sac::{ArmParams, SacConfig, Side};
 use serde::Deserialize;
 use serde_yaml::{Mapping, Value};
 
@@ -85,11 +85,8 @@ pub const SHELL_KEYS: &[&str] = &["arm", "subsystems", "input_timeout_s", "input
 /// The parameters that cannot change while the node runs (the parameter services refuse
 /// them): which arm and subsystems it hosts, the control period, the reference model (its
 /// input u_r would step), and the other arm's gains (not used by this node).
-pub fn read_only_keys(arm: Arm) -> Vec<&'static str> {
-    let other = match arm {
-        Arm::Left => "right",
-        Arm::Right => "left",
-    };
+pub fn read_only_keys(arm: Side) -> Vec<&'static str> {
+    let other = arm.other().name();
     vec![
         "arm",
         "subsystems",
@@ -135,7 +132,7 @@ pub struct Config {
     /// The node's own parameters.
     pub shell: ShellParams,
     /// The arm.
-    pub arm: Arm,
+    pub arm: Side,
     /// Hosted subsystems, ascending, each 1..=4 once.
     pub subsystems: Vec<usize>,
     /// The arm's SAC parameters, validated.
@@ -204,16 +201,15 @@ fn yaml_error(p: &Parameters, e: &serde_yaml::Error) -> ParamError {
 /// The node's and the SAC's parameters from the node's merged parameter set.
 pub fn load(p: &Parameters) -> Result<Config, ParamError> {
     let shell: ShellParams = p.typed_only(SHELL_KEYS)?;
-    let arm = match shell.arm.as_str() {
-        "left" => Arm::Left,
-        "right" => Arm::Right,
-        "" => {
+    let arm = match Side::from_name(&shell.arm) {
+        Some(arm) => arm,
+        None if shell.arm.is_empty() => {
             return Err(p.error_at(
                 "arm",
                 "not set: give -p arm:=left or -p arm:=right".to_string(),
             ))
         }
-        other => return Err(p.error_at("arm", format!("{other:?}: must be left or right"))),
+        None => return Err(p.error_at("arm", format!("{:?}: must be left or right", shell.arm))),
     };
     let mut subsystems = Vec::new();
     for &j in &shell.subsystems {

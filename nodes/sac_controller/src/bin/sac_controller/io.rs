@@ -1,7 +1,7 @@
 //! The sac_controller node's topics, the checks on what it receives and the messages it
 //! builds from the core.
 
-use pneumarm_description::Side;
+use pneumarm_description::{arm_delta_p, pick_by_name, subsystem_indices, Column, PickError};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::{
     ChamberPressures, ImpedanceState, PressureCommand, SacState, SacSubsystemState,
@@ -85,39 +85,24 @@ impl<'n> Io<'n> {
 /// detail (logged).
 pub type Rejected = (&'static str, String);
 
-/// Seven values of `names` from the parallel arrays of a message: every name once, every value
-/// finite.
-fn pick7(
-    what: &str,
-    names: &[String; 7],
-    msg_names: &[String],
-    columns: &[(&str, &[f64])],
-) -> Result<Vec<[f64; 7]>, Rejected> {
-    for (c, v) in columns {
-        if v.len() != msg_names.len() {
-            return Err((
-                "wrong length",
-                format!("{what}: {} names but {} {c}", msg_names.len(), v.len()),
-            ));
-        }
-    }
-    let mut out = vec![[0.0; 7]; columns.len()];
-    for (i, n) in names.iter().enumerate() {
-        let mut found = msg_names.iter().enumerate().filter(|(_, m)| *m == n);
-        let Some((j, _)) = found.next() else {
-            return Err(("missing name", format!("{what}: no joint {n}")));
-        };
-        if found.next().is_some() {
-            return Err(("duplicate name", format!("{what}: joint {n} twice")));
-        }
-        for (k, (c, v)) in columns.iter().enumerate() {
-            if !v[j].is_finite() {
-                return Err(("not finite", format!("{what}: {c} of {n} is {}", v[j])));
-            }
-            out[k][i] = v[j];
-        }
-    }
-    Ok(out)
+/// A refusal of the picker as this node counts and logs it: the kind, and the detail
+/// prefixed with `what` (`joint state`, `impedance state`).
+fn rejected(what: &str, e: PickError) -> Rejected {
+    let detail = match &e {
+        PickError::WrongLength {
+            column,
+            names,
+            values,
+        } => format!("{what}: {names} names but {values} {column}"),
+        PickError::Missing(n) => format!("{what}: no joint {n}"),
+        PickError::Duplicate(n) => format!("{what}: joint {n} twice"),
+        PickError::NotFinite {
+            name,
+            column,
+            value,
+        } => format!("{what}: {column} of {name} is {value}"),
+    };
+    (e.kind(), detail)
 }
 
 /// θ and θ̇ of the arm's joints (chain order) from a joint-state message, within the arm's
@@ -127,15 +112,15 @@ pub fn pick_joints(
     limits: &Plausibility,
     js: &JointState,
 ) -> Result<([f64; 7], [f64; 7]), Rejected> {
-    let v = pick7(
-        "joint state",
+    let v = pick_by_name(
         names,
         &js.name,
-        &[
-            ("positions", js.position.as_slice()),
-            ("velocities", js.velocity.as_slice()),
+        [
+            Column::required("positions", &js.position),
+            Column::required("velocities", &js.velocity),
         ],
-    )?;
+    )
+    .map_err(|e| rejected("joint state", e))?;
     let implausible = |e| ("implausible", format!("joint state: {e}"));
     limits.joint_angles(&v[0]).map_err(implausible)?;
     limits.joint_rates(&v[1]).map_err(implausible)?;
@@ -153,18 +138,16 @@ pub fn pick_targets(
     limits: &Plausibility,
     s: &ImpedanceState,
 ) -> Result<(PerJoint, PerJoint, PerJoint), Rejected> {
-    let mut fields = vec![
-        ("theta_m", s.theta_m.as_slice()),
-        ("theta_m_dot", s.theta_m_dot.as_slice()),
-    ];
-    if !s.joint_torque_feedforward.is_empty() {
-        fields.push((
-            "joint_torque_feedforward",
-            s.joint_torque_feedforward.as_slice(),
-        ));
-    }
-    let v = pick7("impedance state", names, &s.joint_names, &fields)?;
-    let tau = v.get(2).copied().unwrap_or([0.0; 7]);
+    let theta_m = Column::required("theta_m", &s.theta_m);
+    let theta_m_dot = Column::required("theta_m_dot", &s.theta_m_dot);
+    let picked = if s.joint_torque_feedforward.is_empty() {
+        pick_by_name(names, &s.joint_names, [theta_m, theta_m_dot]).map(|[a, b]| [a, b, [0.0; 7]])
+    } else {
+        let tau = Column::required("joint_torque_feedforward", &s.joint_torque_feedforward);
+        pick_by_name(names, &s.joint_names, [theta_m, theta_m_dot, tau])
+    };
+    let v = picked.map_err(|e| rejected("impedance state", e))?;
+    let tau = v[2];
     let implausible = |e| ("implausible", format!("impedance state: {e}"));
     limits.joint_angles(&v[0]).map_err(implausible)?;
     limits.joint_rates(&v[1]).map_err(implausible)?;
@@ -172,60 +155,31 @@ pub fn pick_targets(
     Ok((v[0], v[1], tau))
 }
 
-/// The arm's chamber names in plant order (`{side}_s{j}_p{k}`): twin cylinder c owns chambers
-/// 2c (P1) and 2c + 1 (P2).
-pub fn chamber_names(side: Side) -> [String; 14] {
-    let mut out = Vec::with_capacity(14);
-    for (j, lines) in [(1, 2), (2, 4), (3, 4), (4, 4)] {
-        for k in 1..=lines {
-            out.push(format!("{}s{j}_p{k}", side.prefix()));
-        }
-    }
-    out.try_into().expect("14 chambers")
-}
-
-/// The arm's cylinder names in plant order, `{side}_c{n}`, n = 1..7.
-pub fn cylinder_names(side: Side) -> [String; 7] {
-    std::array::from_fn(|c| format!("{}c{}", side.prefix(), c + 1))
-}
-
 /// ΔPc = (P2 − P1)/2 per twin cylinder (eq. 13), plant order, from measured pressures.
 pub fn delta_p_from_pressures(
     chambers: &[String; 14],
     msg: &ChamberPressures,
 ) -> Result<[f64; 7], String> {
-    if msg.pressure_pa.len() != msg.name.len() {
-        return Err(format!(
-            "chamber pressures: {} names but {} pressures",
-            msg.name.len(),
-            msg.pressure_pa.len()
-        ));
-    }
-    let mut p = [0.0; 14];
-    for (i, n) in chambers.iter().enumerate() {
-        let mut found = msg.name.iter().enumerate().filter(|(_, m)| *m == n);
-        let Some((j, _)) = found.next() else {
-            return Err(format!("chamber pressures: no chamber {n}"));
-        };
-        if found.next().is_some() {
-            return Err(format!("chamber pressures: chamber {n} twice"));
-        }
-        let v = msg.pressure_pa[j];
-        if !v.is_finite() {
-            return Err(format!("chamber pressures: {n} at {v}"));
-        }
-        p[i] = v;
-    }
-    Ok(std::array::from_fn(|c| (p[2 * c + 1] - p[2 * c]) / 2.0))
+    let [p] = pick_by_name(
+        chambers,
+        &msg.name,
+        [Column::required("pressures", &msg.pressure_pa)],
+    )
+    .map_err(chamber_error)?;
+    Ok(arm_delta_p(&p))
 }
 
-/// Subsystem j's joints (chain order indices) and cylinders (plant order indices): j = 1 the
-/// first, j = 2..4 the pair 2j − 3, 2j − 2.
-pub fn indices(j: usize) -> Vec<usize> {
-    if j == 1 {
-        vec![0]
-    } else {
-        vec![2 * j - 3, 2 * j - 2]
+/// A refusal of the picker for chamber pressures, as the log line says it.
+pub fn chamber_error(e: PickError) -> String {
+    match e {
+        PickError::WrongLength {
+            column,
+            names,
+            values,
+        } => format!("chamber pressures: {names} names but {values} {column}"),
+        PickError::Missing(n) => format!("chamber pressures: no chamber {n}"),
+        PickError::Duplicate(n) => format!("chamber pressures: chamber {n} twice"),
+        PickError::NotFinite { name, value, .. } => format!("chamber pressures: {name} at {value}"),
     }
 }
 
@@ -262,7 +216,9 @@ pub fn subsystem_state<const M: usize, const Z: usize>(
         |m: &nalgebra::SMatrix<f64, M, Z>| -> Vec<f64> { m.transpose().iter().copied().collect() };
     SacSubsystemState {
         subsystem: j as u8,
-        joint_names: indices(j).iter().map(|&i| joint_names[i].clone()).collect(),
+        joint_names: subsystem_indices(j)
+            .map(|i| joint_names[i].clone())
+            .collect(),
         y: joints(&y),
         y_r: joints(&o.y_r),
         e: joints(&o.e),
@@ -275,22 +231,5 @@ pub fn subsystem_state<const M: usize, const Z: usize>(
         gain_cols: Z as u32,
         gain_p: row_major(&o.gain_p),
         gain_i: row_major(&o.gain_i),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn names_and_indices() {
-        let c = chamber_names(Side::Left);
-        assert_eq!(c[0], "left_s1_p1");
-        assert_eq!(c[3], "left_s2_p2");
-        assert_eq!(c[13], "left_s4_p4");
-        assert_eq!(cylinder_names(Side::Right)[6], "right_c7");
-        assert_eq!(indices(1), vec![0]);
-        assert_eq!(indices(2), vec![1, 2]);
-        assert_eq!(indices(4), vec![5, 6]);
     }
 }
