@@ -1,7 +1,8 @@
 //! The cores build without DDS: the libraries of the plant, the impedance and SAC controllers,
 //! the pressure bridge and the ball task without their `node` feature (which only their node
 //! binaries need), and the in-process stack as it depends on them, list neither ros2-client
-//! nor rustdds among their normal dependencies (`cargo tree -e normal`).
+//! nor rustdds among their normal dependencies (`cargo tree -e normal`); and the ball task
+//! takes the ball from the plant's parameter file, not from the plant crate.
 
 use std::process::Command;
 
@@ -55,4 +56,22 @@ fn the_cores_and_the_stack_build_no_dds() {
     // The check can fail: a node binary's package with its default features has DDS.
     let plant = normal_dependencies("pneumarm_plant", &[]);
     assert!(!has_dds(&plant).is_empty(), "{plant}");
+}
+
+#[test]
+fn the_task_does_not_depend_on_the_plant() {
+    for extra in [&["--no-default-features"][..], &[]] {
+        let tree = normal_dependencies("pneumarm_task", extra);
+        assert!(tree.contains("pneumarm_task "), "{tree}");
+        assert!(
+            !tree.lines().any(|l| l.starts_with("pneumarm_plant ")),
+            "pneumarm_task {extra:?} depends on pneumarm_plant:\n{tree}"
+        );
+    }
+    // The check can fail: the in-process stack does depend on the plant.
+    let stack = normal_dependencies("pneumarm_stack", &[]);
+    assert!(
+        stack.lines().any(|l| l.starts_with("pneumarm_plant ")),
+        "{stack}"
+    );
 }

@@ -80,23 +80,158 @@ pub struct Ball {
     pub centre: Vector3<f64>,
     /// Radius, m.
     pub radius_m: f64,
-    /// Weight, N (mass times the plant's gravity).
+    /// Weight, N (mass times gravity).
     pub weight_n: f64,
 }
 
+/// The ball and its stand as the plant's parameter file gives them (`params/plant.yaml`,
+/// `ball` and `gravity_m_per_s2`): what the task needs to know of the world it works in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BallOnStand {
+    /// The ball's mass, kg.
+    pub mass_kg: f64,
+    /// The ball's radius, m.
+    pub radius_m: f64,
+    /// Centre of the stand's pin circle, base frame, m.
+    pub circle_centre_m: [f64; 3],
+    /// Radius of the pin circle, m.
+    pub circle_radius_m: f64,
+    /// Radius of each pin, m.
+    pub pin_radius_m: f64,
+    /// Gravity along −z of base_link, m/s².
+    pub gravity_m_per_s2: f64,
+}
+
+/// The plant's parameter file as far as the task reads it: every other key is the plant's.
+mod plant_file {
+    use serde::Deserialize;
+
+    #[derive(Deserialize)]
+    pub struct File {
+        #[serde(rename = "/**")]
+        pub all: Node,
+    }
+
+    #[derive(Deserialize)]
+    pub struct Node {
+        #[serde(rename = "ros__parameters")]
+        pub params: Params,
+    }
+
+    #[derive(Deserialize)]
+    pub struct Params {
+        pub gravity_m_per_s2: f64,
+        pub ball: Ball,
+    }
+
+    #[derive(Deserialize)]
+    pub struct Ball {
+        pub mass_kg: f64,
+        pub radius_m: f64,
+        pub stand_pins: StandPins,
+    }
+
+    #[derive(Deserialize)]
+    pub struct StandPins {
+        pub circle_centre_m: [f64; 3],
+        pub circle_radius_m: f64,
+        pub pin_radius_m: f64,
+    }
+}
+
+/// Why the ball could not be read from a plant parameter file.
+#[derive(Debug, thiserror::Error)]
+pub enum BallFileError {
+    /// Not a plant parameter file with the ball's keys and types.
+    #[error("plant parameters: {0}")]
+    Yaml(#[from] serde_yaml::Error),
+    /// A value out of range.
+    #[error("plant parameter `{key}` = {value}: {reason}")]
+    Invalid {
+        /// The key path, e.g. `ball.radius_m`.
+        key: &'static str,
+        /// The value, printed.
+        value: String,
+        /// Why.
+        reason: &'static str,
+    },
+}
+
+impl BallOnStand {
+    /// The ball and its stand of the shipped `params/plant.yaml`.
+    pub fn shipped() -> BallOnStand {
+        BallOnStand::from_plant_yaml(PLANT_YAML).expect("params/plant.yaml is valid")
+    }
+
+    /// The ball and its stand of a whole plant parameter file (a file like
+    /// `params/plant.yaml`); the other keys are the plant's to check.
+    pub fn from_plant_yaml(yaml: &str) -> Result<BallOnStand, BallFileError> {
+        let file: plant_file::File = serde_yaml::from_str(yaml)?;
+        let p = file.all.params;
+        let (b, s) = (&p.ball, &p.ball.stand_pins);
+        let bad = |key, value: f64, reason| BallFileError::Invalid {
+            key,
+            value: format!("{value:?}"),
+            reason,
+        };
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !(p.gravity_m_per_s2.is_finite() && p.gravity_m_per_s2 >= 0.0) {
+            return Err(bad("gravity_m_per_s2", p.gravity_m_per_s2, "must be >= 0"));
+        }
+        if !positive(b.mass_kg) {
+            return Err(bad("ball.mass_kg", b.mass_kg, "must be > 0"));
+        }
+        if !positive(b.radius_m) {
+            return Err(bad("ball.radius_m", b.radius_m, "must be > 0"));
+        }
+        if let Some(&c) = s.circle_centre_m.iter().find(|c| !c.is_finite()) {
+            return Err(bad("ball.stand_pins.circle_centre_m", c, "must be finite"));
+        }
+        if !positive(s.pin_radius_m) {
+            return Err(bad(
+                "ball.stand_pins.pin_radius_m",
+                s.pin_radius_m,
+                "must be > 0",
+            ));
+        }
+        if !(positive(s.circle_radius_m) && s.circle_radius_m < b.radius_m) {
+            return Err(bad(
+                "ball.stand_pins.circle_radius_m",
+                s.circle_radius_m,
+                "must be > 0 and below the ball's radius",
+            ));
+        }
+        Ok(BallOnStand {
+            mass_kg: b.mass_kg,
+            radius_m: b.radius_m,
+            circle_centre_m: s.circle_centre_m,
+            circle_radius_m: s.circle_radius_m,
+            pin_radius_m: s.pin_radius_m,
+            gravity_m_per_s2: p.gravity_m_per_s2,
+        })
+    }
+}
+
+/// The shipped plant parameter file, `params/plant.yaml`, where the ball and its stand are
+/// written down.
+pub const PLANT_YAML: &str = include_str!("../../../params/plant.yaml");
+
 impl Ball {
-    /// Where the plant's ball rests: on the three pins of its stand, its centre above the
-    /// pin circle's centre by √((r + r_pin)² − R²) (`params/plant.yaml`, `ball`).
-    pub fn from_plant(p: &pneumarm_plant::PlantParams) -> Ball {
-        let b = &p.ball;
-        let s = &b.stand_pins;
-        let reach = b.radius_m + s.pin_radius_m;
+    /// Where the ball rests: on the three pins of its stand, its centre above the pin
+    /// circle's centre by √((r + r_pin)² − R²).
+    pub fn resting(s: &BallOnStand) -> Ball {
+        let reach = s.radius_m + s.pin_radius_m;
         let height = (reach * reach - s.circle_radius_m * s.circle_radius_m).sqrt();
         Ball {
             centre: Vector3::from(s.circle_centre_m) + Vector3::new(0.0, 0.0, height),
-            radius_m: b.radius_m,
-            weight_n: b.mass_kg * p.gravity_m_per_s2,
+            radius_m: s.radius_m,
+            weight_n: s.mass_kg * s.gravity_m_per_s2,
         }
+    }
+
+    /// The ball at rest on its stand as the shipped `params/plant.yaml` puts it.
+    pub fn shipped() -> Ball {
+        Ball::resting(&BallOnStand::shipped())
     }
 }
 

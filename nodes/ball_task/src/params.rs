@@ -1,7 +1,7 @@
 //! The task's parameters, read from `params/ball_task.yaml` and checked when loaded.
 //!
 //! The ball and its stand are not here: they are the plant's (`params/plant.yaml`), read
-//! with [`crate::Ball::from_plant`].
+//! with [`crate::BallOnStand::from_plant_yaml`].
 
 use serde::Deserialize;
 

@@ -138,7 +138,7 @@ fn expected_task(params: TaskParams) -> BallTask {
     let r = ArmModel::from_description(Side::Right)
         .unwrap()
         .tool_pose(&q);
-    BallTask::new(params, Ball::from_plant(&PlantParams::shipped()), &l, &r).unwrap()
+    BallTask::new(params, Ball::shipped(), &l, &r).unwrap()
 }
 
 fn check_reference(msg: &ImpedanceReference, task: &BallTask, t: f64, side: Side) {

@@ -6,7 +6,7 @@ use nalgebra::{Matrix3, Vector3};
 use pneumarm_model::{ArmModel, IkOptions, JointVector, Pose};
 use pneumarm_plant::{Plant, PlantParams};
 use pneumarm_task::params::ParamError;
-use pneumarm_task::{Ball, BallTask, Phase, Side, TaskParams, TaskSample};
+use pneumarm_task::{Ball, BallOnStand, BallTask, Phase, Side, TaskParams, TaskSample};
 
 fn start_joints() -> JointVector {
     JointVector::from(PlantParams::shipped().initial_joint_positions_rad)
@@ -25,7 +25,7 @@ fn start_poses() -> (Pose, Pose) {
 
 fn shipped_task() -> BallTask {
     let (l, r) = start_poses();
-    let ball = Ball::from_plant(&PlantParams::shipped());
+    let ball = Ball::shipped();
     BallTask::new(TaskParams::shipped(), ball, &l, &r).unwrap()
 }
 
@@ -38,21 +38,60 @@ fn position(s: &TaskSample, side: Side) -> Vector3<f64> {
     s.hand(side).pose.translation.vector
 }
 
+/// The task reads the ball from the plant's parameter file itself (it does not depend on
+/// the plant crate): where it puts the ball is where the plant does, for the shipped file
+/// and for one with another ball, stand and gravity.
 #[test]
 fn the_ball_is_the_plants() {
-    let params = PlantParams::shipped();
-    let ball = Ball::from_plant(&params);
-    let plant = Plant::new(params.clone()).unwrap();
-    let diff = (plant.ball_pose().translation.vector - ball.centre).amax();
-    assert!(
-        diff < 1e-12,
-        "task ball {:?} vs plant {:?}",
-        ball.centre,
-        plant.ball_pose()
-    );
-    assert_eq!(ball.radius_m, params.ball.radius_m);
+    let other = pneumarm_task::PLANT_YAML
+        .replacen("radius_m: 0.11 ", "radius_m: 0.125 ", 1)
+        .replacen("mass_kg: 3.7 ", "mass_kg: 4.1 ", 1)
+        .replacen(
+            "circle_centre_m: [0.70, 0.0, 0.296]",
+            "circle_centre_m: [0.66, 0.02, 0.31]",
+            1,
+        )
+        .replacen("pin_radius_m: 0.01", "pin_radius_m: 0.015", 1)
+        .replacen("gravity_m_per_s2: 9.80665", "gravity_m_per_s2: 9.81", 1);
+    assert_eq!(other.matches("0.125").count(), 1, "the radius was replaced");
+    for (what, yaml) in [("shipped", pneumarm_task::PLANT_YAML), ("other", &other)] {
+        let params = PlantParams::from_yaml(yaml).unwrap();
+        let ball = Ball::resting(&BallOnStand::from_plant_yaml(yaml).unwrap());
+        let plant = Plant::new(params.clone()).unwrap();
+        let diff = (plant.ball_pose().translation.vector - ball.centre).amax();
+        assert!(
+            diff < 1e-12,
+            "{what}: task ball {:?} vs plant {:?}",
+            ball.centre,
+            plant.ball_pose()
+        );
+        assert_eq!(ball.radius_m, params.ball.radius_m, "{what}");
+        assert_eq!(
+            ball.weight_n,
+            params.ball.mass_kg * params.gravity_m_per_s2,
+            "{what}"
+        );
+    }
+    assert_eq!(Ball::shipped(), Ball::resting(&BallOnStand::shipped()));
     // The paper's 22 cm ball.
-    assert!((2.0 * ball.radius_m - 0.22).abs() < 1e-12);
+    assert!((2.0 * Ball::shipped().radius_m - 0.22).abs() < 1e-12);
+    // Values the plant would refuse, the task refuses too, naming the key.
+    for (from, to, key) in [
+        ("radius_m: 0.11 ", "radius_m: -0.11 ", "ball.radius_m"),
+        ("mass_kg: 3.7 ", "mass_kg: .nan ", "ball.mass_kg"),
+        (
+            "circle_radius_m: 0.06",
+            "circle_radius_m: 0.2",
+            "ball.stand_pins.circle_radius_m",
+        ),
+    ] {
+        let yaml = pneumarm_task::PLANT_YAML.replacen(from, to, 1);
+        assert_ne!(yaml, pneumarm_task::PLANT_YAML, "{from}");
+        let e = BallOnStand::from_plant_yaml(&yaml).unwrap_err().to_string();
+        assert!(e.contains(key), "{e}");
+        assert!(PlantParams::from_yaml(&yaml).is_err(), "{from}");
+    }
+    assert!(BallOnStand::from_plant_yaml("/**: {ros__parameters: {ball: {}}}").is_err());
 }
 
 #[test]
@@ -360,7 +399,7 @@ fn state(s: &TaskSample) -> Vec<f64> {
 #[test]
 fn references_are_c2_with_analytic_rates() {
     let (l, r) = start_poses();
-    let ball = Ball::from_plant(&PlantParams::shipped());
+    let ball = Ball::shipped();
     // Also from a start orientation well off the task's, so that APPROACH slerps.
     let tilted = Pose::from_parts(
         (r.translation.vector + Vector3::new(-0.05, -0.03, 0.04)).into(),
@@ -595,7 +634,7 @@ fn load_feedforward_carries_half_the_ball_from_the_lift_until_it_is_set_down() {
 #[test]
 fn paper_structure_announces_no_load_and_keeps_the_timeline() {
     let (l, r) = start_poses();
-    let ball = Ball::from_plant(&PlantParams::shipped());
+    let ball = Ball::shipped();
     let ours = shipped_task();
     let paper = BallTask::new(TaskParams::shipped().paper_structure(), ball, &l, &r).unwrap();
     assert_eq!(paper.duration_s(), ours.duration_s());

@@ -7,7 +7,7 @@ use pneumarm_impedance::Reference;
 use pneumarm_plant::{Plant, PlantParams};
 use pneumarm_stack::ball_run::{measure, NullBackend};
 use pneumarm_stack::{ControlStack, StackParams};
-use pneumarm_task::{Ball, BallTask, TaskParams};
+use pneumarm_task::{BallTask, TaskParams};
 
 fn main() {
     let every: f64 = std::env::args()
@@ -33,7 +33,13 @@ fn main() {
         ControlStack::new(&StackParams::shipped(), &plant.chamber_pressures_pa()).unwrap();
     let m0 = measure(&plant);
     let p0 = [0, 1].map(|a| stack.arms[a].impedance.model().tool_pose(&m0.theta[a]));
-    let task = BallTask::new(TaskParams::shipped(), Ball::from_plant(&pp), &p0[0], &p0[1]).unwrap();
+    let task = BallTask::new(
+        TaskParams::shipped(),
+        pneumarm_stack::task_ball(&pp),
+        &p0[0],
+        &p0[1],
+    )
+    .unwrap();
     let start = plant.ball_pose().translation.vector;
     let steps = (stack.period_s() / plant.dt_s()).round() as usize;
     let mut header = String::from("t,phase,bx,by,bz,cl,cr,stand");

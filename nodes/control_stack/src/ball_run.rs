@@ -7,7 +7,7 @@ use crate::{ControlStack, Measurement, StackParams, SIDES};
 use pneumarm_bridge::ValveBackend;
 use pneumarm_impedance::{Reference, SensorWrench};
 use pneumarm_plant::{Plant, PlantParams};
-use pneumarm_task::{Ball, BallTask, Phase, TaskParams};
+use pneumarm_task::{BallTask, Phase, TaskParams};
 
 /// The paper's criteria while the ball is carried (lift to release), and ours for the end.
 pub mod criteria {
@@ -224,7 +224,7 @@ pub fn run_with_delay(
     let p0 = [0, 1].map(|a| stack.arms[a].impedance.model().tool_pose(&m0.theta[a]));
     let task = BallTask::new(
         task_params.clone(),
-        Ball::from_plant(plant_params),
+        crate::task_ball(plant_params),
         &p0[0],
         &p0[1],
     )

@@ -125,6 +125,20 @@ pub struct ControlStack {
     period_s: f64,
 }
 
+/// The task's ball at rest on its stand, from the plant's parameters (the in-process twin of
+/// the `ball_task` node reading them from the plant's file).
+pub fn task_ball(p: &pneumarm_plant::PlantParams) -> pneumarm_task::Ball {
+    let (b, s) = (&p.ball, &p.ball.stand_pins);
+    pneumarm_task::Ball::resting(&pneumarm_task::BallOnStand {
+        mass_kg: b.mass_kg,
+        radius_m: b.radius_m,
+        circle_centre_m: s.circle_centre_m,
+        circle_radius_m: s.circle_radius_m,
+        pin_radius_m: s.pin_radius_m,
+        gravity_m_per_s2: p.gravity_m_per_s2,
+    })
+}
+
 /// ΔPc per twin cylinder of one arm from chamber pressures (eq. 13: P1 = P0 − ΔPc,
 /// P2 = P0 + ΔPc, so ΔPc = (P2 − P1)/2), `arm` 0 = left.
 pub fn delta_p_of(pressures: &[f64; CHAMBERS], arm: usize) -> [f64; ARM_CYLINDERS] {

@@ -2,9 +2,8 @@
 //! task's, and the ball from the plant's parameters, all checked before the node starts.
 
 use pneumarm_node::{ParamError, Parameters};
-use pneumarm_plant::PlantParams;
 use pneumarm_task::params::SHELL_KEYS;
-use pneumarm_task::{Ball, TaskParams};
+use pneumarm_task::{Ball, BallOnStand, TaskParams};
 use serde::Deserialize;
 
 /// The usage text for `--help`.
@@ -122,19 +121,19 @@ pub fn load(p: &Parameters) -> Result<Config, ParamError> {
     if !(hold.is_finite() && (0.0..=600.0).contains(&hold)) {
         return Err(p.error_at("done_hold_s", format!("{hold}: must be in [0, 600] s")));
     }
-    let plant = if shell.plant_params_file.is_empty() {
-        PlantParams::shipped()
+    let ball = if shell.plant_params_file.is_empty() {
+        BallOnStand::shipped()
     } else {
         let path = &shell.plant_params_file;
         let text = std::fs::read_to_string(path)
             .map_err(|e| p.error_at("plant_params_file", format!("{path}: cannot read: {e}")))?;
-        PlantParams::from_yaml(&text)
+        BallOnStand::from_plant_yaml(&text)
             .map_err(|e| p.error_at("plant_params_file", format!("{path}: {e}")))?
     };
     Ok(Config {
         shell,
         task,
-        ball: Ball::from_plant(&plant),
+        ball: Ball::resting(&ball),
     })
 }
 
