@@ -46,6 +46,7 @@ mod bounds;
 mod cdr;
 mod registry;
 mod sample;
+pub mod topics;
 
 pub use cdr::{from_cdr, to_cdr, CdrError};
 pub use registry::{all_types, type_info, visit_type, TypeInfo, TypeVisitor};
