@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use pneumarm_cli::args::Play;
 use pneumarm_cli::play::{play_order, playback_qos, status_line, PlayClock, PlayQos};
 use pneumarm_interfaces::rosgraph_msgs::Clock as ClockMsg;
+use pneumarm_interfaces::topics as table;
 use pneumarm_interfaces::{from_cdr, type_info, visit_type, RosMessage, TypeVisitor};
 use pneumarm_node::ros2_client::qos::{Durability, History, QosProfile, Reliability, WhenFull};
 use pneumarm_node::time::time_from_nanos;
@@ -210,7 +211,7 @@ pub(crate) fn bag_play(p: &Play, ros: RosArgs) -> Outcome {
         if p.topics.as_ref().is_some_and(|w| !w.contains(&t.name)) {
             continue;
         }
-        if p.clock_hz.is_some() && t.name == "/clock" {
+        if p.clock_hz.is_some() && t.name == table::CLOCK.name() {
             continue;
         }
         if type_info(&t.type_name).is_none() {
@@ -258,7 +259,7 @@ pub(crate) fn bag_play(p: &Play, ros: RosArgs) -> Outcome {
     }
     let clock_publisher = match p.clock_hz {
         Some(_) => Some(
-            node.publisher::<ClockMsg>("/clock", qos::clock())
+            node.publisher::<ClockMsg>(table::CLOCK.name(), qos::clock())
                 .map_err(node_failure)?,
         ),
         None => None,

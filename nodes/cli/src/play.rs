@@ -4,6 +4,8 @@
 
 use std::time::Duration;
 
+use pneumarm_interfaces::topics as table;
+
 /// The QoS a topic is played with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PlayQos {
@@ -89,7 +91,7 @@ fn offered(item: &serde_yaml::Value) -> Offered {
 /// (an empty or unreadable string): `/clock` gets [`PlayQos::CLOCK`], other topics
 /// [`PlayQos::DEFAULT`].
 pub fn playback_qos(topic: &str, offered_qos_profiles: &str) -> PlayQos {
-    let fallback = if topic == "/clock" {
+    let fallback = if topic == table::CLOCK.name() {
         PlayQos::CLOCK
     } else {
         PlayQos::DEFAULT

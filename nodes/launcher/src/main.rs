@@ -47,7 +47,9 @@ use pneumarm_interfaces::diagnostic_msgs::DiagnosticArray;
 use pneumarm_interfaces::geometry_msgs::PoseStamped;
 use pneumarm_interfaces::pneumarm_msgs::TaskPhase;
 use pneumarm_interfaces::rosgraph_msgs::Clock;
+use pneumarm_interfaces::topics;
 use pneumarm_node::{qos, DdsConfig, Node, NodeError, RosArgs, Shutdown, Subscription};
+use pneumarm_plant::Side as Arm;
 
 const USAGE: &str = "\
 usage: pneumarm_launch [options]
@@ -729,14 +731,14 @@ struct Monitor<'n> {
 
 /// The chain's topics as the recorder names them in `/diagnostics`, with the launcher's key.
 const CHAIN_TOPICS: [(&str, &str); 8] = [
-    ("joint_states", "/joint_states"),
-    ("ref_left", "/left_arm/impedance_reference"),
-    ("ref_right", "/right_arm/impedance_reference"),
-    ("imp_left", "/left_arm/impedance_state"),
-    ("imp_right", "/right_arm/impedance_state"),
-    ("cmd_left", "/left_arm/pressure_command"),
-    ("cmd_right", "/right_arm/pressure_command"),
-    ("setpoints", "/pressure_setpoints"),
+    ("joint_states", topics::JOINT_STATES.name()),
+    ("ref_left", topics::IMPEDANCE_REFERENCE.name(Arm::Left)),
+    ("ref_right", topics::IMPEDANCE_REFERENCE.name(Arm::Right)),
+    ("imp_left", topics::IMPEDANCE_STATE.name(Arm::Left)),
+    ("imp_right", topics::IMPEDANCE_STATE.name(Arm::Right)),
+    ("cmd_left", topics::PRESSURE_COMMAND.name(Arm::Left)),
+    ("cmd_right", topics::PRESSURE_COMMAND.name(Arm::Right)),
+    ("setpoints", topics::PRESSURE_SETPOINTS.name()),
 ];
 
 fn ns(t: &Time) -> i128 {
@@ -755,10 +757,10 @@ fn parse_stamp(s: &str) -> Option<i128> {
 impl<'n> Monitor<'n> {
     fn new(node: &'n Node) -> Result<Monitor<'n>, NodeError> {
         Ok(Monitor {
-            clock: node.subscription("/clock", qos::clock())?,
-            diagnostics: node.subscription("/diagnostics", qos::reliable(10))?,
-            phase: node.subscription("/task_phase", qos::clock())?,
-            ball: node.subscription("/ball/pose", qos::clock())?,
+            clock: node.subscription(topics::CLOCK.name(), qos::clock())?,
+            diagnostics: node.subscription(topics::DIAGNOSTICS.name(), qos::reliable(10))?,
+            phase: node.subscription(topics::TASK_PHASE.name(), qos::clock())?,
+            ball: node.subscription(topics::BALL_POSE.name(), qos::clock())?,
             status: progress::Status::default(),
             clock_ns: None,
             latest: HashMap::new(),
@@ -803,13 +805,41 @@ impl<'n> Monitor<'n> {
     fn silent(&self) -> Option<(&'static str, &'static str, f64)> {
         let t = *self.latest.get("joint_states")?;
         let chain: [(&str, &str, &str); 7] = [
-            ("ref_left", "/left_arm/impedance_reference", "ball_task"),
-            ("ref_right", "/right_arm/impedance_reference", "ball_task"),
-            ("imp_left", "/left_arm/impedance_state", "left_impedance"),
-            ("imp_right", "/right_arm/impedance_state", "right_impedance"),
-            ("cmd_left", "/left_arm/pressure_command", "left_sac"),
-            ("cmd_right", "/right_arm/pressure_command", "right_sac"),
-            ("setpoints", "/pressure_setpoints", "pressure_bridge"),
+            (
+                "ref_left",
+                topics::IMPEDANCE_REFERENCE.name(Arm::Left),
+                "ball_task",
+            ),
+            (
+                "ref_right",
+                topics::IMPEDANCE_REFERENCE.name(Arm::Right),
+                "ball_task",
+            ),
+            (
+                "imp_left",
+                topics::IMPEDANCE_STATE.name(Arm::Left),
+                "left_impedance",
+            ),
+            (
+                "imp_right",
+                topics::IMPEDANCE_STATE.name(Arm::Right),
+                "right_impedance",
+            ),
+            (
+                "cmd_left",
+                topics::PRESSURE_COMMAND.name(Arm::Left),
+                "left_sac",
+            ),
+            (
+                "cmd_right",
+                topics::PRESSURE_COMMAND.name(Arm::Right),
+                "right_sac",
+            ),
+            (
+                "setpoints",
+                topics::PRESSURE_SETPOINTS.name(),
+                "pressure_bridge",
+            ),
         ];
         chain.into_iter().find_map(|(k, topic, node)| {
             let seen = self.latest.get(k).copied().unwrap_or(i128::MIN);
@@ -821,54 +851,74 @@ impl<'n> Monitor<'n> {
 /// The graph the plant needs before its first state: (topic, writers, readers) as DDS
 /// discovery must show them (other participants only: not the launcher's own monitor).
 const GRAPH: &[(&str, usize, usize, &str)] = &[
-    ("/joint_states", 0, 6, "ball_task, impedance, sac, recorder"),
     (
-        "/left_arm/wrench",
+        topics::JOINT_STATES.name(),
+        0,
+        6,
+        "ball_task, impedance, sac, recorder",
+    ),
+    (
+        topics::WRENCH.name(Arm::Left),
         0,
         2,
         "left impedance_controller, recorder",
     ),
     (
-        "/right_arm/wrench",
+        topics::WRENCH.name(Arm::Right),
         0,
         2,
         "right impedance_controller, recorder",
     ),
     (
-        "/chamber_pressures",
+        topics::CHAMBER_PRESSURES.name(),
         0,
         4,
         "sac_controller x2, pressure_bridge, recorder",
     ),
-    ("/air_supply", 0, 1, "recorder"),
+    (topics::AIR_SUPPLY.name(), 0, 1, "recorder"),
     (
-        "/left_arm/impedance_reference",
+        topics::IMPEDANCE_REFERENCE.name(Arm::Left),
         1,
         2,
         "ball_task -> left impedance",
     ),
     (
-        "/right_arm/impedance_reference",
+        topics::IMPEDANCE_REFERENCE.name(Arm::Right),
         1,
         2,
         "ball_task -> right impedance",
     ),
-    ("/task_phase", 1, 1, "ball_task -> recorder"),
+    (topics::TASK_PHASE.name(), 1, 1, "ball_task -> recorder"),
     (
-        "/left_arm/impedance_state",
+        topics::IMPEDANCE_STATE.name(Arm::Left),
         1,
         2,
         "left impedance -> left sac",
     ),
     (
-        "/right_arm/impedance_state",
+        topics::IMPEDANCE_STATE.name(Arm::Right),
         1,
         2,
         "right impedance -> right sac",
     ),
-    ("/left_arm/pressure_command", 1, 2, "left sac -> bridge"),
-    ("/right_arm/pressure_command", 1, 2, "right sac -> bridge"),
-    ("/pressure_setpoints", 1, 1, "pressure_bridge -> recorder"),
+    (
+        topics::PRESSURE_COMMAND.name(Arm::Left),
+        1,
+        2,
+        "left sac -> bridge",
+    ),
+    (
+        topics::PRESSURE_COMMAND.name(Arm::Right),
+        1,
+        2,
+        "right sac -> bridge",
+    ),
+    (
+        topics::PRESSURE_SETPOINTS.name(),
+        1,
+        1,
+        "pressure_bridge -> recorder",
+    ),
 ];
 
 /// How long a node may take to join DDS before it counts as hung in its start-up.

@@ -12,6 +12,7 @@ use std::time::{Duration, Instant};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use pneumarm_interfaces::std_msgs::Header;
+use pneumarm_interfaces::topics as table;
 
 use crate::node::{Node, NodeError, Publisher};
 use crate::qos;
@@ -30,7 +31,10 @@ impl<'n> Diagnostics<'n> {
     /// The publisher on `/diagnostics` (reliable, keep last 10, as diagnostic_updater's).
     pub fn new(node: &'n Node) -> Result<Diagnostics<'n>, NodeError> {
         Ok(Diagnostics {
-            publisher: node.publisher("/diagnostics", qos::reliable(10))?,
+            publisher: node.publisher(
+                table::DIAGNOSTICS.name(),
+                qos::profile(table::DIAGNOSTICS.qos()),
+            )?,
             name: node.fully_qualified_name(),
             last: None,
         })

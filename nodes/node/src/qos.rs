@@ -6,6 +6,7 @@
 //! full; every preset here sets [`WhenFull::Fail`] so that `publish` never stalls a control
 //! loop: the sample is dropped and the publisher counts it instead.
 
+use pneumarm_interfaces::topics::{QosDurability, QosReliability, TopicQos};
 use ros2_client::qos::{Durability, History, Liveliness, QosProfile, Reliability, WhenFull};
 
 const BASE: QosProfile = QosProfile {
@@ -51,6 +52,25 @@ pub const fn reliable(depth: usize) -> QosProfile {
     BASE.history(History::KeepLast { depth })
 }
 
+/// The profile of a topic table's QoS (`pneumarm_interfaces::topics`): the table's
+/// **default**, **sensor**, **latched** and **clock** are [`ros_default`], [`sensor_data`],
+/// [`transient_local_latched`] and [`clock`].
+pub const fn profile(q: TopicQos) -> QosProfile {
+    let reliability = match q.reliability {
+        QosReliability::Reliable => Reliability::Reliable {
+            when_full: WhenFull::Fail,
+        },
+        QosReliability::BestEffort => Reliability::BestEffort,
+    };
+    let durability = match q.durability {
+        QosDurability::Volatile => Durability::Volatile,
+        QosDurability::TransientLocal => Durability::TransientLocal,
+    };
+    BASE.reliability(reliability)
+        .durability(durability)
+        .history(History::KeepLast { depth: q.depth })
+}
+
 /// A control loop's periodic input (joint states, wrenches, references, controller states,
 /// pressure commands), as its subscriber asks for it.
 ///
@@ -74,6 +94,26 @@ pub const fn control_input(lock_step: bool) -> QosProfile {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_tables_qos_are_the_presets() {
+        assert_eq!(profile(TopicQos::DEFAULT), ros_default());
+        assert_eq!(profile(TopicQos::SENSOR), sensor_data());
+        assert_eq!(profile(TopicQos::LATCHED), transient_local_latched());
+        assert_eq!(profile(TopicQos::CLOCK), clock());
+        assert_eq!(profile(TopicQos::reliable(100)), reliable(100));
+        let other = TopicQos {
+            reliability: QosReliability::BestEffort,
+            durability: QosDurability::TransientLocal,
+            depth: 3,
+        };
+        assert_eq!(
+            profile(other),
+            clock()
+                .durability(Durability::TransientLocal)
+                .history(History::KeepLast { depth: 3 })
+        );
+    }
 
     #[test]
     fn control_inputs_are_reliable_in_lock_step_and_best_effort_in_real_time() {

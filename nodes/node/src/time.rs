@@ -5,6 +5,7 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::rosgraph_msgs::Clock as ClockMsg;
+use pneumarm_interfaces::topics as table;
 use ros2_client::ROSTime;
 
 use crate::node::{Node, NodeError, Subscription};
@@ -90,7 +91,8 @@ impl<'n> Clock<'n> {
     /// Simulated time from `/clock` (resolved and remapped for `node`), with
     /// [`qos::clock`].
     pub fn sim(node: &'n Node) -> Result<Clock<'n>, NodeError> {
-        let sub = node.subscription::<ClockMsg>("/clock", qos::clock())?;
+        let sub =
+            node.subscription::<ClockMsg>(table::CLOCK.name(), qos::profile(table::CLOCK.qos()))?;
         Ok(Clock {
             sim: Some((sub, RefCell::new(Time::default()))),
             high: Default::default(),

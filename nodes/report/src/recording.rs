@@ -18,24 +18,27 @@ use crate::ReportError;
 
 /// Topic names the report reads (docs/TOPICS.md).
 pub mod topics {
+    use pneumarm_description::Side;
+    use pneumarm_interfaces::topics as table;
+
     /// Left arm's impedance controller state.
-    pub const LEFT_IMPEDANCE_STATE: &str = "/left_arm/impedance_state";
+    pub const LEFT_IMPEDANCE_STATE: &str = table::IMPEDANCE_STATE.name(Side::Left);
     /// Right arm's impedance controller state.
-    pub const RIGHT_IMPEDANCE_STATE: &str = "/right_arm/impedance_state";
+    pub const RIGHT_IMPEDANCE_STATE: &str = table::IMPEDANCE_STATE.name(Side::Right);
     /// Measured chamber pressures.
-    pub const CHAMBER_PRESSURES: &str = "/chamber_pressures";
+    pub const CHAMBER_PRESSURES: &str = table::CHAMBER_PRESSURES.name();
     /// The bridge's chamber set points.
-    pub const PRESSURE_SETPOINTS: &str = "/pressure_setpoints";
+    pub const PRESSURE_SETPOINTS: &str = table::PRESSURE_SETPOINTS.name();
     /// The ball's pose in base_link.
-    pub const BALL_POSE: &str = "/ball/pose";
+    pub const BALL_POSE: &str = table::BALL_POSE.name();
     /// The task sequencer's phase.
-    pub const TASK_PHASE: &str = "/task_phase";
+    pub const TASK_PHASE: &str = table::TASK_PHASE.name();
     /// The plant's joint states: one per plant state, stamped with its time.
-    pub const JOINT_STATES: &str = "/joint_states";
+    pub const JOINT_STATES: &str = table::JOINT_STATES.name();
     /// The air supply: pressure, air drawn since the start (absent from older bags).
-    pub const AIR_SUPPLY: &str = "/air_supply";
+    pub const AIR_SUPPLY: &str = table::AIR_SUPPLY.name();
     /// The simulated clock.
-    pub const CLOCK: &str = "/clock";
+    pub const CLOCK: &str = table::CLOCK.name();
     /// Every topic above.
     pub const ALL: [&str; 9] = [
         LEFT_IMPEDANCE_STATE,

@@ -20,6 +20,7 @@ use std::time::{Duration, Instant};
 use pneumarm_foxglove::server::{self, lock};
 use pneumarm_foxglove::{Hub, DEFAULT_PORT};
 use pneumarm_interfaces::rosgraph_msgs::Clock;
+use pneumarm_interfaces::topics as table;
 use pneumarm_interfaces::{from_cdr, type_info};
 use pneumarm_node::graph::{GraphTopic, GraphWatcher};
 use pneumarm_node::qos;
@@ -102,7 +103,7 @@ type Failure = (u8, String);
 /// otherwise, so that a viewer never adds acknowledgements or repeats to the writers of the
 /// control loop.
 fn reader_qos(t: &GraphTopic) -> QosProfile {
-    if t.name == "/clock" {
+    if t.name == table::CLOCK.name() {
         qos::clock()
     } else if is_latched(t) {
         qos::transient_local_latched()
@@ -177,7 +178,7 @@ fn bridge(node: &Node, hub: &Mutex<Hub>, sim: bool, shutdown: &Shutdown) -> Resu
     // Under simulated time /clock is always read (its reader is not forwarded unless wanted).
     let mut clock = if sim {
         Some(
-            node.raw_subscription("/clock", "rosgraph_msgs/msg/Clock", qos::clock())
+            node.raw_subscription(table::CLOCK.name(), &table::CLOCK.type_name(), qos::clock())
                 .map_err(|e| (1, e.to_string()))?,
         )
     } else {
@@ -218,7 +219,10 @@ fn bridge(node: &Node, hub: &Mutex<Hub>, sim: bool, shutdown: &Shutdown) -> Resu
         });
         let mut changed = readers.len() != before;
         for (name, (t, channel)) in &topics {
-            if !wanted.contains(channel) || readers.contains_key(name) || name == "/clock" && sim {
+            if !wanted.contains(channel)
+                || readers.contains_key(name)
+                || name == table::CLOCK.name() && sim
+            {
                 continue;
             }
             let ty = &t.types[0];
@@ -260,7 +264,7 @@ fn bridge(node: &Node, hub: &Mutex<Hub>, sim: bool, shutdown: &Shutdown) -> Resu
         // Forward what came, /clock first so that the others get its newest time.
         if let Some(c) = clock.as_mut() {
             let clock_channel = topics
-                .get("/clock")
+                .get(table::CLOCK.name())
                 .map(|(_, ch)| *ch)
                 .filter(|ch| wanted.contains(ch));
             while let Some(s) = c.take() {

@@ -20,6 +20,7 @@ use config::OwnArgs;
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use pneumarm_interfaces::std_msgs::Header;
+use pneumarm_interfaces::topics as table;
 use pneumarm_node::{qos, Node, RosArgs, Shutdown, WaitSet};
 use pneumarm_recorder::{BagWriter, WriterOptions};
 use serde_json::json;
@@ -143,7 +144,7 @@ fn run() -> Result<(), Failure> {
     let mut recs: Vec<Box<dyn Recorded + '_>> = Vec::new();
     // Under use_sim_time /clock is followed even when it is not recorded, and it is drained
     // first, so that unstamped messages get the newest simulated time.
-    let records_clock = selected.iter().any(|(n, _, _)| *n == "/clock");
+    let records_clock = selected.iter().any(|(n, _, _)| *n == table::CLOCK.name());
     if time.sim && !records_clock {
         let (n, k, c) = TOPICS[0];
         recs.push(
@@ -165,7 +166,7 @@ fn run() -> Result<(), Failure> {
             .map_err(|e| (1, e))?,
         );
     }
-    recs.sort_by_key(|r| r.topic() != "/clock");
+    recs.sort_by_key(|r| r.topic() != table::CLOCK.name());
     bag.flush().map_err(|e| (1, e.to_string()))?;
     let mut waitset = WaitSet::new().map_err(|e| (1, format!("wait set: {e}")))?;
     for r in recs.iter_mut() {
@@ -184,7 +185,7 @@ fn run() -> Result<(), Failure> {
     );
 
     let status = node
-        .publisher::<DiagnosticArray>("/diagnostics", qos::reliable(10))
+        .publisher::<DiagnosticArray>(table::DIAGNOSTICS.name(), qos::reliable(10))
         .map_err(|e| (1, e.to_string()))?;
     let name = node.fully_qualified_name();
     let mut last_status = Instant::now();

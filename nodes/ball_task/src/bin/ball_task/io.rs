@@ -16,24 +16,52 @@ use pneumarm_task::{HandReference, Side, TaskSample};
 /// The frame of the references.
 pub const BASE_FRAME: &str = "base_link";
 
-/// Topic names as the node asks for them; relative ones follow the node's namespace.
+/// Topic names as the node asks for them (the topic table, `pneumarm_interfaces::topics`);
+/// relative ones follow the node's namespace.
 pub mod topics {
+    use pneumarm_description::Side;
+    use pneumarm_interfaces::topics as table;
+
     /// pneumarm_msgs/ImpedanceReference of each hand, left then right.
     pub const REFERENCE: [&str; 2] = [
-        "left_arm/impedance_reference",
-        "right_arm/impedance_reference",
+        table::IMPEDANCE_REFERENCE.relative(Side::Left),
+        table::IMPEDANCE_REFERENCE.relative(Side::Right),
     ];
     /// pneumarm_msgs/TaskPhase.
-    pub const TASK_PHASE: &str = "task_phase";
+    pub const TASK_PHASE: &str = table::TASK_PHASE.relative();
     /// sensor_msgs/JointState (subscribed).
-    pub const JOINT_STATES: &str = "joint_states";
+    pub const JOINT_STATES: &str = table::JOINT_STATES.relative();
     /// pneumarm_msgs/BridgeState (subscribed): the task waits while the valves do not
     /// follow the controllers.
-    pub const BRIDGE_STATE: &str = "pressure_bridge/state";
+    pub const BRIDGE_STATE: &str = table::BRIDGE_STATE.relative();
     /// pneumarm_msgs/ImpedanceState of each arm, left then right (subscribed): the task
     /// waits while an impedance controller is silent.
-    pub const IMPEDANCE_STATE: [&str; 2] =
-        ["left_arm/impedance_state", "right_arm/impedance_state"];
+    pub const IMPEDANCE_STATE: [&str; 2] = [
+        table::IMPEDANCE_STATE.relative(Side::Left),
+        table::IMPEDANCE_STATE.relative(Side::Right),
+    ];
+
+    #[cfg(test)]
+    mod tests {
+        /// The names as the node asked for them before the table.
+        #[test]
+        fn names_as_before() {
+            assert_eq!(
+                super::REFERENCE,
+                [
+                    "left_arm/impedance_reference",
+                    "right_arm/impedance_reference",
+                ]
+            );
+            assert_eq!(super::TASK_PHASE, "task_phase");
+            assert_eq!(super::JOINT_STATES, "joint_states");
+            assert_eq!(super::BRIDGE_STATE, "pressure_bridge/state");
+            assert_eq!(
+                super::IMPEDANCE_STATE,
+                ["left_arm/impedance_state", "right_arm/impedance_state"]
+            );
+        }
+    }
 }
 
 /// The node's publishers and its joint-state subscription; all reliable, keep last 10

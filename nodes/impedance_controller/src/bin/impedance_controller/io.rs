@@ -16,16 +16,31 @@ use pneumarm_node::{qos, Node, NodeError, Publisher, Subscription};
 /// The frame of the state and of the references.
 pub const BASE_FRAME: &str = "base_link";
 
-/// Topic names as the node asks for them; relative ones follow the node's namespace.
+/// Topic names as the node asks for them (the topic table, `pneumarm_interfaces::topics`);
+/// relative ones follow the node's namespace.
 pub mod topics {
+    use pneumarm_interfaces::topics as table;
+
     /// sensor_msgs/JointState of all 14 joints (absolute).
-    pub const JOINT_STATES: &str = "/joint_states";
+    pub const JOINT_STATES: &str = table::JOINT_STATES.name();
     /// geometry_msgs/WrenchStamped in the arm's sensor frame.
-    pub const WRENCH: &str = "wrench";
+    pub const WRENCH: &str = table::WRENCH.leaf();
     /// pneumarm_msgs/ImpedanceReference.
-    pub const REFERENCE: &str = "impedance_reference";
+    pub const REFERENCE: &str = table::IMPEDANCE_REFERENCE.leaf();
     /// pneumarm_msgs/ImpedanceState (published).
-    pub const STATE: &str = "impedance_state";
+    pub const STATE: &str = table::IMPEDANCE_STATE.leaf();
+
+    #[cfg(test)]
+    mod tests {
+        /// The names as the node asked for them before the table.
+        #[test]
+        fn names_as_before() {
+            assert_eq!(super::JOINT_STATES, "/joint_states");
+            assert_eq!(super::WRENCH, "wrench");
+            assert_eq!(super::REFERENCE, "impedance_reference");
+            assert_eq!(super::STATE, "impedance_state");
+        }
+    }
 }
 
 /// The node's endpoints: volatile, keep last 10, reliable but for the inputs in real time

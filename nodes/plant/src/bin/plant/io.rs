@@ -18,28 +18,53 @@ use pneumarm_plant::{Plant, Side};
 /// The frame of everything the plant reports that is not in a sensor's frame.
 pub const BASE_FRAME: &str = "base_link";
 
-/// Topic names as the node asks for them; relative ones follow the node's namespace.
+/// Topic names as the node asks for them (the topic table, `pneumarm_interfaces::topics`);
+/// relative ones follow the node's namespace.
 pub mod topics {
+    use pneumarm_interfaces::topics as table;
+    use pneumarm_plant::Side;
+
     /// sensor_msgs/JointState, all 14 joints.
-    pub const JOINT_STATES: &str = "joint_states";
+    pub const JOINT_STATES: &str = table::JOINT_STATES.relative();
     /// geometry_msgs/WrenchStamped per wrist, in the sensor frame.
-    pub const WRENCH: [&str; 2] = ["left_arm/wrench", "right_arm/wrench"];
+    pub const WRENCH: [&str; 2] = [
+        table::WRENCH.relative(Side::Left),
+        table::WRENCH.relative(Side::Right),
+    ];
     /// pneumarm_msgs/ChamberPressures, measured.
-    pub const CHAMBER_PRESSURES: &str = "chamber_pressures";
+    pub const CHAMBER_PRESSURES: &str = table::CHAMBER_PRESSURES.relative();
     /// pneumarm_msgs/AirSupply: supply pressure, air drawn, mean flow.
-    pub const AIR_SUPPLY: &str = "air_supply";
+    pub const AIR_SUPPLY: &str = table::AIR_SUPPLY.relative();
     /// geometry_msgs/PoseStamped of the ball in base_link.
-    pub const BALL_POSE: &str = "ball/pose";
+    pub const BALL_POSE: &str = table::BALL_POSE.relative();
     /// rosgraph_msgs/Clock.
-    pub const CLOCK: &str = "/clock";
+    pub const CLOCK: &str = table::CLOCK.name();
     /// tf2_msgs/TFMessage: the moving joints and the ball.
-    pub const TF: &str = "/tf";
+    pub const TF: &str = table::TF.name();
     /// tf2_msgs/TFMessage: the fixed joints, once, transient local.
-    pub const TF_STATIC: &str = "/tf_static";
+    pub const TF_STATIC: &str = table::TF_STATIC.name();
     /// std_msgs/String with the URDF, transient local.
-    pub const ROBOT_DESCRIPTION: &str = "robot_description";
+    pub const ROBOT_DESCRIPTION: &str = table::ROBOT_DESCRIPTION.relative();
     /// pneumarm_msgs/ChamberPressures set points (subscribed).
-    pub const PRESSURE_SETPOINTS: &str = "pressure_setpoints";
+    pub const PRESSURE_SETPOINTS: &str = table::PRESSURE_SETPOINTS.relative();
+
+    #[cfg(test)]
+    mod tests {
+        /// The names as the node asked for them before the table.
+        #[test]
+        fn names_as_before() {
+            assert_eq!(super::JOINT_STATES, "joint_states");
+            assert_eq!(super::WRENCH, ["left_arm/wrench", "right_arm/wrench"]);
+            assert_eq!(super::CHAMBER_PRESSURES, "chamber_pressures");
+            assert_eq!(super::AIR_SUPPLY, "air_supply");
+            assert_eq!(super::BALL_POSE, "ball/pose");
+            assert_eq!(super::CLOCK, "/clock");
+            assert_eq!(super::TF, "/tf");
+            assert_eq!(super::TF_STATIC, "/tf_static");
+            assert_eq!(super::ROBOT_DESCRIPTION, "robot_description");
+            assert_eq!(super::PRESSURE_SETPOINTS, "pressure_setpoints");
+        }
+    }
 }
 
 /// The node's publishers and its set-point subscription.

@@ -11,19 +11,38 @@ use pneumarm_interfaces::std_msgs::{Bool, Header};
 use pneumarm_node::time::time_from_secs;
 use pneumarm_node::{qos, Node, NodeError, Publisher, Subscription};
 
-/// Topic names as the node asks for them; relative ones follow the node's namespace.
+/// Topic names as the node asks for them (the topic table, `pneumarm_interfaces::topics`);
+/// relative ones follow the node's namespace.
 pub mod topics {
+    use pneumarm_interfaces::topics as table;
+
     /// pneumarm_msgs/PressureCommand of each arm, left then right (subscribed).
-    pub const COMMAND: [&str; 2] = ["/left_arm/pressure_command", "/right_arm/pressure_command"];
+    pub const COMMAND: [&str; 2] = table::PRESSURE_COMMAND.names();
     /// pneumarm_msgs/ChamberPressures, measured (subscribed; the first one is the start).
-    pub const CHAMBER_PRESSURES: &str = "/chamber_pressures";
+    pub const CHAMBER_PRESSURES: &str = table::CHAMBER_PRESSURES.name();
     /// pneumarm_msgs/ChamberPressures, set points (published by the DDS backend).
-    pub const SETPOINTS: &str = "/pressure_setpoints";
+    pub const SETPOINTS: &str = table::PRESSURE_SETPOINTS.name();
     /// pneumarm_msgs/BridgeState (published).
-    pub const STATE: &str = "pressure_bridge/state";
+    pub const STATE: &str = table::BRIDGE_STATE.relative();
     /// std_msgs/Bool, the emergency stop: true stops (latched), false releases (subscribed).
     /// Absolute: one stop for the whole robot, wherever the bridge's namespace is.
-    pub const EMERGENCY_STOP: &str = "/emergency_stop";
+    pub const EMERGENCY_STOP: &str = table::EMERGENCY_STOP.name();
+
+    #[cfg(test)]
+    mod tests {
+        /// The names as the node asked for them before the table.
+        #[test]
+        fn names_as_before() {
+            assert_eq!(
+                super::COMMAND,
+                ["/left_arm/pressure_command", "/right_arm/pressure_command"]
+            );
+            assert_eq!(super::CHAMBER_PRESSURES, "/chamber_pressures");
+            assert_eq!(super::SETPOINTS, "/pressure_setpoints");
+            assert_eq!(super::STATE, "pressure_bridge/state");
+            assert_eq!(super::EMERGENCY_STOP, "/emergency_stop");
+        }
+    }
 }
 
 /// The header of everything published for stamp t.

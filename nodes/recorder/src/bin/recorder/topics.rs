@@ -3,6 +3,7 @@
 
 use std::collections::HashMap;
 
+use pneumarm_description::Side;
 use pneumarm_interfaces::geometry_msgs::{PoseStamped, WrenchStamped};
 use pneumarm_interfaces::pneumarm_msgs::{
     AirSupply, BridgeState, ChamberPressures, ImpedanceReference, ImpedanceState, PressureCommand,
@@ -12,6 +13,7 @@ use pneumarm_interfaces::rosgraph_msgs::Clock;
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::String as RosString;
 use pneumarm_interfaces::tf2_msgs::TFMessage;
+use pneumarm_interfaces::topics::{self as table, TopicQos};
 use pneumarm_interfaces::{to_cdr, RosMessage};
 use pneumarm_node::ros2_client::qos::{History, QosProfile};
 use pneumarm_node::ros2_client::Gid;
@@ -31,6 +33,16 @@ pub enum QosClass {
 }
 
 impl QosClass {
+    /// The topic table's QoS of the class.
+    #[cfg(test)]
+    pub fn qos(self) -> TopicQos {
+        match self {
+            QosClass::Default => TopicQos::DEFAULT,
+            QosClass::Latched => TopicQos::LATCHED,
+            QosClass::Clock => TopicQos::CLOCK,
+        }
+    }
+
     /// What the publishers offer (stored in the bag).
     pub fn offered(self) -> OfferedQos {
         match self {
@@ -71,62 +83,88 @@ pub enum Kind {
     BridgeState,
 }
 
-/// Every topic of docs/TOPICS.md: name, type, QoS class.
+/// Every recorded topic of the topic table (`pneumarm_interfaces::topics`, docs/TOPICS.md):
+/// name, type, QoS class (a test checks them against the table). Not `/diagnostics`, nor
+/// `/emergency_stop`.
 pub const TOPICS: &[(&str, Kind, QosClass)] = &[
-    ("/clock", Kind::Clock, QosClass::Clock),
-    ("/joint_states", Kind::JointState, QosClass::Default),
-    ("/left_arm/wrench", Kind::Wrench, QosClass::Default),
-    ("/right_arm/wrench", Kind::Wrench, QosClass::Default),
+    (table::CLOCK.name(), Kind::Clock, QosClass::Clock),
     (
-        "/chamber_pressures",
+        table::JOINT_STATES.name(),
+        Kind::JointState,
+        QosClass::Default,
+    ),
+    (
+        table::WRENCH.name(Side::Left),
+        Kind::Wrench,
+        QosClass::Default,
+    ),
+    (
+        table::WRENCH.name(Side::Right),
+        Kind::Wrench,
+        QosClass::Default,
+    ),
+    (
+        table::CHAMBER_PRESSURES.name(),
         Kind::ChamberPressures,
         QosClass::Default,
     ),
-    ("/air_supply", Kind::AirSupply, QosClass::Default),
-    ("/ball/pose", Kind::Pose, QosClass::Default),
-    ("/tf", Kind::Tf, QosClass::Default),
-    ("/tf_static", Kind::Tf, QosClass::Latched),
-    ("/robot_description", Kind::Description, QosClass::Latched),
+    (table::AIR_SUPPLY.name(), Kind::AirSupply, QosClass::Default),
+    (table::BALL_POSE.name(), Kind::Pose, QosClass::Default),
+    (table::TF.name(), Kind::Tf, QosClass::Default),
+    (table::TF_STATIC.name(), Kind::Tf, QosClass::Latched),
     (
-        "/left_arm/impedance_reference",
+        table::ROBOT_DESCRIPTION.name(),
+        Kind::Description,
+        QosClass::Latched,
+    ),
+    (
+        table::IMPEDANCE_REFERENCE.name(Side::Left),
         Kind::ImpedanceReference,
         QosClass::Default,
     ),
     (
-        "/right_arm/impedance_reference",
+        table::IMPEDANCE_REFERENCE.name(Side::Right),
         Kind::ImpedanceReference,
         QosClass::Default,
     ),
-    ("/task_phase", Kind::TaskPhase, QosClass::Default),
+    (table::TASK_PHASE.name(), Kind::TaskPhase, QosClass::Default),
     (
-        "/left_arm/impedance_state",
+        table::IMPEDANCE_STATE.name(Side::Left),
         Kind::ImpedanceState,
         QosClass::Default,
     ),
     (
-        "/right_arm/impedance_state",
+        table::IMPEDANCE_STATE.name(Side::Right),
         Kind::ImpedanceState,
         QosClass::Default,
     ),
     (
-        "/left_arm/pressure_command",
+        table::PRESSURE_COMMAND.name(Side::Left),
         Kind::PressureCommand,
         QosClass::Default,
     ),
     (
-        "/right_arm/pressure_command",
+        table::PRESSURE_COMMAND.name(Side::Right),
         Kind::PressureCommand,
         QosClass::Default,
     ),
-    ("/left_arm/sac_state", Kind::SacState, QosClass::Default),
-    ("/right_arm/sac_state", Kind::SacState, QosClass::Default),
     (
-        "/pressure_setpoints",
+        table::SAC_STATE.name(Side::Left),
+        Kind::SacState,
+        QosClass::Default,
+    ),
+    (
+        table::SAC_STATE.name(Side::Right),
+        Kind::SacState,
+        QosClass::Default,
+    ),
+    (
+        table::PRESSURE_SETPOINTS.name(),
         Kind::ChamberPressures,
         QosClass::Default,
     ),
     (
-        "/pressure_bridge/state",
+        table::BRIDGE_STATE.name(),
         Kind::BridgeState,
         QosClass::Default,
     ),
@@ -310,7 +348,7 @@ fn make<'n, T: RosMessage + Stamped>(
         sub,
         id,
         class,
-        is_clock: name == "/clock",
+        is_clock: name == table::CLOCK.name(),
         last_seq: HashMap::new(),
         counts: Counts::default(),
         first_write_error: None,
@@ -344,5 +382,51 @@ pub fn subscribe<'n>(
         Kind::PressureCommand => make::<PressureCommand>(node, bag, name, class, depth, record),
         Kind::SacState => make::<SacState>(node, bag, name, class, depth, record),
         Kind::BridgeState => make::<BridgeState>(node, bag, name, class, depth, record),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pneumarm_interfaces::diagnostic_msgs::DiagnosticArray;
+    use pneumarm_interfaces::std_msgs::Bool;
+
+    fn type_name(kind: Kind) -> String {
+        match kind {
+            Kind::Clock => Clock::type_name(),
+            Kind::JointState => JointState::type_name(),
+            Kind::Wrench => WrenchStamped::type_name(),
+            Kind::ChamberPressures => ChamberPressures::type_name(),
+            Kind::AirSupply => AirSupply::type_name(),
+            Kind::Pose => PoseStamped::type_name(),
+            Kind::Tf => TFMessage::type_name(),
+            Kind::Description => RosString::type_name(),
+            Kind::ImpedanceReference => ImpedanceReference::type_name(),
+            Kind::TaskPhase => TaskPhase::type_name(),
+            Kind::ImpedanceState => ImpedanceState::type_name(),
+            Kind::PressureCommand => PressureCommand::type_name(),
+            Kind::SacState => SacState::type_name(),
+            Kind::BridgeState => BridgeState::type_name(),
+        }
+    }
+
+    /// Every topic of the table is recorded with the table's type and QoS, in the table's
+    /// order, but the two that are not state: `/diagnostics` and `/emergency_stop`.
+    #[test]
+    fn the_recorded_topics_are_the_tables() {
+        let expected: Vec<_> = table::all()
+            .into_iter()
+            .filter(|t| {
+                t.name != table::DIAGNOSTICS.name() && t.name != table::EMERGENCY_STOP.name()
+            })
+            .collect();
+        assert_eq!(TOPICS.len(), expected.len());
+        for ((name, kind, class), t) in TOPICS.iter().zip(&expected) {
+            assert_eq!(*name, t.name);
+            assert_eq!(type_name(*kind), t.type_name, "{name}");
+            assert_eq!(class.qos(), t.qos, "{name}");
+        }
+        assert_eq!(DiagnosticArray::type_name(), table::DIAGNOSTICS.type_name());
+        assert_eq!(Bool::type_name(), table::EMERGENCY_STOP.type_name());
     }
 }

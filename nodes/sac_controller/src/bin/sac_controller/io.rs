@@ -12,18 +12,34 @@ use pneumarm_model::plausible::Plausibility;
 use pneumarm_node::{qos, Node, NodeError, Publisher, Subscription};
 use pneumarm_sac::{SacOutput, SacSubsystem, KGF_PER_CM2_PA};
 
-/// Topic names as the node asks for them; relative ones follow the node's namespace.
+/// Topic names as the node asks for them (the topic table, `pneumarm_interfaces::topics`);
+/// relative ones follow the node's namespace.
 pub mod topics {
+    use pneumarm_interfaces::topics as table;
+
     /// sensor_msgs/JointState (subscribed; both arms, picked by name).
-    pub const JOINT_STATES: &str = "/joint_states";
+    pub const JOINT_STATES: &str = table::JOINT_STATES.name();
     /// pneumarm_msgs/ImpedanceState of this arm (subscribed).
-    pub const IMPEDANCE_STATE: &str = "impedance_state";
+    pub const IMPEDANCE_STATE: &str = table::IMPEDANCE_STATE.leaf();
     /// pneumarm_msgs/ChamberPressures, measured (subscribed; the first one presets).
-    pub const CHAMBER_PRESSURES: &str = "/chamber_pressures";
+    pub const CHAMBER_PRESSURES: &str = table::CHAMBER_PRESSURES.name();
     /// pneumarm_msgs/PressureCommand (published).
-    pub const PRESSURE_COMMAND: &str = "pressure_command";
+    pub const PRESSURE_COMMAND: &str = table::PRESSURE_COMMAND.leaf();
     /// pneumarm_msgs/SacState (published).
-    pub const SAC_STATE: &str = "sac_state";
+    pub const SAC_STATE: &str = table::SAC_STATE.leaf();
+
+    #[cfg(test)]
+    mod tests {
+        /// The names as the node asked for them before the table.
+        #[test]
+        fn names_as_before() {
+            assert_eq!(super::JOINT_STATES, "/joint_states");
+            assert_eq!(super::IMPEDANCE_STATE, "impedance_state");
+            assert_eq!(super::CHAMBER_PRESSURES, "/chamber_pressures");
+            assert_eq!(super::PRESSURE_COMMAND, "pressure_command");
+            assert_eq!(super::SAC_STATE, "sac_state");
+        }
+    }
 }
 
 /// The node's endpoints, all reliable, keep last 10 (docs/TOPICS.md "default").
