@@ -13,7 +13,7 @@ use pneumarm_interfaces::rosgraph_msgs::Clock;
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::String as RosString;
 use pneumarm_interfaces::tf2_msgs::TFMessage;
-use pneumarm_interfaces::topics::{self as table, TopicQos};
+use pneumarm_interfaces::topics as table;
 use pneumarm_interfaces::{to_cdr, RosMessage};
 use pneumarm_node::ros2_client::qos::{History, QosProfile};
 use pneumarm_node::ros2_client::Gid;
@@ -35,11 +35,11 @@ pub enum QosClass {
 impl QosClass {
     /// The topic table's QoS of the class.
     #[cfg(test)]
-    pub fn qos(self) -> TopicQos {
+    pub fn qos(self) -> table::TopicQos {
         match self {
-            QosClass::Default => TopicQos::DEFAULT,
-            QosClass::Latched => TopicQos::LATCHED,
-            QosClass::Clock => TopicQos::CLOCK,
+            QosClass::Default => table::TopicQos::DEFAULT,
+            QosClass::Latched => table::TopicQos::LATCHED,
+            QosClass::Clock => table::TopicQos::CLOCK,
         }
     }
 
