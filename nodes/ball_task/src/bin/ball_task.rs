@@ -92,7 +92,11 @@ fn run() -> Result<(), Failure> {
             Mode::RealTime => format!(
                 "real time every {} s of the {} clock",
                 cfg.shell.control_period_s,
-                if clock.is_sim() { "/clock" } else { "system" }
+                if clock.is_sim() {
+                    pneumarm_interfaces::topics::CLOCK.name()
+                } else {
+                    "system"
+                }
             ),
             Mode::LockStep => "lock-step on joint_states".to_string(),
         },

@@ -121,7 +121,11 @@ fn run() -> Result<(), Failure> {
             Mode::RealTime => format!(
                 "real time every {} s of the {} clock, inputs stale after {} s",
                 cfg.core.control_period_s,
-                if clock.is_sim() { "/clock" } else { "system" },
+                if clock.is_sim() {
+                    pneumarm_interfaces::topics::CLOCK.name()
+                } else {
+                    "system"
+                },
                 cfg.shell.input_timeout_s,
             ),
             Mode::LockStep => format!(
