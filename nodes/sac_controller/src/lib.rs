@@ -30,10 +30,10 @@
 //! infinite input, or a bad dt, holds the last output and is counted ([`Counters`]).
 //!
 //! ```
-//! use pneumarm_sac::{Arm, SacConfig, SacInput, SacSubsystem};
+//! use pneumarm_sac::{SacConfig, SacInput, SacSubsystem, Side};
 //! use nalgebra::Vector2;
 //! let cfg = SacConfig::shipped();
-//! let mut elbow = SacSubsystem::new(cfg.arm(Arm::Left).s2_to_s4[1]).unwrap();
+//! let mut elbow = SacSubsystem::new(cfg.arm(Side::Left).s2_to_s4[1]).unwrap();
 //! let input = SacInput {
 //!     theta: Vector2::new(0.10, 0.0),
 //!     theta_dot: Vector2::zeros(),
