@@ -1,6 +1,7 @@
 //! Parameters of an impedance controller, from `params/impedance.yaml`.
 
-use pneumarm_param::{declare, Range, TextValue};
+use pneumarm_description::Side;
+use pneumarm_param::{declare, Range};
 use serde::Deserialize;
 
 pub use pneumarm_param::CheckError;
@@ -49,33 +50,6 @@ pub enum ParamError {
     Invalid(#[from] CheckError),
 }
 
-/// Which arm a controller drives.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ArmName {
-    /// Left.
-    Left,
-    /// Right.
-    Right,
-}
-
-impl TextValue for ArmName {
-    fn from_text(text: &str) -> Option<Self> {
-        match text {
-            "left" => Some(ArmName::Left),
-            "right" => Some(ArmName::Right),
-            _ => None,
-        }
-    }
-
-    fn text(&self) -> &'static str {
-        match self {
-            ArmName::Left => "left",
-            ArmName::Right => "right",
-        }
-    }
-}
-
 declare! {
     /// The parameters of one arm's impedance controller, declared once: ranges,
     /// descriptions and read-only flags are those the node's `describe_parameters` gives and
@@ -87,7 +61,7 @@ declare! {
     #[serde(deny_unknown_fields)]
     pub struct ImpedanceParams {
         /// The arm the controller drives (its section of the parameter file).
-        arm: (ArmName) = per_arm("left", "right"), "", Range::OneOf(&["left", "right"]),
+        arm: (Side) = per_arm("left", "right"), "", Range::OneOf(&["left", "right"]),
             read_only;
         /// M_m of eq. (2), per axis (the paper's numbers times 1000: N/(mm/s²) read as
         /// 1000 kg).
@@ -183,18 +157,15 @@ impl ImpedanceParams {
     }
 
     /// The shipped parameters of one arm.
-    pub fn shipped(arm: ArmName) -> Self {
-        let fqn = match arm {
-            ArmName::Left => "/left_arm/impedance_controller",
-            ArmName::Right => "/right_arm/impedance_controller",
-        };
-        Self::from_yaml(DEFAULT_YAML, fqn)
+    pub fn shipped(arm: Side) -> Self {
+        let fqn = format!("/{}/impedance_controller", arm.namespace());
+        Self::from_yaml(DEFAULT_YAML, &fqn)
             .expect("params/impedance.yaml is valid (a test checks it)")
     }
 
     /// The same parameters with every addition of ours off, the paper's structure
     /// ([`PAPER_STRUCTURE_OVERRIDES`]): no gravity feedforward, eq. (2) as printed, no
-    /// null-space motion. E.g. `ImpedanceParams::shipped(ArmName::Left).paper_structure()`.
+    /// null-space motion. E.g. `ImpedanceParams::shipped(Side::Left).paper_structure()`.
     pub fn paper_structure(mut self) -> Self {
         self.gravity_feedforward = false;
         self.acceleration_of_error = false;
@@ -251,7 +222,7 @@ mod paper_structure_tests {
 
     #[test]
     fn paper_structure_turns_every_addition_off_and_matches_the_launchers_overrides() {
-        for (arm, ns) in [(ArmName::Left, "/left_arm"), (ArmName::Right, "/right_arm")] {
+        for (arm, ns) in [(Side::Left, "/left_arm"), (Side::Right, "/right_arm")] {
             let shipped = ImpedanceParams::shipped(arm);
             assert!(shipped.gravity_feedforward && shipped.acceleration_of_error);
             assert!(!shipped.is_paper_structure());

@@ -667,7 +667,7 @@ pub fn markdown_table(params: &[Param]) -> String {
 }
 
 /// A field whose values are named by text (an enum such as the arm's name): its parameter is a
-/// string, declared with the type in parentheses, `arm: (ArmName) = "left", ...`.
+/// string, declared with the type in parentheses, `arm: (Side) = "left", ...`.
 pub trait TextValue: Sized {
     /// The value named `text`, if it names one.
     fn from_text(text: &str) -> Option<Self>;
@@ -689,7 +689,7 @@ pub trait TextValue: Sized {
 ///         /// a default of each arm's (the left arm's, the right arm's)
 ///         gain: f64 = per_arm(1.0, 2.0), "", RANGE, online;
 ///         /// a text-valued enum implementing [`TextValue`]
-///         arm: (ArmName) = per_arm("left", "right"), "", Range::OneOf(&[..]), read_only;
+///         arm: (Side) = per_arm("left", "right"), "", Range::OneOf(&[..]), read_only;
 ///         /// a nested section, itself declared `in "sub"`
 ///         sub: Sub, section;
 ///     }

@@ -2,9 +2,8 @@
 //! task's, and the ball from the plant's parameters, all checked before the node starts.
 
 use pneumarm_node::{ParamError, ParamRules, Parameters};
-use pneumarm_plant::PlantParams;
 use pneumarm_task::params::SHELL_KEYS;
-use pneumarm_task::{Ball, TaskParams};
+use pneumarm_task::{Ball, BallOnStand, TaskParams};
 
 /// The usage text for `--help`.
 pub const USAGE: &str = "\
@@ -100,19 +99,19 @@ pub fn load(p: &Parameters) -> Result<Config, ParamError> {
         |e: pneumarm_task::params::CheckError| p.error_at(e.parameter(), e.element_reason());
     let task = task.validated().map_err(check)?;
     shell.check_ranges().map_err(check)?;
-    let plant = if shell.plant_params_file.is_empty() {
-        PlantParams::shipped()
+    let ball = if shell.plant_params_file.is_empty() {
+        BallOnStand::shipped()
     } else {
         let path = &shell.plant_params_file;
         let text = std::fs::read_to_string(path)
             .map_err(|e| p.error_at("plant_params_file", format!("{path}: cannot read: {e}")))?;
-        PlantParams::from_yaml(&text)
+        BallOnStand::from_plant_yaml(&text)
             .map_err(|e| p.error_at("plant_params_file", format!("{path}: {e}")))?
     };
     Ok(Config {
         shell,
         task,
-        ball: Ball::from_plant(&plant),
+        ball: Ball::resting(&ball),
     })
 }
 
