@@ -4,9 +4,7 @@
 //! the core run here on the same commands. Every wait is bounded; the child is killed by its
 //! PID if a test fails.
 
-use std::fs::File;
-use std::path::PathBuf;
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use pneumarm_bridge::{BridgeParams, PressureBridge, RecordingBackend, CHAMBERS, CYLINDERS};
@@ -15,84 +13,11 @@ use pneumarm_interfaces::pneumarm_msgs::{BridgeState, ChamberPressures, Pressure
 use pneumarm_interfaces::std_msgs::Header;
 use pneumarm_node::time::{secs_from_time, time_from_secs};
 use pneumarm_node::{qos, DdsConfig, Node, Publisher, RosArgs, Subscription};
+use pneumarm_testkit::domain::BRIDGE_NODE;
+use pneumarm_testkit::NodeProcess;
 
 const WAIT: Duration = Duration::from_secs(15);
-
-struct BridgeNode {
-    child: Child,
-    log: PathBuf,
-}
-
-impl BridgeNode {
-    fn start(domain: u16, tag: &str, own_args: &[&str], ros_args: &[&str]) -> BridgeNode {
-        let log = std::env::temp_dir().join(format!(
-            "pneumarm_bridge_test_{tag}_{}.log",
-            std::process::id()
-        ));
-        let child = Command::new(env!("CARGO_BIN_EXE_pressure_bridge"))
-            .args(own_args)
-            .arg("--ros-args")
-            .args(ros_args)
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env_remove("ROS_LOCALHOST_ONLY")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(File::create(&log).unwrap())
-            .spawn()
-            .unwrap();
-        BridgeNode { child, log }
-    }
-
-    fn exited(&mut self) -> Option<ExitStatus> {
-        self.child.try_wait().unwrap()
-    }
-
-    fn wait_exit(&mut self, within: Duration) -> (ExitStatus, String) {
-        let start = Instant::now();
-        let status = loop {
-            if let Some(s) = self.exited() {
-                break s;
-            }
-            assert!(
-                start.elapsed() < within,
-                "pressure_bridge did not exit:\n{}",
-                self.log_text()
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        };
-        (status, self.log_text())
-    }
-
-    fn terminate(&mut self) -> (ExitStatus, String) {
-        let ok = Command::new("kill")
-            .args(["-TERM", &self.child.id().to_string()])
-            .status()
-            .unwrap()
-            .success();
-        assert!(ok, "kill -TERM failed");
-        self.wait_exit(Duration::from_secs(10))
-    }
-
-    fn log_text(&self) -> String {
-        std::fs::read_to_string(&self.log).unwrap_or_default()
-    }
-}
-
-impl Drop for BridgeNode {
-    fn drop(&mut self) {
-        if self.child.try_wait().ok().flatten().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-        let _ = std::fs::remove_file(&self.log);
-    }
-}
-
-/// A domain of this test process's own (201..=230), apart from other tests' domains.
-fn test_domain(offset: u32) -> u16 {
-    (201 + (std::process::id() + 7 + offset) % 30) as u16
-}
+const BRIDGE: &str = env!("CARGO_BIN_EXE_pressure_bridge");
 
 fn header(stamp: &Time) -> Header {
     Header {
@@ -242,9 +167,9 @@ fn assert_close(got: &[f64; CHAMBERS], want: &[f64; CHAMBERS], at: &str) {
 
 #[test]
 fn lock_step_set_points_follow_merged_commands_and_bad_ones_are_refused() {
-    let domain = test_domain(0);
-    let mut child = BridgeNode::start(domain, "lock", &["--lock-step"], &[]);
-    let node = fake_node(domain);
+    let domain = BRIDGE_NODE.claim();
+    let mut child = NodeProcess::start(BRIDGE, &domain, &["--lock-step"], &[]);
+    let node = fake_node(domain.id());
     let fake = Fake::new(&node);
     let params = BridgeParams::shipped();
     let p0 = params.p0_pa;
@@ -379,9 +304,9 @@ fn lock_step_set_points_follow_merged_commands_and_bad_ones_are_refused() {
 
 #[test]
 fn real_time_starts_bumpless_then_holds_and_vents_to_p0_when_commands_stop() {
-    let domain = test_domain(10);
-    let mut child = BridgeNode::start(domain, "rt", &[], &[]);
-    let node = fake_node(domain);
+    let domain = BRIDGE_NODE.claim();
+    let mut child = NodeProcess::start(BRIDGE, &domain, &[], &[]);
+    let node = fake_node(domain.id());
     let fake = Fake::new(&node);
     let params = BridgeParams::shipped();
     let p0 = params.p0_pa;
@@ -493,9 +418,9 @@ fn real_time_starts_bumpless_then_holds_and_vents_to_p0_when_commands_stop() {
 /// last moment every cylinder had been commanded.
 #[test]
 fn real_time_holds_on_time_when_one_arm_goes_silent() {
-    let domain = test_domain(11);
-    let mut child = BridgeNode::start(domain, "one_arm", &[], &[]);
-    let node = fake_node(domain);
+    let domain = BRIDGE_NODE.claim();
+    let mut child = NodeProcess::start(BRIDGE, &domain, &[], &[]);
+    let node = fake_node(domain.id());
     let fake = Fake::new(&node);
     let params = BridgeParams::shipped();
     let dp: [f64; CYLINDERS] = std::array::from_fn(|c| 15_000.0 + 500.0 * c as f64);
@@ -570,9 +495,9 @@ fn real_time_holds_on_time_when_one_arm_goes_silent() {
 /// published after it, and the commands are followed again from there, rate-limited.
 #[test]
 fn lock_step_emergency_stop_vents_keeps_stepping_and_resumes_from_measured() {
-    let domain = test_domain(5);
-    let mut child = BridgeNode::start(domain, "estop", &["--lock-step"], &[]);
-    let node = fake_node(domain);
+    let domain = BRIDGE_NODE.claim();
+    let mut child = NodeProcess::start(BRIDGE, &domain, &["--lock-step"], &[]);
+    let node = fake_node(domain.id());
     let fake = Fake::new(&node);
     let estop: Publisher<'_, pneumarm_interfaces::std_msgs::Bool> = node
         .publisher("/emergency_stop", qos::ros_default())
@@ -688,13 +613,13 @@ fn lock_step_emergency_stop_vents_keeps_stepping_and_resumes_from_measured() {
 
 #[test]
 fn an_unknown_backend_or_bad_value_exits_2_naming_the_key() {
-    let domain = test_domain(20);
+    let domain = BRIDGE_NODE.claim();
     for (args, key) in [
         (["-p", "backend:=valve_boards"], "key backend"),
         (["-p", "p0_pa:=1.0"], "key p0_pa"),
         (["-p", "vent_rate_pa_per_s:=x"], "key vent_rate_pa_per_s"),
     ] {
-        let mut child = BridgeNode::start(domain, "bad", &[], &args);
+        let mut child = NodeProcess::start(BRIDGE, &domain, &[], &args);
         let (status, log) = child.wait_exit(Duration::from_secs(10));
         assert_eq!(status.code(), Some(2), "{args:?}: {log}");
         assert!(log.contains(key), "{args:?}: {log}");
@@ -714,9 +639,9 @@ fn an_unknown_backend_or_bad_value_exits_2_naming_the_key() {
 #[test]
 fn real_time_watchdog_fires_on_the_wall_clock_when_the_simulated_clock_stops() {
     use pneumarm_interfaces::rosgraph_msgs::Clock;
-    let domain = test_domain(15);
-    let mut child = BridgeNode::start(domain, "frozen", &[], &["-p", "use_sim_time:=true"]);
-    let node = fake_node(domain);
+    let domain = BRIDGE_NODE.claim();
+    let mut child = NodeProcess::start(BRIDGE, &domain, &[], &["-p", "use_sim_time:=true"]);
+    let node = fake_node(domain.id());
     let fake = Fake::new(&node);
     let clock = node.publisher::<Clock>("/clock", qos::clock()).unwrap();
     let params = BridgeParams::shipped();
