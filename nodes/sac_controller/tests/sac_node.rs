@@ -4,9 +4,6 @@
 //! same inputs (with the same bumpless preset). Every wait is bounded; the child is killed by
 //! its PID if a test fails.
 
-use std::fs::File;
-use std::path::PathBuf;
-use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use nalgebra::SVector;
@@ -20,86 +17,12 @@ use pneumarm_interfaces::std_msgs::Header;
 use pneumarm_node::time::time_from_secs;
 use pneumarm_node::{qos, DdsConfig, Node, Publisher, RosArgs, Subscription};
 use pneumarm_sac::{Arm, ArmInput, ArmSac, SacConfig, SacInput};
+use pneumarm_testkit::domain::SAC_NODE;
+use pneumarm_testkit::NodeProcess;
 
+const SAC: &str = env!("CARGO_BIN_EXE_sac_controller");
 const WAIT: Duration = Duration::from_secs(15);
 const P0: f64 = 493_325.0;
-
-/// The child, killed (by its PID) if the test ends before it exited.
-struct SacNode {
-    child: Child,
-    log: PathBuf,
-}
-
-impl SacNode {
-    fn start(domain: u16, tag: &str, own_args: &[&str], ros_args: &[&str]) -> SacNode {
-        let log = std::env::temp_dir().join(format!(
-            "pneumarm_sac_test_{tag}_{}.log",
-            std::process::id()
-        ));
-        let child = Command::new(env!("CARGO_BIN_EXE_sac_controller"))
-            .args(own_args)
-            .arg("--ros-args")
-            .args(ros_args)
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env_remove("ROS_LOCALHOST_ONLY")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(File::create(&log).unwrap())
-            .spawn()
-            .unwrap();
-        SacNode { child, log }
-    }
-
-    fn exited(&mut self) -> Option<ExitStatus> {
-        self.child.try_wait().unwrap()
-    }
-
-    fn wait_exit(&mut self, within: Duration) -> (ExitStatus, String) {
-        let start = Instant::now();
-        let status = loop {
-            if let Some(s) = self.exited() {
-                break s;
-            }
-            assert!(
-                start.elapsed() < within,
-                "sac_controller did not exit:\n{}",
-                self.log_text()
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        };
-        (status, self.log_text())
-    }
-
-    fn terminate(&mut self) -> (ExitStatus, String) {
-        let ok = Command::new("kill")
-            .args(["-TERM", &self.child.id().to_string()])
-            .status()
-            .unwrap()
-            .success();
-        assert!(ok, "kill -TERM failed");
-        self.wait_exit(Duration::from_secs(10))
-    }
-
-    fn log_text(&self) -> String {
-        std::fs::read_to_string(&self.log).unwrap_or_default()
-    }
-}
-
-impl Drop for SacNode {
-    fn drop(&mut self) {
-        if self.child.try_wait().ok().flatten().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-        let _ = std::fs::remove_file(&self.log);
-    }
-}
-
-/// A domain of this test process's own (101..=200), apart from other tests' domains.
-fn test_domain(offset: u32) -> u16 {
-    (101 + (std::process::id() + 17 + offset) % 100) as u16
-}
 
 fn header(stamp: &Time) -> Header {
     Header {
@@ -313,7 +236,7 @@ fn no_own_errors(log: &str) {
 /// Sends the inputs for stamp t0 (and the chamber pressures) until the node answers.
 fn first_answer(
     fake: &Fake<'_>,
-    child: &mut SacNode,
+    child: &mut NodeProcess,
     t0: &Time,
     all: &mut Vec<PressureCommand>,
 ) -> PressureCommand {
@@ -336,14 +259,14 @@ fn first_answer(
 
 #[test]
 fn lock_step_publishes_one_command_per_stamp_equal_to_the_core_with_the_preset() {
-    let domain = test_domain(0);
-    let mut child = SacNode::start(
-        domain,
-        "lock",
+    let domain = SAC_NODE.claim();
+    let mut child = NodeProcess::start(
+        SAC,
+        &domain,
         &["--lock-step"],
         &["-r", "__ns:=/left_arm", "-p", "arm:=left"],
     );
-    let node = fake_node(domain);
+    let node = fake_node(domain.id());
     let fake = Fake::new(&node);
     let mut core = expected_core();
     let names = [
@@ -434,10 +357,10 @@ fn lock_step_publishes_one_command_per_stamp_equal_to_the_core_with_the_preset()
 
 #[test]
 fn one_subsystem_commands_only_its_cylinders_and_survives_nan_joint_states() {
-    let domain = test_domain(40);
-    let mut child = SacNode::start(
-        domain,
-        "s2",
+    let domain = SAC_NODE.claim();
+    let mut child = NodeProcess::start(
+        SAC,
+        &domain,
         &["--lock-step"],
         &[
             "-r",
@@ -448,7 +371,7 @@ fn one_subsystem_commands_only_its_cylinders_and_survives_nan_joint_states() {
             "subsystems:=[2]",
         ],
     );
-    let node = fake_node(domain);
+    let node = fake_node(domain.id());
     let fake = Fake::new(&node);
     let diagnostics = node
         .subscription::<pneumarm_interfaces::diagnostic_msgs::DiagnosticArray>(
@@ -615,7 +538,7 @@ fn one_subsystem_commands_only_its_cylinders_and_survives_nan_joint_states() {
 
 #[test]
 fn bad_parameters_exit_2_naming_the_key() {
-    let domain = test_domain(80);
+    let domain = SAC_NODE.claim();
     let dir = std::env::temp_dir();
     let bad_file = dir.join(format!("pneumarm_sac_bad_{}.yaml", std::process::id()));
     std::fs::write(
@@ -674,7 +597,7 @@ fn bad_parameters_exit_2_naming_the_key() {
     ];
     for (args, key) in cases {
         let refs: Vec<&str> = args.iter().map(String::as_str).collect();
-        let mut child = SacNode::start(domain, "bad", &[], &refs);
+        let mut child = NodeProcess::start(SAC, &domain, &[], &refs);
         let (status, log) = child.wait_exit(Duration::from_secs(10));
         assert_eq!(status.code(), Some(2), "{args:?}: {log}");
         assert!(log.contains(key), "{args:?}: {log}");
