@@ -4,9 +4,7 @@
 //! here on the same inputs. Every wait is bounded; the child is killed by its PID if a test
 //! fails.
 
-use std::fs::File;
-use std::path::PathBuf;
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use nalgebra::{
@@ -27,87 +25,11 @@ use pneumarm_interfaces::std_msgs::Header;
 use pneumarm_model::{ArmModel, IkOptions, JointVector, Pose, Side};
 use pneumarm_node::time::{secs_from_time, time_from_secs};
 use pneumarm_node::{qos, DdsConfig, Node, Publisher, RosArgs, Subscription};
+use pneumarm_testkit::domain::IMPEDANCE_NODE;
+use pneumarm_testkit::NodeProcess;
 
+const IMPEDANCE: &str = env!("CARGO_BIN_EXE_impedance_controller");
 const WAIT: Duration = Duration::from_secs(15);
-
-/// The child, killed (SIGKILL, by its PID) if the test ends before it exited.
-struct Controller {
-    child: Child,
-    log: PathBuf,
-}
-
-impl Controller {
-    fn start(tag: &str, domain: u16, own_args: &[&str], ros_args: &[&str]) -> Controller {
-        let log = std::env::temp_dir().join(format!(
-            "pneumarm_impedance_test_{tag}_{}.log",
-            std::process::id()
-        ));
-        let child = Command::new(env!("CARGO_BIN_EXE_impedance_controller"))
-            .args(own_args)
-            .arg("--ros-args")
-            .args(ros_args)
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env_remove("ROS_LOCALHOST_ONLY")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(File::create(&log).unwrap())
-            .spawn()
-            .unwrap();
-        Controller { child, log }
-    }
-
-    fn exited(&mut self) -> Option<ExitStatus> {
-        self.child.try_wait().unwrap()
-    }
-
-    /// Waits (bounded) for the child to exit by itself; its status and log.
-    fn wait_exit(&mut self, within: Duration) -> (ExitStatus, String) {
-        let start = Instant::now();
-        let status = loop {
-            if let Some(s) = self.exited() {
-                break s;
-            }
-            assert!(
-                start.elapsed() < within,
-                "impedance_controller did not exit:\n{}",
-                self.log_text()
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        };
-        (status, self.log_text())
-    }
-
-    /// SIGTERM (by PID), then the exit status and log.
-    fn terminate(&mut self) -> (ExitStatus, String) {
-        let ok = Command::new("kill")
-            .args(["-TERM", &self.child.id().to_string()])
-            .status()
-            .unwrap()
-            .success();
-        assert!(ok, "kill -TERM failed");
-        self.wait_exit(Duration::from_secs(10))
-    }
-
-    fn log_text(&self) -> String {
-        std::fs::read_to_string(&self.log).unwrap_or_default()
-    }
-}
-
-impl Drop for Controller {
-    fn drop(&mut self) {
-        if self.child.try_wait().ok().flatten().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-        let _ = std::fs::remove_file(&self.log);
-    }
-}
-
-/// A domain of this test process's own (1..=100), apart from the other tests' domains.
-fn test_domain(offset: u32) -> u16 {
-    (1 + (std::process::id() + 17 + offset) % 100) as u16
-}
 
 fn no_own_errors(log: &str) {
     let own: Vec<&str> = log
@@ -446,7 +368,7 @@ fn setup(side: Side) -> Setup {
 fn first_exchange(
     peer: &Peer<'_>,
     s: &mut Setup,
-    child: &mut Controller,
+    child: &mut NodeProcess,
     stamp: &Time,
 ) -> ImpedanceOutput {
     let r = moving(&s.start, 0.0, s.f_star);
@@ -481,9 +403,14 @@ fn first_exchange(
 
 #[test]
 fn lock_step_answers_every_stamp_with_the_cores_state_and_follows_the_reference() {
-    let domain = test_domain(0);
-    let mut child = Controller::start("lock", domain, &["--lock-step"], &["-r", "__ns:=/left_arm"]);
-    let node = peer_node(domain, "/left_arm");
+    let domain = IMPEDANCE_NODE.claim();
+    let mut child = NodeProcess::start(
+        IMPEDANCE,
+        &domain,
+        &["--lock-step"],
+        &["-r", "__ns:=/left_arm"],
+    );
+    let node = peer_node(domain.id(), "/left_arm");
     let peer = Peer::new(&node);
     assert_eq!(peer.state.topic(), "/left_arm/impedance_state");
     let mut s = setup(Side::Left);
@@ -536,9 +463,14 @@ fn lock_step_answers_every_stamp_with_the_cores_state_and_follows_the_reference(
 
 #[test]
 fn bad_inputs_are_rejected_and_held_without_nan_and_old_stamps_are_ignored() {
-    let domain = test_domain(10);
-    let mut child = Controller::start("bad", domain, &["--lock-step"], &["-r", "__ns:=/left_arm"]);
-    let node = peer_node(domain, "/left_arm");
+    let domain = IMPEDANCE_NODE.claim();
+    let mut child = NodeProcess::start(
+        IMPEDANCE,
+        &domain,
+        &["--lock-step"],
+        &["-r", "__ns:=/left_arm"],
+    );
+    let node = peer_node(domain.id(), "/left_arm");
     let peer = Peer::new(&node);
     let mut s = setup(Side::Left);
     let dt = s.core.params().control_period_s;
@@ -670,14 +602,14 @@ fn bad_inputs_are_rejected_and_held_without_nan_and_old_stamps_are_ignored() {
 
 #[test]
 fn real_time_steps_on_the_simulated_clock_and_holds_when_inputs_go_stale() {
-    let domain = test_domain(20);
-    let mut child = Controller::start(
-        "rt",
-        domain,
+    let domain = IMPEDANCE_NODE.claim();
+    let mut child = NodeProcess::start(
+        IMPEDANCE,
+        &domain,
         &[],
         &["-r", "__ns:=/right_arm", "-p", "use_sim_time:=true"],
     );
-    let node = peer_node(domain, "/right_arm");
+    let node = peer_node(domain.id(), "/right_arm");
     let peer = Peer::new(&node);
     let clock = node.publisher::<Clock>("/clock", qos::clock()).unwrap();
     let s = setup(Side::Right);
@@ -754,8 +686,9 @@ fn real_time_steps_on_the_simulated_clock_and_holds_when_inputs_go_stale() {
     no_own_errors(&log);
 }
 
-fn config_failure(tag: &str, ros_args: &[&str]) -> String {
-    let mut child = Controller::start(tag, test_domain(30), &[], ros_args);
+fn config_failure(ros_args: &[&str]) -> String {
+    let domain = IMPEDANCE_NODE.claim();
+    let mut child = NodeProcess::start(IMPEDANCE, &domain, &[], ros_args);
     let (status, log) = child.wait_exit(WAIT);
     assert_eq!(status.code(), Some(2), "{log}");
     log
@@ -764,15 +697,12 @@ fn config_failure(tag: &str, ros_args: &[&str]) -> String {
 #[test]
 fn bad_parameters_exit_with_code_2_naming_file_node_and_key() {
     // A wrong-length vector on the command line.
-    let log = config_failure(
-        "len",
-        &[
-            "-r",
-            "__ns:=/left_arm",
-            "-p",
-            "mass:=[100.0, 750.0, 5000.0]",
-        ],
-    );
+    let log = config_failure(&[
+        "-r",
+        "__ns:=/left_arm",
+        "-p",
+        "mass:=[100.0, 750.0, 5000.0]",
+    ]);
     assert!(log.contains("command line (-p mass:="), "{log}");
     assert!(log.contains("node /left_arm/impedance_controller"), "{log}");
     assert!(log.contains("key mass"), "{log}");
@@ -786,15 +716,12 @@ fn bad_parameters_exit_with_code_2_naming_file_node_and_key() {
         .replace("damping: [900.0, 2130.0", "damping: [-900.0, 2130.0");
     assert_ne!(yaml, pneumarm_impedance::params::DEFAULT_YAML);
     std::fs::write(&path, yaml).unwrap();
-    let log = config_failure(
-        "neg",
-        &[
-            "-r",
-            "__ns:=/right_arm",
-            "--params-file",
-            path.to_str().unwrap(),
-        ],
-    );
+    let log = config_failure(&[
+        "-r",
+        "__ns:=/right_arm",
+        "--params-file",
+        path.to_str().unwrap(),
+    ]);
     let _ = std::fs::remove_file(&path);
     assert!(log.contains(path.to_str().unwrap()), "{log}");
     assert!(
@@ -805,14 +732,11 @@ fn bad_parameters_exit_with_code_2_naming_file_node_and_key() {
     assert!(log.contains("-900"), "{log}");
 
     // A node's own parameter out of range.
-    let log = config_failure(
-        "timeout",
-        &["-r", "__ns:=/left_arm", "-p", "input_timeout_s:=-1.0"],
-    );
+    let log = config_failure(&["-r", "__ns:=/left_arm", "-p", "input_timeout_s:=-1.0"]);
     assert!(log.contains("key input_timeout_s"), "{log}");
 
     // No namespace: no section for /impedance_controller.
-    let log = config_failure("nons", &[]);
+    let log = config_failure(&[]);
     assert!(
         log.contains("node impedance_controller: no controller parameters"),
         "{log}"
