@@ -34,12 +34,13 @@
 //! | 56..=61 | pneumarm_cli: tests/bag_play.rs | claimed |
 //! | 62..=67 | pneumarm: tests/ros2_interop.rs | claimed |
 //! | 68..=70 | pneumarm: tests/ros2_parameters.rs | claimed |
-//! | 71..=85 | pneumarm: tests/ball_handling.rs | fixed |
-//! | 86..=89 | pneumarm: tests/two_hosts.rs | fixed |
+//! | 71..=86 | pneumarm: tests/ball_handling.rs | fixed |
+//! | 87..=90 | pneumarm: tests/two_hosts.rs | fixed |
 //! | 91..=93 | pneumarm: tests/foxglove.rs | fixed |
-//! | 94..=232 | free | |
+//! | 94..=96 | pneumarm_node: examples/dds_pingpong.rs | claimed |
+//! | 97..=232 | free | |
 //!
-//! Domain 0, the default, is left to the user's own runs; 90 is free.
+//! Domain 0, the default, is left to the user's own runs.
 
 use std::fmt;
 use std::os::linux::net::SocketAddrExt;
@@ -130,11 +131,13 @@ pub const ROS2_INTEROP: Domains = claimed("pneumarm: tests/ros2_interop.rs", 62,
 /// pneumarm: tests/ros2_parameters.rs.
 pub const ROS2_PARAMETERS: Domains = claimed("pneumarm: tests/ros2_parameters.rs", 68, 70);
 /// pneumarm: tests/ball_handling.rs (fixed domains, one or two per test).
-pub const BALL_HANDLING: Domains = fixed("pneumarm: tests/ball_handling.rs", 71, 85);
+pub const BALL_HANDLING: Domains = fixed("pneumarm: tests/ball_handling.rs", 71, 86);
 /// pneumarm: tests/two_hosts.rs (fixed domains, in the README).
-pub const TWO_HOSTS: Domains = fixed("pneumarm: tests/two_hosts.rs", 86, 89);
+pub const TWO_HOSTS: Domains = fixed("pneumarm: tests/two_hosts.rs", 87, 90);
 /// pneumarm: tests/foxglove.rs (fixed domains).
 pub const FOXGLOVE: Domains = fixed("pneumarm: tests/foxglove.rs", 91, 93);
+/// pneumarm_node: examples/dds_pingpong.rs (a measurement, not a test; claimed all the same).
+pub const DDS_PINGPONG: Domains = claimed("pneumarm_node: examples/dds_pingpong.rs", 94, 96);
 
 /// Every range, in the order of the domains.
 pub const TABLE: &[Domains] = &[
@@ -154,6 +157,7 @@ pub const TABLE: &[Domains] = &[
     BALL_HANDLING,
     TWO_HOSTS,
     FOXGLOVE,
+    DDS_PINGPONG,
 ];
 
 /// A domain held by this test until dropped: no other test on this machine (in this network

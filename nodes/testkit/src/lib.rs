@@ -19,7 +19,7 @@ pub mod run;
 pub mod wait;
 
 pub use domain::{Domain, Domains};
-pub use process::{ros_command, NodeCommand, NodeProcess};
+pub use process::{assert_no_own_errors, own_errors, ros_command, NodeCommand, NodeProcess};
 pub use repo::{python, release_bin, release_bin_dir, repo_path, repo_root, require_tool};
 pub use run::{output_within, Finished};
 pub use wait::{poll_within, within};

@@ -34,6 +34,7 @@ pub struct NodeCommand {
     log: Option<PathBuf>,
     tag: String,
     stdout_to_log: bool,
+    stdout_at: Option<PathBuf>,
     piped: bool,
 }
 
@@ -110,6 +111,12 @@ impl NodeCommand {
         self
     }
 
+    /// Stdout into the file at `path` (the test's own, kept), apart from the log.
+    pub fn stdout_at(mut self, path: impl Into<PathBuf>) -> Self {
+        self.stdout_at = Some(path.into());
+        self
+    }
+
     /// Stdin and stdout as pipes, to be taken with [`NodeProcess::take_stdin`] and
     /// [`NodeProcess::take_stdout`] (a peer program the test talks to).
     pub fn piped(mut self) -> Self {
@@ -141,6 +148,11 @@ impl NodeCommand {
             .unwrap_or_else(|e| panic!("cannot create the log {}: {e}", log.display()));
         let stdout = if self.piped {
             Stdio::piped()
+        } else if let Some(path) = &self.stdout_at {
+            Stdio::from(
+                File::create(path)
+                    .unwrap_or_else(|e| panic!("cannot create {}: {e}", path.display())),
+            )
         } else if self.stdout_to_log {
             Stdio::from(stderr.try_clone().expect("a second handle of the log"))
         } else {
@@ -185,6 +197,20 @@ pub fn ros_command(exe: impl AsRef<OsStr>, domain: impl std::fmt::Display) -> Co
     cmd
 }
 
+/// The `[ERROR]` lines of a node's log that are the node's own, not the DDS layer's
+/// (`] [rustdds…`).
+pub fn own_errors(log: &str) -> Vec<&str> {
+    log.lines()
+        .filter(|l| l.starts_with("[ERROR]") && !l.contains("] [rustdds"))
+        .collect()
+}
+
+/// Panics, with them, if a node's log has `[ERROR]` lines of its own ([`own_errors`]).
+pub fn assert_no_own_errors(log: &str) {
+    let own = own_errors(log);
+    assert!(own.is_empty(), "{own:?}");
+}
+
 /// A child process of the test: see the [module](self).
 pub struct NodeProcess {
     child: Child,
@@ -212,6 +238,7 @@ impl NodeProcess {
             log: None,
             tag: String::new(),
             stdout_to_log: false,
+            stdout_at: None,
             piped: false,
         }
     }
@@ -408,6 +435,26 @@ mod tests {
     }
 
     #[test]
+    fn stdout_goes_to_a_file_of_its_own_when_asked() {
+        let dir =
+            std::env::temp_dir().join(format!("pneumarm_testkit_unit_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (out, err) = (dir.join("out.txt"), dir.join("err.txt"));
+        let mut p = NodeProcess::command("/bin/sh")
+            .args(["-c", "echo to-out; echo to-err >&2"])
+            .stdout_at(&out)
+            .log_at(&err)
+            .spawn();
+        let (status, log) = p.wait_exit(Duration::from_secs(10));
+        assert!(status.success());
+        assert_eq!(log, "to-err\n");
+        drop(p);
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), "to-out\n");
+        assert!(err.exists(), "a log of the test's own is kept");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn signals_go_to_the_child_and_waits_are_bounded() {
         let mut p = sh(
             "trap 'echo got TERM >&2; exit 3' TERM; echo ready >&2; while :; do sleep 0.05; done",
@@ -434,6 +481,14 @@ mod tests {
             !Path::new(&format!("/proc/{pid}")).exists(),
             "dropped: killed and reaped"
         );
+    }
+
+    #[test]
+    fn only_the_nodes_own_error_lines_count() {
+        let log = "[INFO] x: up\n[ERROR] [rustdds::a] (x) lost\n[ERROR] x: bad input\n";
+        assert_eq!(own_errors(log), ["[ERROR] x: bad input"]);
+        assert_no_own_errors("[INFO] x\n[ERROR] [rustdds::b] (y) z\n");
+        assert!(std::panic::catch_unwind(|| assert_no_own_errors(log)).is_err());
     }
 
     #[test]
