@@ -165,7 +165,7 @@ pub const TABLE: &[Domains] = &[
 #[must_use = "the domain is free for others again once this is dropped"]
 pub struct Domain {
     id: u16,
-    _claim: Option<UnixListener>,
+    _claim: UnixListener,
 }
 
 impl Domain {
@@ -188,11 +188,11 @@ impl fmt::Debug for Domain {
 }
 
 /// The claim of `id`, or None while another holds it.
-fn try_claim(id: u16) -> Option<UnixListener> {
+fn try_claim(id: u16) -> Option<Domain> {
     let name = format!("pneumarm-test-ros-domain-{id}");
     let addr = SocketAddr::from_abstract_name(name.as_bytes()).expect("an abstract socket name");
     match UnixListener::bind_addr(&addr) {
-        Ok(l) => Some(l),
+        Ok(claim) => Some(Domain { id, _claim: claim }),
         Err(e) if e.kind() == std::io::ErrorKind::AddrInUse => None,
         Err(e) => panic!("cannot claim DDS domain {id} (socket {name:?}): {e}"),
     }
@@ -242,11 +242,8 @@ impl Domains {
             let first = start_offset(len);
             for k in 0..len {
                 let id = self.first + ((first + k) % len) as u16;
-                if let Some(claim) = try_claim(id) {
-                    return Domain {
-                        id,
-                        _claim: Some(claim),
-                    };
+                if let Some(claimed) = try_claim(id) {
+                    return claimed;
                 }
             }
             assert!(
@@ -280,11 +277,8 @@ impl Domains {
         let start = Instant::now();
         let mut told = false;
         loop {
-            if let Some(claim) = try_claim(id) {
-                return Domain {
-                    id,
-                    _claim: Some(claim),
-                };
+            if let Some(claimed) = try_claim(id) {
+                return claimed;
             }
             assert!(
                 start.elapsed() < wait,
