@@ -4,12 +4,13 @@
 //! percentiles; half of it is one hop.
 //!
 //! `cargo run --release -p pneumarm_node --example dds_pingpong -- [--count N] [--best-effort]`
-//! starts the echo as a second process of this binary (`--echo`) on a domain of its own.
-use std::process::{Command, Stdio};
+//! starts the echo as a second process of this binary (`--echo`) on a domain of its own (of
+//! pneumarm_testkit's table).
 use std::time::{Duration, Instant};
 
 use pneumarm_interfaces::std_msgs::Header;
 use pneumarm_node::{qos, time, DdsConfig, Node, RosArgs, WaitSet};
+use pneumarm_testkit::NodeProcess;
 
 fn node(name: &str, domain: u16) -> Node {
     Node::builder(name)
@@ -32,9 +33,16 @@ fn main() {
     } else {
         qos::reliable(100)
     };
-    let domain: u16 = value("--domain").map_or(90 + (std::process::id() % 9) as u16, |d| {
-        d.parse().expect("--domain N")
-    });
+    // The echo is told the parent's domain; the parent claims one of its range in the test
+    // kit's table (held until it ends), so that it never shares one with a test.
+    let given = value("--domain");
+    let claim = given
+        .is_none()
+        .then(|| pneumarm_testkit::domain::DDS_PINGPONG.claim());
+    let domain: u16 = match &claim {
+        Some(c) => c.id(),
+        None => given.unwrap().parse().expect("--domain N"),
+    };
     if args.iter().any(|a| a == "--echo") {
         let n = node("pong", domain);
         let mut sub = n.subscription::<Header>("/ping", q.clone()).expect("sub");
@@ -54,12 +62,11 @@ fn main() {
         return;
     }
     let count: usize = value("--count").map_or(2000, |c| c.parse().expect("--count N"));
-    let mut echo = Command::new(std::env::current_exe().expect("own path"))
+    // Killed and reaped if this process fails before the echo ended.
+    let mut echo = NodeProcess::command(std::env::current_exe().expect("own path"))
         .args(["--echo", "--domain", &domain.to_string()])
         .args(best_effort.then_some("--best-effort"))
-        .stdout(Stdio::null())
-        .spawn()
-        .expect("echo process");
+        .spawn();
     let n = node("ping", domain);
     let publisher = n.publisher::<Header>("/ping", q.clone()).expect("pub");
     let mut sub = n.subscription::<Header>("/pong", q).expect("sub");
@@ -107,7 +114,7 @@ fn main() {
         stamp: time::time_from_secs(0.0),
         frame_id: "stop".into(),
     });
-    let _ = echo.wait();
+    echo.wait_exit(Duration::from_secs(10));
     rtt.sort_by(f64::total_cmp);
     let p = |q: f64| rtt[((rtt.len() - 1) as f64 * q).round() as usize];
     println!(

@@ -7,14 +7,9 @@ use std::time::{Duration, Instant};
 use pneumarm_interfaces::geometry_msgs::{Vector3, Wrench, WrenchStamped};
 use pneumarm_interfaces::std_msgs::Header;
 use pneumarm_node::{qos, time, DdsConfig, Node, RosArgs, WaitSet};
+use pneumarm_testkit::domain::DDS_ROUNDTRIP;
 
 const TIMEOUT: Duration = Duration::from_secs(10);
-
-/// A domain of this test process's own (1..=100, below the ephemeral ports), so that tests
-/// running at the same time on this machine do not see each other.
-fn test_domain(offset: u32) -> u16 {
-    (1 + (std::process::id() + offset) % 100) as u16
-}
 
 fn node(name: &str, ros_args: &str, domain: u16) -> Node {
     Node::builder(name)
@@ -47,10 +42,10 @@ fn wrench(i: u32) -> WrenchStamped {
 
 #[test]
 fn wrench_round_trip_between_two_nodes() {
-    let domain = test_domain(0);
-    let talker = node("talker", "--ros-args", domain);
+    let domain = DDS_ROUNDTRIP.claim();
+    let talker = node("talker", "--ros-args", domain.id());
     // The listener lives in /left_arm and subscribes to the relative name "wrench".
-    let listener = node("listener", "--ros-args -r __ns:=/left_arm", domain);
+    let listener = node("listener", "--ros-args -r __ns:=/left_arm", domain.id());
     assert_eq!(
         talker.dds_config().to_string(),
         format!("domain {domain}, discovery LOCALHOST (127.0.0.1 only)")
@@ -109,15 +104,15 @@ fn wrench_round_trip_between_two_nodes() {
 
 #[test]
 fn undecodable_samples_are_counted() {
-    let domain = test_domain(50);
-    let listener = node("listener", "--ros-args", domain);
+    let domain = DDS_ROUNDTRIP.claim();
+    let listener = node("listener", "--ros-args", domain.id());
     let subscription = listener
         .subscription::<WrenchStamped>("/garbage", qos::ros_default())
         .unwrap();
 
     // A second participant sends a std_msgs/String body under the WrenchStamped type name:
     // too short to be a WrenchStamped.
-    let context = DdsConfig::localhost(domain).context().unwrap();
+    let context = DdsConfig::localhost(domain.id()).context().unwrap();
     let mut raw = context
         .new_node(
             pneumarm_node::ros2_client::NodeName::new("/", "liar").unwrap(),
@@ -155,11 +150,11 @@ fn sim_clock_follows_clock_topic() {
     use pneumarm_interfaces::rosgraph_msgs::Clock as ClockMsg;
     use pneumarm_node::Clock;
 
-    let domain = test_domain(25);
+    let domain = DDS_ROUNDTRIP.claim();
     // "/clock" is remapped for both, so that this test has a clock of its own.
     let remap = "--ros-args -r /clock:=/sim_clock_test -p use_sim_time:=true";
-    let owner = node("owner", remap, domain);
-    let user = node("user", remap, domain);
+    let owner = node("owner", remap, domain.id());
+    let user = node("user", remap, domain.id());
     assert!(user.use_sim_time());
     let clock = Clock::for_node(&user).unwrap();
     assert!(clock.is_sim());

@@ -10,6 +10,7 @@ use pneumarm_node::{
     DdsConfig, Node, NodeIdentity, ParamClient, ParamError, ParamRules, ParamServer, Parameters,
     RosArgs,
 };
+use pneumarm_testkit::domain::PARAM_SERVICE;
 use serde::Deserialize;
 
 const DEFAULTS: &str = "
@@ -227,11 +228,6 @@ fn an_atomic_set_is_all_or_nothing() {
     assert_eq!(change.value.pressure.limits, vec![0.0, 4.0]);
 }
 
-/// A domain of this test process's own (1..=100), apart from the other tests' domains.
-fn test_domain(offset: u32) -> u16 {
-    (1 + (std::process::id() + 31 + offset) % 100) as u16
-}
-
 fn dds_node(name: &str, ros_args: &str, domain: u16) -> Node {
     Node::builder(name)
         .args(RosArgs::parse(ros_args.split_whitespace()).unwrap())
@@ -241,7 +237,9 @@ fn dds_node(name: &str, ros_args: &str, domain: u16) -> Node {
         .unwrap()
 }
 
-fn round_trip(mapping: ServiceMapping, domain: u16) {
+fn round_trip(mapping: ServiceMapping) {
+    let claim = PARAM_SERVICE.claim();
+    let domain = claim.id();
     let node = dds_node("toy", "--ros-args -r __ns:=/sim", domain);
     let server = ParamServer::start(
         &node,
@@ -312,10 +310,10 @@ fn round_trip(mapping: ServiceMapping, domain: u16) {
 
 #[test]
 fn client_and_server_over_dds_in_the_enhanced_mapping() {
-    round_trip(ServiceMapping::Enhanced, test_domain(0));
+    round_trip(ServiceMapping::Enhanced);
 }
 
 #[test]
 fn client_and_server_over_dds_in_the_cyclone_mapping() {
-    round_trip(ServiceMapping::Cyclone, test_domain(50));
+    round_trip(ServiceMapping::Cyclone);
 }
