@@ -26,18 +26,10 @@ use pneumarm_model::{ArmModel, IkOptions, JointVector, Pose, Side};
 use pneumarm_node::time::{secs_from_time, time_from_secs};
 use pneumarm_node::{qos, DdsConfig, Node, Publisher, RosArgs, Subscription};
 use pneumarm_testkit::domain::IMPEDANCE_NODE;
-use pneumarm_testkit::NodeProcess;
+use pneumarm_testkit::{assert_no_own_errors, Domain, NodeProcess};
 
 const IMPEDANCE: &str = env!("CARGO_BIN_EXE_impedance_controller");
 const WAIT: Duration = Duration::from_secs(15);
-
-fn no_own_errors(log: &str) {
-    let own: Vec<&str> = log
-        .lines()
-        .filter(|l| l.starts_with("[ERROR]") && !l.contains("] [rustdds"))
-        .collect();
-    assert!(own.is_empty(), "{own:?}");
-}
 
 fn arm_name(side: Side) -> ArmName {
     match side {
@@ -401,15 +393,20 @@ fn first_exchange(
     out
 }
 
+/// The left arm's node in lock-step on `domain`.
+fn left_lock_step(domain: &Domain) -> NodeProcess {
+    NodeProcess::start(
+        IMPEDANCE,
+        domain,
+        &["--lock-step"],
+        &["-r", "__ns:=/left_arm"],
+    )
+}
+
 #[test]
 fn lock_step_answers_every_stamp_with_the_cores_state_and_follows_the_reference() {
     let domain = IMPEDANCE_NODE.claim();
-    let mut child = NodeProcess::start(
-        IMPEDANCE,
-        &domain,
-        &["--lock-step"],
-        &["-r", "__ns:=/left_arm"],
-    );
+    let mut child = left_lock_step(&domain);
     let node = peer_node(domain.id(), "/left_arm");
     let peer = Peer::new(&node);
     assert_eq!(peer.state.topic(), "/left_arm/impedance_state");
@@ -458,18 +455,13 @@ fn lock_step_answers_every_stamp_with_the_cores_state_and_follows_the_reference(
     eprintln!("impedance_controller's log:\n{log}");
     assert!(status.success(), "exited with {status}:\n{log}");
     assert!(log.contains("stopping: steps 151,"), "{log}");
-    no_own_errors(&log);
+    assert_no_own_errors(&log);
 }
 
 #[test]
 fn bad_inputs_are_rejected_and_held_without_nan_and_old_stamps_are_ignored() {
     let domain = IMPEDANCE_NODE.claim();
-    let mut child = NodeProcess::start(
-        IMPEDANCE,
-        &domain,
-        &["--lock-step"],
-        &["-r", "__ns:=/left_arm"],
-    );
+    let mut child = left_lock_step(&domain);
     let node = peer_node(domain.id(), "/left_arm");
     let peer = Peer::new(&node);
     let mut s = setup(Side::Left);
@@ -597,7 +589,7 @@ fn bad_inputs_are_rejected_and_held_without_nan_and_old_stamps_are_ignored() {
     ] {
         assert!(log.contains(kind), "{kind}: {log}");
     }
-    no_own_errors(&log);
+    assert_no_own_errors(&log);
 }
 
 #[test]
@@ -683,7 +675,7 @@ fn real_time_steps_on_the_simulated_clock_and_holds_when_inputs_go_stale() {
         .unwrap_or_else(|| panic!("no hold count:\n{log}"));
     assert!(holds >= 30, "{holds} holds:\n{log}");
     assert!(log.contains("holding at t ="), "{log}");
-    no_own_errors(&log);
+    assert_no_own_errors(&log);
 }
 
 fn config_failure(ros_args: &[&str]) -> String {

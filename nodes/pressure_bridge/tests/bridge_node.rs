@@ -14,7 +14,7 @@ use pneumarm_interfaces::std_msgs::Header;
 use pneumarm_node::time::{secs_from_time, time_from_secs};
 use pneumarm_node::{qos, DdsConfig, Node, Publisher, RosArgs, Subscription};
 use pneumarm_testkit::domain::BRIDGE_NODE;
-use pneumarm_testkit::NodeProcess;
+use pneumarm_testkit::{assert_no_own_errors, NodeProcess};
 
 const WAIT: Duration = Duration::from_secs(15);
 const BRIDGE: &str = env!("CARGO_BIN_EXE_pressure_bridge");
@@ -144,14 +144,6 @@ fn stamped<T: pneumarm_interfaces::RosMessage>(
         }
         std::thread::sleep(Duration::from_micros(200));
     }
-}
-
-fn no_own_errors(log: &str) {
-    let own: Vec<&str> = log
-        .lines()
-        .filter(|l| l.starts_with("[ERROR]") && !l.contains("] [rustdds"))
-        .collect();
-    assert!(own.is_empty(), "{own:?}");
 }
 
 fn assert_close(got: &[f64; CHAMBERS], want: &[f64; CHAMBERS], at: &str) {
@@ -299,7 +291,7 @@ fn lock_step_set_points_follow_merged_commands_and_bad_ones_are_refused() {
     ] {
         assert!(log.contains(kind), "{kind}: {log}");
     }
-    no_own_errors(&log);
+    assert_no_own_errors(&log);
 }
 
 #[test]
@@ -408,7 +400,7 @@ fn real_time_starts_bumpless_then_holds_and_vents_to_p0_when_commands_stop() {
     eprintln!("pressure_bridge's log:\n{log}");
     assert!(status.success(), "{status}: {log}");
     assert!(log.contains("stopping: updates"), "{log}");
-    no_own_errors(&log);
+    assert_no_own_errors(&log);
 }
 
 /// Real time, one arm's controller goes silent while the other's commands go on: the bridge
@@ -486,7 +478,7 @@ fn real_time_holds_on_time_when_one_arm_goes_silent() {
     );
     let (status, log) = child.terminate();
     assert!(status.success(), "{status}: {log}");
-    no_own_errors(&log);
+    assert_no_own_errors(&log);
 }
 
 /// Lock-step with an emergency stop: `/emergency_stop` true turns the state to STOPPED while
@@ -608,7 +600,7 @@ fn lock_step_emergency_stop_vents_keeps_stepping_and_resumes_from_measured() {
     eprintln!("pressure_bridge's log:\n{log}");
     assert!(status.success(), "{status}: {log}");
     assert!(log.contains("emergency stops 1"), "{log}");
-    no_own_errors(&log);
+    assert_no_own_errors(&log);
 }
 
 #[test]
@@ -712,5 +704,5 @@ fn real_time_watchdog_fires_on_the_wall_clock_when_the_simulated_clock_stops() {
     );
     let (status, log) = child.terminate();
     assert!(status.success(), "{status}: {log}");
-    no_own_errors(&log);
+    assert_no_own_errors(&log);
 }

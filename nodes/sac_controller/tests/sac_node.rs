@@ -18,7 +18,7 @@ use pneumarm_node::time::time_from_secs;
 use pneumarm_node::{qos, DdsConfig, Node, Publisher, RosArgs, Subscription};
 use pneumarm_sac::{Arm, ArmInput, ArmSac, SacConfig, SacInput};
 use pneumarm_testkit::domain::SAC_NODE;
-use pneumarm_testkit::NodeProcess;
+use pneumarm_testkit::{assert_no_own_errors, NodeProcess};
 
 const SAC: &str = env!("CARGO_BIN_EXE_sac_controller");
 const WAIT: Duration = Duration::from_secs(15);
@@ -225,14 +225,6 @@ fn check_command(msg: &PressureCommand, names: &[&str], expected: &[f64], at: &s
     }
 }
 
-fn no_own_errors(log: &str) {
-    let own: Vec<&str> = log
-        .lines()
-        .filter(|l| l.starts_with("[ERROR]") && !l.contains("] [rustdds"))
-        .collect();
-    assert!(own.is_empty(), "{own:?}");
-}
-
 /// Sends the inputs for stamp t0 (and the chamber pressures) until the node answers.
 fn first_answer(
     fake: &Fake<'_>,
@@ -352,7 +344,7 @@ fn lock_step_publishes_one_command_per_stamp_equal_to_the_core_with_the_preset()
     eprintln!("sac_controller's log:\n{log}");
     assert!(status.success(), "exited with {status}:\n{log}");
     assert!(log.contains("stopping: steps 41"), "{log}");
-    no_own_errors(&log);
+    assert_no_own_errors(&log);
 }
 
 #[test]
@@ -533,7 +525,7 @@ fn one_subsystem_commands_only_its_cylinders_and_survives_nan_joint_states() {
     assert!(log.contains("impedance states 1,"), "{log}");
     assert!(log.contains("future stamps 2,"), "{log}");
     assert!(log.contains("(implausible)"), "{log}");
-    no_own_errors(&log);
+    assert_no_own_errors(&log);
 }
 
 #[test]
