@@ -2,9 +2,7 @@
 //! domain and in a namespace of this test's own; watched over DDS with pneumarm_node; fed
 //! bad and good set points; stopped with SIGTERM by its PID. Every wait is bounded.
 
-use std::fs::File;
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use pneumarm_interfaces::geometry_msgs::{PoseStamped, WrenchStamped};
@@ -14,82 +12,18 @@ use pneumarm_interfaces::std_msgs::{Header, String as RosString};
 use pneumarm_interfaces::tf2_msgs::TFMessage;
 use pneumarm_node::time::secs_from_time;
 use pneumarm_node::{qos, DdsConfig, Node, RosArgs, Subscription};
+use pneumarm_testkit::domain::PLANT_NODE;
+use pneumarm_testkit::{assert_no_own_errors, Domain, NodeProcess};
 
 const WAIT: Duration = Duration::from_secs(20);
 
-/// The child, killed (SIGKILL) if the test ends before it stopped it.
-struct Plant {
-    child: Child,
-    log: PathBuf,
-}
-
-impl Plant {
-    fn pid(&self) -> u32 {
-        self.child.id()
-    }
-
-    fn alive(&mut self) -> bool {
-        self.child.try_wait().unwrap().is_none()
-    }
-
-    /// SIGTERM by PID, then waits (bounded) for a clean exit; returns its log.
-    fn terminate(&mut self) -> (std::process::ExitStatus, String) {
-        let ok = Command::new("kill")
-            .args(["-TERM", &self.pid().to_string()])
-            .status()
-            .unwrap()
-            .success();
-        assert!(ok, "kill -TERM {} failed", self.pid());
-        let start = Instant::now();
-        let status = loop {
-            if let Some(s) = self.child.try_wait().unwrap() {
-                break s;
-            }
-            assert!(
-                start.elapsed() < Duration::from_secs(10),
-                "plant did not stop on SIGTERM"
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        };
-        (
-            status,
-            std::fs::read_to_string(&self.log).unwrap_or_default(),
-        )
-    }
-}
-
-impl Drop for Plant {
-    fn drop(&mut self) {
-        if self.child.try_wait().ok().flatten().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-        let _ = std::fs::remove_file(&self.log);
-    }
-}
-
-fn start_plant(domain: u16, namespace: &str, own_args: &[&str]) -> Plant {
+fn start_plant(domain: &Domain, namespace: &str, own_args: &[&str]) -> NodeProcess {
     let params = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../params/plant.yaml");
-    let log = std::env::temp_dir().join(format!(
-        "pneumarm_plant_test_{}.log",
-        namespace.trim_start_matches('/')
-    ));
-    let child = Command::new(env!("CARGO_BIN_EXE_plant"))
-        .args(own_args)
-        // --duration: an orphan stops by itself.
-        .args(["--duration", "120", "--ros-args", "-r"])
-        .arg(format!("__ns:={namespace}"))
-        .arg("--params-file")
-        .arg(&params)
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .env_remove("ROS_LOCALHOST_ONLY")
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(File::create(&log).unwrap())
-        .spawn()
-        .unwrap();
-    Plant { child, log }
+    let ns = format!("__ns:={namespace}");
+    // --duration: an orphan stops by itself.
+    let own = [own_args, &["--duration", "120"]].concat();
+    let ros = ["-r", &ns, "--params-file", params.to_str().unwrap()];
+    NodeProcess::start(env!("CARGO_BIN_EXE_plant"), domain, &own, &ros)
 }
 
 /// Waits (bounded) for the next message on `sub`.
@@ -127,12 +61,6 @@ fn count(log: &str, what: &str) -> u64 {
         .unwrap_or_else(|| panic!("no count after {what:?} in {line}"))
 }
 
-/// A domain of this test process's own (1..=100, below the ephemeral ports), so that tests
-/// running at the same time on this machine do not see each other.
-fn test_domain() -> u16 {
-    (1 + (std::process::id() + 25) % 100) as u16
-}
-
 fn watcher(domain: u16, namespace: &str) -> Node {
     Node::builder("plant_watcher")
         .args(RosArgs::parse(["--ros-args", "-r", &format!("__ns:={namespace}")]).unwrap())
@@ -143,11 +71,11 @@ fn watcher(domain: u16, namespace: &str) -> Node {
 
 #[test]
 fn plant_node_publishes_survives_bad_input_and_stops_cleanly() {
-    let domain = test_domain();
+    let domain = PLANT_NODE.claim();
     let namespace = format!("/plant_test_{}", std::process::id());
-    let mut plant = start_plant(domain, &namespace, &[]);
+    let mut plant = start_plant(&domain, &namespace, &[]);
 
-    let node = watcher(domain, &namespace);
+    let node = watcher(domain.id(), &namespace);
     let joints = node
         .subscription::<JointState>("joint_states", qos::ros_default())
         .unwrap();
@@ -301,7 +229,7 @@ fn plant_node_publishes_survives_bad_input_and_stops_cleanly() {
     let before = latest(&joints, "joint_states");
     std::thread::sleep(Duration::from_millis(300));
     let after = latest(&joints, "joint_states");
-    assert!(plant.alive(), "the plant died on bad set points");
+    assert!(plant.running(), "the plant died on bad set points");
     assert!(secs_from_time(&after.header.stamp) > secs_from_time(&before.header.stamp) + 0.1);
     assert!(after.position.iter().all(|p| p.is_finite()));
 
@@ -343,19 +271,15 @@ fn plant_node_publishes_survives_bad_input_and_stops_cleanly() {
     assert!(count(&log, "accepted") >= 1, "{log}");
     // No error of the node's own. (RustDDS logs some of its own where loopback has no
     // multicast flag, e.g. on leaving multicast groups it never joined.)
-    let own_errors: Vec<&str> = log
-        .lines()
-        .filter(|l| l.starts_with("[ERROR]") && !l.contains("] [rustdds"))
-        .collect();
-    assert!(own_errors.is_empty(), "{own_errors:?}");
+    assert_no_own_errors(&log);
 }
 
 #[test]
 fn stepped_plant_advances_one_period_per_set_point() {
-    let domain = test_domain();
+    let domain = PLANT_NODE.claim();
     let namespace = format!("/plant_stepped_test_{}", std::process::id());
-    let mut plant = start_plant(domain, &namespace, &["--stepped"]);
-    let node = watcher(domain, &namespace);
+    let mut plant = start_plant(&domain, &namespace, &["--stepped"]);
+    let node = watcher(domain.id(), &namespace);
     let pressures = node
         .subscription::<ChamberPressures>("chamber_pressures", qos::ros_default())
         .unwrap();
