@@ -3,9 +3,7 @@
 //! plant in this test process; its references and phases are checked against the core. Every
 //! wait is bounded; the child is stopped by its PID if the test fails.
 
-use std::fs::File;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use pneumarm_interfaces::builtin_interfaces::Time;
@@ -18,79 +16,23 @@ use pneumarm_node::time::{secs_from_time, time_from_secs};
 use pneumarm_node::{qos, DdsConfig, Node, RosArgs, Subscription};
 use pneumarm_plant::PlantParams;
 use pneumarm_task::{Ball, BallTask, Phase, Side, TaskParams};
+use pneumarm_testkit::domain::BALL_TASK_NODE;
+use pneumarm_testkit::{assert_no_own_errors, Domain, NodeProcess};
 
+const TASK: &str = env!("CARGO_BIN_EXE_ball_task");
 const WAIT: Duration = Duration::from_secs(20);
 
-/// The child, killed (SIGKILL, by its PID) if the test ends before it exited.
-struct TaskNode {
-    child: Child,
-    log: PathBuf,
-}
-
-impl TaskNode {
-    fn start(domain: u16, namespace: &str, own_args: &[&str], ros_args: &[&str]) -> TaskNode {
-        let params = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../params/ball_task.yaml");
-        let log = std::env::temp_dir().join(format!(
-            "pneumarm_ball_task_test_{}.log",
-            namespace.trim_start_matches('/')
-        ));
-        let child = Command::new(env!("CARGO_BIN_EXE_ball_task"))
-            .args(own_args)
-            .args(["--ros-args", "-r"])
-            .arg(format!("__ns:={namespace}"))
-            .arg("--params-file")
-            .arg(&params)
-            .args(ros_args)
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env_remove("ROS_LOCALHOST_ONLY")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(File::create(&log).unwrap())
-            .spawn()
-            .unwrap();
-        TaskNode { child, log }
-    }
-
-    fn exited(&mut self) -> Option<ExitStatus> {
-        self.child.try_wait().unwrap()
-    }
-
-    /// Waits (bounded) for the child to exit by itself; its status and log.
-    fn wait_exit(&mut self, within: Duration) -> (ExitStatus, String) {
-        let start = Instant::now();
-        let status = loop {
-            if let Some(s) = self.exited() {
-                break s;
-            }
-            assert!(
-                start.elapsed() < within,
-                "ball_task did not exit:\n{}",
-                self.log_text()
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        };
-        (status, self.log_text())
-    }
-
-    fn log_text(&self) -> String {
-        std::fs::read_to_string(&self.log).unwrap_or_default()
-    }
-}
-
-impl Drop for TaskNode {
-    fn drop(&mut self) {
-        if self.child.try_wait().ok().flatten().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-        let _ = std::fs::remove_file(&self.log);
-    }
-}
-
-/// A domain of this test process's own (1..=100), apart from other tests' domains.
-fn test_domain(offset: u32) -> u16 {
-    (1 + (std::process::id() + 61 + offset) % 100) as u16
+/// The node in `namespace`, with the shipped parameters file, then `ros_args`.
+fn task_node(
+    domain: &Domain,
+    namespace: &str,
+    own_args: &[&str],
+    ros_args: &[&str],
+) -> NodeProcess {
+    let params = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../params/ball_task.yaml");
+    let ns = format!("__ns:={namespace}");
+    let head = ["-r", &ns, "--params-file", params.to_str().unwrap()];
+    NodeProcess::start(TASK, domain, own_args, &[&head[..], ros_args].concat())
 }
 
 fn fake_plant(domain: u16, namespace: &str) -> Node {
@@ -197,25 +139,17 @@ fn stamped<T: pneumarm_interfaces::RosMessage>(
     }
 }
 
-fn no_own_errors(log: &str) {
-    let own: Vec<&str> = log
-        .lines()
-        .filter(|l| l.starts_with("[ERROR]") && !l.contains("] [rustdds"))
-        .collect();
-    assert!(own.is_empty(), "{own:?}");
-}
-
 #[test]
 fn lock_step_answers_every_joint_state_with_references_stamped_alike() {
-    let domain = test_domain(0);
+    let domain = BALL_TASK_NODE.claim();
     let namespace = format!("/ball_task_lock_test_{}", std::process::id());
-    let mut child = TaskNode::start(
-        domain,
+    let mut child = task_node(
+        &domain,
         &namespace,
         &["--lock-step"],
         &["-p", "done_hold_s:=0.3"],
     );
-    let node = fake_plant(domain, &namespace);
+    let node = fake_plant(domain.id(), &namespace);
     let joints = node
         .publisher::<JointState>("joint_states", qos::ros_default())
         .unwrap();
@@ -331,7 +265,7 @@ fn lock_step_answers_every_joint_state_with_references_stamped_alike() {
         "{answered} answers"
     );
     assert!(log.contains(", future 1,"), "{log}");
-    no_own_errors(&log);
+    assert_no_own_errors(&log);
 }
 
 fn short_params_file(dir: &Path) -> PathBuf {
@@ -360,7 +294,7 @@ fn short_params_file(dir: &Path) -> PathBuf {
 
 #[test]
 fn real_time_follows_the_simulated_clock_from_the_first_joint_state_and_exits_after_done() {
-    let domain = test_domain(50);
+    let domain = BALL_TASK_NODE.claim();
     let namespace = format!("/ball_task_rt_test_{}", std::process::id());
     let short = short_params_file(&std::env::temp_dir());
     let params = TaskParams::from_yaml(&std::fs::read_to_string(&short).unwrap()).unwrap();
@@ -370,8 +304,8 @@ fn real_time_follows_the_simulated_clock_from_the_first_joint_state_and_exits_af
         "{}",
         task.duration_s()
     );
-    let mut child = TaskNode::start(
-        domain,
+    let mut child = task_node(
+        &domain,
         &namespace,
         &[],
         &[
@@ -383,7 +317,7 @@ fn real_time_follows_the_simulated_clock_from_the_first_joint_state_and_exits_af
             "done_hold_s:=0.2",
         ],
     );
-    let node = fake_plant(domain, &namespace);
+    let node = fake_plant(domain.id(), &namespace);
     let clock = node.publisher::<Clock>("/clock", qos::clock()).unwrap();
     let joints = node
         .publisher::<JointState>("joint_states", qos::ros_default())
@@ -477,15 +411,15 @@ fn real_time_follows_the_simulated_clock_from_the_first_joint_state_and_exits_af
         Phase::Done,
         "the core agrees"
     );
-    no_own_errors(&log);
+    assert_no_own_errors(&log);
 }
 
 #[test]
 fn sigterm_stops_it_cleanly_while_it_runs() {
-    let domain = test_domain(25);
+    let domain = BALL_TASK_NODE.claim();
     let namespace = format!("/ball_task_term_test_{}", std::process::id());
-    let mut child = TaskNode::start(domain, &namespace, &[], &[]);
-    let node = fake_plant(domain, &namespace);
+    let mut child = task_node(&domain, &namespace, &[], &[]);
+    let node = fake_plant(domain.id(), &namespace);
     let joints = node
         .publisher::<JointState>("joint_states", qos::ros_default())
         .unwrap();
@@ -508,14 +442,8 @@ fn sigterm_stops_it_cleanly_while_it_runs() {
         std::thread::sleep(Duration::from_millis(20));
     }
     assert!(child.exited().is_none());
-    let ok = Command::new("kill")
-        .args(["-TERM", &child.child.id().to_string()])
-        .status()
-        .unwrap()
-        .success();
-    assert!(ok, "kill -TERM failed");
-    let (status, log) = child.wait_exit(Duration::from_secs(10));
+    let (status, log) = child.terminate();
     assert!(status.success(), "exited with {status}:\n{log}");
     assert!(log.contains("stopping: references published"), "{log}");
-    no_own_errors(&log);
+    assert_no_own_errors(&log);
 }
