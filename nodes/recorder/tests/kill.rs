@@ -12,7 +12,6 @@ mod common;
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::Path;
-use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use pneumarm_interfaces::rosgraph_msgs::Clock;
@@ -20,6 +19,7 @@ use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::to_cdr;
 use pneumarm_recorder::metadata::MetadataFile;
 use pneumarm_recorder::{recover, Bag, BagWriter, OfferedQos, WriterOptions};
+use pneumarm_testkit::{repo, NodeProcess};
 use serde_json::Value;
 
 /// Messages the parent waits for before it kills the child.
@@ -69,19 +69,18 @@ fn child(dir: &Path) {
 }
 
 fn killed_writer_leaves_a_readable_bag() {
-    common::require_python_modules(&[
+    repo::require_python_modules(&[
         "mcap.stream_reader",
         "mcap_ros2.decoder",
         "rosbags.highlevel",
     ]);
     let dir = common::scratch_dir("kill").join("killed");
-    let mut child = Command::new(std::env::current_exe().unwrap())
+    let mut child = NodeProcess::command(std::env::current_exe().unwrap())
         .arg("--child")
         .arg(&dir)
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("start the child writer");
-    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+        .piped()
+        .spawn();
+    let mut lines = BufReader::new(child.take_stdout()).lines();
     let started = Instant::now();
     let mut printed = 0u64;
     while printed < KILL_AFTER {
@@ -96,9 +95,9 @@ fn killed_writer_leaves_a_readable_bag() {
             "child too slow"
         );
     }
-    child.kill().expect("SIGKILL the child"); // SIGKILL
-    let status = child.wait().unwrap();
-    assert!(!status.success());
+    child.kill(); // SIGKILL, then reaped
+    let status = child.exited().expect("reaped");
+    assert!(!status.success(), "{status}:\n{}", child.log_text());
     // The lines it printed before it died: each message was written before its line.
     for line in lines {
         let line = line.unwrap();
@@ -157,7 +156,7 @@ fn killed_writer_leaves_a_readable_bag() {
     );
 
     // PyPI mcap's streaming reader gets the same messages, then hits the end.
-    let out = common::run_python_script("recorder_bags.py", &["stream".as_ref(), mcap.as_os_str()]);
+    let out = repo::run_python_script("recorder_bags.py", &["stream".as_ref(), mcap.as_os_str()]);
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     println!(
         "mcap stream reader: {} joint states, ended by {}",
@@ -173,7 +172,7 @@ fn killed_writer_leaves_a_readable_bag() {
     assert_eq!(v["counts"]["/clock"].as_u64().unwrap(), clocks.len() as u64);
 
     // rosbags needs the footer: it refuses the killed file...
-    let out = common::run_python_script("recorder_bags.py", &["rosbags".as_ref(), dir.as_os_str()]);
+    let out = repo::run_python_script("recorder_bags.py", &["rosbags".as_ref(), dir.as_os_str()]);
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     println!("rosbags on the killed bag: {}", v["error"]);
     assert_eq!(v["opened"], Value::Bool(false));
@@ -191,7 +190,7 @@ fn killed_writer_leaves_a_readable_bag() {
         .topics()
         .iter()
         .all(|t| t.type_hash.starts_with("RIHS01_")));
-    let out = common::run_python_script("recorder_bags.py", &["rosbags".as_ref(), dir.as_os_str()]);
+    let out = repo::run_python_script("recorder_bags.py", &["rosbags".as_ref(), dir.as_os_str()]);
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["opened"], Value::Bool(true), "{v}");
     let indices: Vec<u64> = v["joint_indices"]

@@ -7,7 +7,6 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use pneumarm_interfaces::builtin_interfaces::Time;
@@ -18,6 +17,8 @@ use pneumarm_interfaces::std_msgs::{Header, String as RosString};
 use pneumarm_node::{qos, DdsConfig, Node, RosArgs};
 use pneumarm_recorder::metadata::MetadataFile;
 use pneumarm_recorder::Bag;
+use pneumarm_testkit::domain::RECORDER_NODE;
+use pneumarm_testkit::{Domain, NodeProcess};
 use serde_json::Value;
 
 /// Messages per topic.
@@ -26,50 +27,20 @@ const N: u64 = 300;
 /// Frame id of the messages sent before the recorder is known to have matched.
 const WARMUP: &str = "warmup";
 
-/// A domain of this test's own: 100..149 for the first test, 150..199 for the second, apart
-/// from the default 0 (and from each other, as the tests run in parallel).
-fn domain_id(test: u16) -> u16 {
-    100 + 50 * test + (std::process::id() % 50) as u16
-}
-
-/// The recorder process; killed if a test fails before it is stopped.
-struct Recorder(Child);
-
-impl Drop for Recorder {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
 /// Starts the recorder on `domain` with `args` (after `--output DIR`).
-fn start_recorder(dir: &Path, domain: u16, args: &[&str]) -> Recorder {
-    let child = Command::new(env!("CARGO_BIN_EXE_recorder"))
+fn start_recorder(dir: &Path, domain: &Domain, args: &[&str]) -> NodeProcess {
+    NodeProcess::command(env!("CARGO_BIN_EXE_recorder"))
+        .domain(domain)
         .arg("--output")
         .arg(dir)
         .args(args)
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
         .spawn()
-        .expect("start the recorder");
-    Recorder(child)
 }
 
 /// SIGINT, then its log; panics unless it exits with success.
-fn stop_recorder(recorder: &mut Recorder) -> String {
-    let pid = recorder.0.id().to_string();
-    let status = Command::new("kill").args(["-INT", &pid]).status().unwrap();
-    assert!(status.success());
-    let child = std::mem::replace(&mut recorder.0, Command::new("true").spawn().unwrap());
-    let out = child.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(
-        out.status.success(),
-        "recorder exit {}:\n{stderr}",
-        out.status
-    );
+fn stop_recorder(recorder: &mut NodeProcess) -> String {
+    let (status, stderr) = recorder.interrupt();
+    assert!(status.success(), "recorder exit {status}:\n{stderr}");
     stderr
 }
 
@@ -120,10 +91,10 @@ fn pressure_command(k: u64) -> PressureCommand {
 fn records_every_message_of_two_topics() {
     let scratch = common::scratch_dir("recorder_node");
     let dir = scratch.join("bag");
-    let domain = domain_id(0);
+    let domain = RECORDER_NODE.claim();
     let mut recorder = start_recorder(
         &dir,
-        domain,
+        &domain,
         &[
             "--topics",
             "/joint_states,/left_arm/pressure_command",
@@ -132,7 +103,7 @@ fn records_every_message_of_two_topics() {
             "flush_period_s:=0.1",
         ],
     );
-    let node = publisher_node(domain);
+    let node = publisher_node(domain.id());
     let js = node
         .publisher::<JointState>("/joint_states", qos::ros_default())
         .unwrap();
@@ -250,10 +221,10 @@ fn records_every_message_of_two_topics() {
 fn sim_time_log_times_are_the_stamps() {
     let scratch = common::scratch_dir("recorder_sim");
     let dir = scratch.join("bag");
-    let domain = domain_id(1);
+    let domain = RECORDER_NODE.claim();
     let mut recorder = start_recorder(
         &dir,
-        domain,
+        &domain,
         &[
             "--topics",
             "/clock,/joint_states,/robot_description",
@@ -264,7 +235,7 @@ fn sim_time_log_times_are_the_stamps() {
             "flush_period_s:=0.1",
         ],
     );
-    let node = publisher_node(domain);
+    let node = publisher_node(domain.id());
     let clock = node.publisher::<Clock>("/clock", qos::clock()).unwrap();
     let js = node
         .publisher::<JointState>("/joint_states", qos::ros_default())

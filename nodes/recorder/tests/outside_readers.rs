@@ -23,6 +23,7 @@ use pneumarm_interfaces::std_msgs::String as RosString;
 use pneumarm_interfaces::tf2_msgs::TFMessage;
 use pneumarm_interfaces::{RosMessage, Sample, SampleSource};
 use pneumarm_recorder::{BagWriter, OfferedQos, WriterOptions};
+use pneumarm_testkit::repo;
 use serde_json::{json, Value};
 
 const PER_TOPIC: u64 = 25;
@@ -56,7 +57,7 @@ fn add<T: RosMessage + Sample>(
 
 #[test]
 fn mcap_and_rosbags_decode_every_message() {
-    common::require_python_modules(&[
+    repo::require_python_modules(&[
         "mcap",
         "mcap_ros2.decoder",
         "rosbags.highlevel",
@@ -101,9 +102,9 @@ fn mcap_and_rosbags_decode_every_message() {
         serde_json::to_string(&json!({ "topics": exp })).unwrap(),
     )
     .unwrap();
-    let msgs_dir = common::repo_root().join("msgs");
+    let msgs_dir = repo::repo_root().join("msgs");
     let check = |what: &str| {
-        let out = common::run_python_script(
+        let out = repo::run_python_script(
             "recorder_bags.py",
             &[
                 "check".as_ref(),

@@ -1,94 +1,16 @@
-//! Helpers shared by the recorder's tests: the repository, the Python interpreter with the
-//! outside references (as in the suite's tests/support), scratch directories and samples.
-//!
-//! A missing reference is a test failure that says how to install it, never a skip.
+//! Helpers shared by the recorder's tests: scratch directories and samples. (The repository
+//! and the Python interpreter with the outside references are pneumarm_testkit's.)
 #![allow(dead_code)]
 
-use std::ffi::OsStr;
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::Header;
 
-/// The repository root (two levels above this crate).
-pub fn repo_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .expect("repository root")
-}
-
-/// `$PNEUMARM_PYTHON`, else the repository's `.venv` (made by `tests/setup.sh`), else
-/// `python3`.
-pub fn python() -> PathBuf {
-    if let Some(p) = std::env::var_os("PNEUMARM_PYTHON") {
-        return PathBuf::from(p);
-    }
-    let venv = repo_root().join(".venv/bin/python");
-    if venv.exists() {
-        return venv;
-    }
-    PathBuf::from("python3")
-}
-
-/// Panics, with install instructions, unless every module imports in [`python`].
-pub fn require_python_modules(modules: &[&str]) {
-    let py = python();
-    let code = modules
-        .iter()
-        .map(|m| format!("import {m}"))
-        .collect::<Vec<_>>()
-        .join("; ");
-    match Command::new(&py).arg("-c").arg(&code).output() {
-        Ok(o) if o.status.success() => {}
-        Ok(o) => panic!(
-            "outside reference missing: `{}` cannot import {modules:?}:\n{}\nrun `bash \
-             tests/setup.sh` (it installs tests/python/requirements.txt into .venv), or set \
-             PNEUMARM_PYTHON to an interpreter that has them",
-            py.display(),
-            String::from_utf8_lossy(&o.stderr)
-        ),
-        Err(e) => panic!(
-            "outside reference missing: cannot run Python `{}`: {e}; run `bash tests/setup.sh`",
-            py.display()
-        ),
-    }
-}
-
-/// Runs `tests/python/<script>` with `args`; panics with its output unless it succeeds.
-pub fn run_python_script(script: &str, args: &[&OsStr]) -> Output {
-    let out = run_python_script_status(script, args);
-    if !out.status.success() {
-        panic!(
-            "`{script}` failed ({}):\n--- stdout\n{}\n--- stderr\n{}",
-            out.status,
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        );
-    }
-    out
-}
-
-/// Runs `tests/python/<script>` with `args` and returns its output whatever its status.
-pub fn run_python_script_status(script: &str, args: &[&OsStr]) -> Output {
-    let py = python();
-    let path = repo_root().join("tests/python").join(script);
-    Command::new(&py)
-        .arg(&path)
-        .args(args)
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run `{}`: {e}", py.display()))
-}
-
 /// A fresh scratch directory under the target directory, unique to `tag` and this process.
 pub fn scratch_dir(tag: &str) -> PathBuf {
-    let dir =
-        PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create scratch dir");
-    dir
+    pneumarm_testkit::scratch_dir!(tag)
 }
 
 /// The 14 joint names in plant order.
