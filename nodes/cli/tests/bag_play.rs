@@ -13,12 +13,12 @@
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStdin, Command, Stdio};
+use std::process::ChildStdin;
 use std::sync::{mpsc, Mutex};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{command, pneumarm, python, repo_root, Run, COMMAND_LIMIT};
+use common::{pneumarm, process, Run, COMMAND_LIMIT};
 
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::geometry_msgs::{Vector3, Wrench, WrenchStamped};
@@ -26,6 +26,8 @@ use pneumarm_interfaces::rosgraph_msgs::Clock;
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::{Header, String as RosString};
 use pneumarm_recorder::{Bag, BagWriter, OfferedQos, WriterOptions};
+use pneumarm_testkit::domain::BAG_PLAY;
+use pneumarm_testkit::{python, repo_root, NodeProcess};
 use serde_json::Value;
 
 static SERIAL: Mutex<()> = Mutex::new(());
@@ -34,11 +36,6 @@ static SERIAL: Mutex<()> = Mutex::new(());
 const T0: u64 = 1_700_000_000_000_000_000;
 /// The bag's last log time minus its first, ns.
 const SPAN: u64 = 2_990_000_000;
-
-/// A domain of this test process's own (1..=100, with an offset of its own).
-fn test_domain() -> u16 {
-    (1 + (std::process::id() + 23) % 100) as u16
-}
 
 fn stamp(ns: u64) -> Time {
     Time {
@@ -144,7 +141,7 @@ const ALL: [(&str, &str, &str); 4] = [
 
 /// The Cyclone DDS subscriber, killed if the test ends before it reported.
 struct Peer {
-    child: Child,
+    proc: NodeProcess,
     stdin: Option<ChildStdin>,
     lines: mpsc::Receiver<String>,
 }
@@ -152,29 +149,15 @@ struct Peer {
 impl Peer {
     /// Starts the peer on `topics` and waits until its readers exist.
     fn start(domain: u16, topics: &[(&str, &str, &str)]) -> Peer {
-        let mut cmd = Command::new(python());
-        cmd.arg(repo_root().join("tests/python/bag_play_peer.py"))
+        let mut cmd = NodeProcess::command(python())
+            .arg(repo_root().join("tests/python/bag_play_peer.py"))
             .args(["--domain", &domain.to_string()]);
         for (name, ty, qos) in topics {
-            cmd.args(["--topic", name, ty, qos]);
+            cmd = cmd.args(["--topic", name, ty, qos]);
         }
-        let mut child = cmd
-            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env_remove("ROS_LOCALHOST_ONLY")
-            .env_remove("CYCLONEDDS_URI")
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .unwrap_or_else(|e| {
-                panic!(
-                    "cannot run {} (tests/setup.sh makes .venv with cyclonedds; or set \
-                     PNEUMARM_PYTHON): {e}",
-                    python().display()
-                )
-            });
-        let stdin = child.stdin.take();
-        let stdout = child.stdout.take().unwrap();
+        let mut proc = cmd.env_remove("CYCLONEDDS_URI").piped().spawn();
+        let stdin = Some(proc.take_stdin());
+        let stdout = proc.take_stdout();
         let (tx, lines) = mpsc::channel();
         std::thread::spawn(move || {
             for line in BufReader::new(stdout).lines().map_while(Result::ok) {
@@ -183,11 +166,7 @@ impl Peer {
                 }
             }
         });
-        let mut peer = Peer {
-            child,
-            stdin,
-            lines,
-        };
+        let mut peer = Peer { proc, stdin, lines };
         let first = peer.line(Duration::from_secs(30));
         assert_eq!(first, "ready", "the peer did not start");
         peer
@@ -195,8 +174,13 @@ impl Peer {
 
     fn line(&mut self, limit: Duration) -> String {
         self.lines.recv_timeout(limit).unwrap_or_else(|e| {
-            let _ = self.child.kill();
-            panic!("no line from the peer within {limit:?} ({e}); is cyclonedds installed in {}? (bash tests/setup.sh)", python().display())
+            self.proc.kill();
+            panic!(
+                "no line from the peer within {limit:?} ({e}); is cyclonedds installed in {}? \
+                 (bash tests/setup.sh)\n{}",
+                python().display(),
+                self.proc.log_text()
+            )
         })
     }
 
@@ -208,17 +192,8 @@ impl Peer {
             let _ = writeln!(stdin, "stop");
         }
         let line = self.line(Duration::from_secs(20));
-        let _ = self.child.wait();
+        let _ = self.proc.stop(None, Duration::from_secs(20));
         serde_json::from_str(&line).unwrap_or_else(|e| panic!("not a report ({e}): {line}"))
-    }
-}
-
-impl Drop for Peer {
-    fn drop(&mut self) {
-        if self.child.try_wait().ok().flatten().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
     }
 }
 
@@ -250,7 +225,8 @@ fn play_ok(domain: u16, args: &[&str]) -> Run {
 #[test]
 fn every_message_arrives_with_its_topics_qos_and_bytes() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let domain = test_domain();
+    let claim = BAG_PLAY.claim();
+    let domain = claim.id();
     let dir = bag_dir("all");
     write_bag(&dir);
     let expected = bag_totals(&dir);
@@ -290,7 +266,8 @@ fn every_message_arrives_with_its_topics_qos_and_bytes() {
 #[test]
 fn clock_rate_and_topics() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let domain = test_domain();
+    let claim = BAG_PLAY.claim();
+    let domain = claim.id();
     let dir = bag_dir("clock");
     write_bag(&dir);
     let expected = bag_totals(&dir);
@@ -362,12 +339,13 @@ fn clock_rate_and_topics() {
 #[test]
 fn loop_from_an_offset_until_ctrl_c() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let domain = test_domain();
+    let claim = BAG_PLAY.claim();
+    let domain = claim.id();
     let dir = bag_dir("loop");
     write_bag(&dir);
     let peer = Peer::start(domain, &ALL[..1]);
     // From 2 s on (100 joint states), at twice the speed: a pass every 0.5 s.
-    let mut play = command(
+    let mut play = process(
         domain,
         &[
             "bag",
@@ -382,27 +360,12 @@ fn loop_from_an_offset_until_ctrl_c() {
             "1.5",
         ],
     )
-    .spawn()
-    .unwrap();
+    .spawn();
     std::thread::sleep(Duration::from_millis(4_000));
-    assert!(play.try_wait().unwrap().is_none(), "--loop ended by itself");
-    let pid = play.id().to_string();
-    assert!(Command::new("kill")
-        .args(["-INT", &pid])
-        .status()
-        .unwrap()
-        .success());
-    let start = Instant::now();
-    while play.try_wait().unwrap().is_none() {
-        if start.elapsed() > COMMAND_LIMIT {
-            let _ = play.kill();
-            panic!("bag play did not stop on SIGINT");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    let out = play.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{}: {stderr}", out.status);
+    assert!(play.running(), "--loop ended by itself");
+    play.signal("INT");
+    let (status, stderr) = play.wait_exit(COMMAND_LIMIT);
+    assert!(status.success(), "{status}: {stderr}");
     assert_eq!(stderr, "", "a quiet stop");
     let r = peer.report();
     println!("peer: {r}");

@@ -8,111 +8,35 @@
 //! `cargo build --release --bins -p pneumarm_plant`.
 
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{ok, pneumarm, pneumarm_with, repo_root, state_dir};
+use common::{ok, pneumarm, pneumarm_with, state_dir};
 
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::{AirSupply, ChamberPressures};
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::{Header, String as RosString};
 use pneumarm_recorder::{BagWriter, OfferedQos, WriterOptions};
+use pneumarm_testkit::domain::CLI_NODE;
+use pneumarm_testkit::{release_bin, repo_root, Domain, NodeProcess};
 
-/// Where the release node binaries are: `$PNEUMARM_BIN_DIR`, else `<target>/release`.
-fn bin_dir() -> PathBuf {
-    if let Ok(d) = std::env::var("PNEUMARM_BIN_DIR") {
-        return PathBuf::from(d);
-    }
-    let target = std::env::var("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| repo_root().join("target"));
-    let target = if target.is_absolute() {
-        target
-    } else {
-        repo_root().join(target)
-    };
-    target.join("release")
-}
-
-/// A domain of this test process's own (1..=100, as the other node tests, with another
-/// offset), so that tests running at the same time do not see each other.
-fn test_domain() -> u16 {
-    (1 + (std::process::id() + 61) % 100) as u16
-}
-
-/// The plant, killed if the test ends before it stopped it.
-struct Plant {
-    child: Child,
-    log: PathBuf,
-}
-
-impl Plant {
-    fn start(domain: u16, namespace: &str) -> Plant {
-        let exe = bin_dir().join("plant");
-        assert!(
-            exe.is_file(),
-            "{} is missing: build the nodes first (tests/run.sh does: cargo build --release \
-             --locked --bins -p pneumarm_plant ...)",
-            exe.display()
-        );
-        let log = std::env::temp_dir().join(format!(
-            "pneumarm_cli_test_plant_{}.log",
-            std::process::id()
-        ));
-        let child = Command::new(exe)
-            // --duration: an orphan stops by itself.
-            .args(["--duration", "120", "--ros-args", "-r"])
-            .arg(format!("__ns:={namespace}"))
-            .arg("--params-file")
-            .arg(repo_root().join("params/plant.yaml"))
-            // Set points stamped anywhere in the first 1000 s of simulated time are fresh,
-            // so that one typed on the command line (stamp 0) is taken.
-            .args(["-p", "setpoint_timeout_s:=1000.0"])
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env_remove("ROS_LOCALHOST_ONLY")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(std::fs::File::create(&log).unwrap())
-            .spawn()
-            .unwrap();
-        Plant { child, log }
-    }
-
-    /// SIGTERM by PID, a bounded wait for the exit; its log.
-    fn terminate(&mut self) -> String {
-        let pid = self.child.id().to_string();
-        assert!(Command::new("kill")
-            .args(["-TERM", &pid])
-            .status()
-            .unwrap()
-            .success());
-        let start = Instant::now();
-        loop {
-            if let Some(status) = self.child.try_wait().unwrap() {
-                let log = std::fs::read_to_string(&self.log).unwrap_or_default();
-                assert!(status.success(), "plant exited with {status}:\n{log}");
-                return log;
-            }
-            assert!(
-                start.elapsed() < Duration::from_secs(10),
-                "plant did not stop on SIGTERM"
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    }
-}
-
-impl Drop for Plant {
-    fn drop(&mut self) {
-        if self.child.try_wait().ok().flatten().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-        let _ = std::fs::remove_file(&self.log);
-    }
+/// The release plant in `namespace`, killed if the test ends before it stopped it.
+fn start_plant(domain: &Domain, namespace: &str) -> NodeProcess {
+    let ns = format!("__ns:={namespace}");
+    let params = repo_root().join("params/plant.yaml");
+    let ros = [
+        "-r",
+        &ns,
+        "--params-file",
+        params.to_str().unwrap(),
+        // Set points stamped anywhere in the first 1000 s of simulated time are fresh, so
+        // that one typed on the command line (stamp 0) is taken.
+        "-p",
+        "setpoint_timeout_s:=1000.0",
+    ];
+    // --duration: an orphan stops by itself.
+    NodeProcess::start(release_bin("plant"), domain, &["--duration", "120"], &ros)
 }
 
 /// The messages of `topic echo` output: YAML documents each followed by `---`.
@@ -142,9 +66,10 @@ fn count(log: &str, what: &str) -> u64 {
 
 #[test]
 fn the_tool_lists_echoes_measures_and_publishes_on_a_live_plant() {
-    let domain = test_domain();
+    let claim = CLI_NODE.claim();
+    let domain = claim.id();
     let ns = format!("/cli_test_{}", std::process::id());
-    let mut plant = Plant::start(domain, &ns);
+    let mut plant = start_plant(&claim, &ns);
     let js_topic = format!("{ns}/joint_states");
 
     // echo first: it waits (up to its spin time) for the plant to be discovered.
@@ -332,7 +257,8 @@ fn the_tool_lists_echoes_measures_and_publishes_on_a_live_plant() {
     assert_eq!(r.code, 2, "{}", r.stderr);
     assert!(r.stderr.contains("no field `dat`"), "{}", r.stderr);
 
-    let log = plant.terminate();
+    let (status, log) = plant.terminate();
+    assert!(status.success(), "plant exited with {status}:\n{log}");
     assert!(count(&log, "accepted") >= 1, "{log}");
     eprintln!("whole test {:.1} s", started.elapsed().as_secs_f64());
 }
@@ -348,7 +274,8 @@ fn dds_line(line: &str) -> bool {
 /// DDS layer's lines are in the tool's log file. `--verbose` and `RUST_LOG` bring them back.
 #[test]
 fn the_dds_layers_messages_go_to_the_log_file_not_the_terminal() {
-    let domain = test_domain();
+    let claim = CLI_NODE.claim();
+    let domain = claim.id();
     let log_file = state_dir().join("pneumarm").join("cli.log");
     let lines = |s: &str| s.lines().map(String::from).collect::<Vec<_>>();
 

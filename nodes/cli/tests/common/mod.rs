@@ -3,16 +3,13 @@
 #![allow(dead_code)]
 
 use std::path::PathBuf;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
+use std::time::Duration;
+
+use pneumarm_testkit::{output_within, ros_command, NodeCommand, NodeProcess};
 
 /// The longest any one command may take.
 pub const COMMAND_LIMIT: Duration = Duration::from_secs(30);
-
-/// The repository root.
-pub fn repo_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 /// What one run of the tool gave.
 pub struct Run {
@@ -31,33 +28,22 @@ pub fn state_dir() -> PathBuf {
 }
 
 /// `pneumarm ARGS` on `domain`, localhost only, `RUST_LOG` unset, the log file in
-/// [`state_dir`], stdin closed, stdout and stderr piped: to spawn.
+/// [`state_dir`]: to run to its end.
 pub fn command(domain: u16, args: &[&str]) -> Command {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_pneumarm"));
+    let mut cmd = ros_command(env!("CARGO_BIN_EXE_pneumarm"), domain);
     cmd.args(args)
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .env_remove("ROS_LOCALHOST_ONLY")
         .env_remove("RUST_LOG")
-        .env("XDG_STATE_HOME", state_dir())
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
+        .env("XDG_STATE_HOME", state_dir());
     cmd
 }
 
-/// The Python interpreter with the outside references (tests/setup.sh):
-/// `$PNEUMARM_PYTHON`, else the repository's `.venv`, else `python3`.
-pub fn python() -> PathBuf {
-    if let Some(p) = std::env::var_os("PNEUMARM_PYTHON") {
-        return PathBuf::from(p);
-    }
-    let venv = repo_root().join(".venv/bin/python");
-    if venv.exists() {
-        venv
-    } else {
-        PathBuf::from("python3")
-    }
+/// The same as a process the test stops itself (stderr in its log, stdout closed).
+pub fn process(domain: u16, args: &[&str]) -> NodeCommand {
+    NodeProcess::command(env!("CARGO_BIN_EXE_pneumarm"))
+        .domain(domain)
+        .args(args)
+        .env_remove("RUST_LOG")
+        .env("XDG_STATE_HOME", state_dir())
 }
 
 /// Runs `pneumarm ARGS` on `domain`, localhost only, killing it after [`COMMAND_LIMIT`].
@@ -67,28 +53,20 @@ pub fn pneumarm(domain: u16, args: &[&str]) -> Run {
 
 /// [`pneumarm`] with environment variables `env` (`RUST_LOG` is unset unless given).
 pub fn pneumarm_with(domain: u16, args: &[&str], env: &[(&str, &str)]) -> Run {
-    let mut child = command(domain, args)
-        .envs(env.iter().copied())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > COMMAND_LIMIT {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "pneumarm {args:?} did not finish within {COMMAND_LIMIT:?}:\n{}\n{}",
-                String::from_utf8_lossy(&out.stdout),
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    let out = child.wait_with_output().unwrap();
+    let out = output_within(
+        command(domain, args).envs(env.iter().copied()),
+        COMMAND_LIMIT,
+    );
+    let Some(status) = out.status else {
+        panic!(
+            "pneumarm {args:?} did not finish within {COMMAND_LIMIT:?}:\n{}\n{}",
+            out.stdout, out.stderr
+        );
+    };
     Run {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+        code: status.code().unwrap_or(-1),
+        stdout: out.stdout,
+        stderr: out.stderr,
     }
 }
 
