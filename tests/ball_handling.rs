@@ -11,22 +11,31 @@
 //! `cargo build --release --locked --bins -p pneumarm_plant -p pneumarm_task -p pneumarm_impedance
 //! -p pneumarm_sac -p pneumarm_bridge -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch`.
 
-mod support;
-
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Mutex;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use pneumarm_recorder::Bag;
+use pneumarm_testkit::domain::BALL_HANDLING;
+use pneumarm_testkit::{repo, scratch_dir, Domain, NodeProcess};
 use serde_json::Value;
 
 /// One launch at a time: the runs share two cores.
 static RUNS: Mutex<()> = Mutex::new(());
 
+/// How long a launch may take to start its nodes, or to stop once told (or stalled).
+const STOP_WITHIN: Duration = Duration::from_secs(120);
+
 fn bin_dir() -> PathBuf {
-    support::release_bin_dir()
+    repo::release_bin_dir()
+}
+
+/// The fixed DDS domain `id` of this file's range (pneumarm_testkit's table), held for the
+/// test (another run of it waits).
+fn domain(id: u16) -> Domain {
+    BALL_HANDLING.claim_fixed(id)
 }
 
 struct Run {
@@ -38,7 +47,7 @@ struct Run {
     stderr: String,
 }
 
-fn launch(tag: &str, domain: u16, extra: &[&str]) -> Run {
+fn launch(tag: &str, domain: &Domain, extra: &[&str]) -> Run {
     launch_with_faults(tag, domain, extra, &[], &[0, 3])
 }
 
@@ -55,7 +64,7 @@ struct Fault {
 /// with one of `codes` and keeps the console quiet.
 fn launch_with_faults(
     tag: &str,
-    domain: u16,
+    domain: &Domain,
     extra: &[&str],
     faults: &[Fault],
     codes: &[i32],
@@ -68,27 +77,24 @@ fn launch_with_faults(
          -p pneumarm_bridge -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch)",
         exe.display()
     );
-    let scratch = support::scratch_dir(tag);
+    let scratch = scratch_dir!(tag);
     let dir = scratch.join("run");
     let _ = std::fs::remove_dir_all(&dir);
     let (out_path, err_path) = (scratch.join("stdout.txt"), scratch.join("stderr.txt"));
     let start = Instant::now();
-    let mut child = Command::new(&exe)
+    let mut child = NodeProcess::command(&exe)
         .arg("--run-dir")
         .arg(&dir)
-        .arg("--domain")
-        .arg(domain.to_string())
+        .args(["--domain", &domain.to_string()])
         .args(extra)
-        .current_dir(support::repo_root())
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .stdout(std::fs::File::create(&out_path).expect("stdout file"))
-        .stderr(std::fs::File::create(&err_path).expect("stderr file"))
-        .spawn()
-        .expect("run pneumarm_launch");
+        .current_dir(repo::repo_root())
+        .stdout_at(&out_path)
+        .log_at(&err_path)
+        .spawn();
     let mut pending: Vec<&Fault> = faults.iter().collect();
     let mut plant_started: Option<Instant> = None;
     let status = loop {
-        if let Some(status) = child.try_wait().expect("wait for pneumarm_launch") {
+        if let Some(status) = child.exited() {
             break status;
         }
         std::thread::sleep(std::time::Duration::from_millis(10));
@@ -286,8 +292,8 @@ fn messages(bag: &Path) -> BTreeMap<String, Vec<(u64, Vec<u8>)>> {
 #[test]
 fn lock_step_experiment_over_dds_handles_the_ball_records_readably_and_repeats_exactly() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
-    support::require_python_modules(&["mcap", "mcap_ros2", "rosbags"]);
-    let a = launch("ball_handling_a", 71, &[]);
+    repo::require_python_modules(&["mcap", "mcap_ros2", "rosbags"]);
+    let a = launch("ball_handling_a", &domain(71), &[]);
     println!("{}", a.stdout);
     println!(
         "lock-step run, all nodes as processes: {:.1} s wall",
@@ -305,7 +311,7 @@ fn lock_step_experiment_over_dds_handles_the_ball_records_readably_and_repeats_e
     assert!(rise > 0.10, "the ball was not lifted: {rise} m");
 
     // Outside readers, as ROS 2 users read a bag.
-    let out = support::run_python_script("run_bag_check.py", &[a.dir.join("bag").as_os_str()]);
+    let out = repo::run_python_script("run_bag_check.py", &[a.dir.join("bag").as_os_str()]);
     assert!(
         out.status.success(),
         "{}",
@@ -336,7 +342,7 @@ fn lock_step_experiment_over_dds_handles_the_ball_records_readably_and_repeats_e
     );
 
     // A second run gives the same messages, topic by topic.
-    let b = launch("ball_handling_b", 72, &["--no-report"]);
+    let b = launch("ball_handling_b", &domain(72), &["--no-report"]);
     let theirs = messages(&b.dir.join("bag"));
     assert_eq!(
         ours.keys().collect::<Vec<_>>(),
@@ -391,7 +397,7 @@ fn real_time_short_experiment_holds_the_ball() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
     let r = launch(
         "ball_handling_rt",
-        73,
+        &domain(73),
         &[
             "--real-time",
             "--task-params",
@@ -435,13 +441,19 @@ fn alive(pid: u32) -> bool {
 #[test]
 fn a_failing_node_fails_the_run_with_its_name_and_leaves_no_process() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
-    let dir = support::scratch_dir("ball_handling_fail");
+    let dir = scratch_dir!("ball_handling_fail");
     let bad = dir.join("bad_task.yaml");
     std::fs::write(&bad, "/**:\n  ros__parameters:\n    grip_force_n: -5.0\n").unwrap();
     let run_dir = dir.join("run");
     let _ = std::fs::remove_dir_all(&run_dir);
+    let domain = domain(74);
     let out = Command::new(bin_dir().join("pneumarm_launch"))
-        .args(["--domain", "74", "--no-report", "--task-params"])
+        .args([
+            "--domain",
+            &domain.to_string(),
+            "--no-report",
+            "--task-params",
+        ])
         .arg(&bad)
         .arg("--run-dir")
         .arg(&run_dir)
@@ -468,18 +480,14 @@ fn a_failing_node_fails_the_run_with_its_name_and_leaves_no_process() {
 /// SIGINT to the launcher (Ctrl-C) mid-run stops every node; the recorder finishes its bag.
 #[test]
 fn interrupting_the_launcher_stops_every_node_and_finishes_the_bag() {
-    use std::io::Read;
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
-    let run_dir = support::scratch_dir("ball_handling_int").join("run");
+    let run_dir = scratch_dir!("ball_handling_int").join("run");
     let _ = std::fs::remove_dir_all(&run_dir);
-    let mut child = Command::new(bin_dir().join("pneumarm_launch"))
-        .args(["--domain", "75", "--no-report", "--run-dir"])
+    let domain = domain(75);
+    let mut child = NodeProcess::command(bin_dir().join("pneumarm_launch"))
+        .args(["--domain", &domain.to_string(), "--no-report", "--run-dir"])
         .arg(&run_dir)
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("start pneumarm_launch");
+        .spawn();
     // Let the plant run a few simulated seconds.
     let bag_dir = run_dir.join("bag");
     let start = Instant::now();
@@ -492,19 +500,8 @@ fn interrupting_the_launcher_stops_every_node_and_finishes_the_bag() {
             break;
         }
     }
-    let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .expect("kill");
-    assert!(status.success());
-    let code = child.wait().expect("wait");
-    let mut stderr = String::new();
-    child
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut stderr)
-        .unwrap();
+    child.signal("INT");
+    let (code, stderr) = child.wait_exit(STOP_WITHIN);
     assert!(!code.success(), "an interrupted run reports failure");
     assert!(stderr.contains("interrupted"), "{stderr}");
     let pids = started_pids(&stderr);
@@ -526,56 +523,35 @@ fn interrupting_the_launcher_stops_every_node_and_finishes_the_bag() {
 /// mid-run) stalls the chain; the launcher names it and fails the run, and stops the rest.
 #[test]
 fn a_silent_node_stalls_the_lock_step_and_is_named() {
-    use std::io::{BufRead, BufReader};
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
-    let run_dir = support::scratch_dir("ball_handling_silent").join("run");
+    let run_dir = scratch_dir!("ball_handling_silent").join("run");
     let _ = std::fs::remove_dir_all(&run_dir);
-    let mut child = Command::new(bin_dir().join("pneumarm_launch"))
+    let domain = domain(76);
+    let mut child = NodeProcess::command(bin_dir().join("pneumarm_launch"))
         .args([
             "--domain",
-            "76",
+            &domain.to_string(),
             "--no-report",
             "--stall-timeout",
             "2",
             "--run-dir",
         ])
         .arg(&run_dir)
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("start pneumarm_launch");
-    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
-    let mut log = String::new();
-    let mut sac = None;
-    let mut plant_started = false;
-    for line in lines.by_ref() {
-        let line = line.expect("stderr");
-        log.push_str(&line);
-        log.push('\n');
-        if let Some((name, pid)) = started_pids(&line).pop() {
-            if name == "right_sac" {
-                sac = Some(pid);
-            }
-            if name == "plant" {
-                plant_started = true;
-                break;
-            }
-        }
-    }
-    assert!(plant_started, "{log}");
-    let sac = sac.expect("right_sac started");
+        .spawn();
+    // The plant is started last, after the controllers.
+    child.wait_for_log("]: started plant (pid ", STOP_WITHIN);
+    let sac = started_pids(&child.log_text())
+        .into_iter()
+        .find(|(name, _)| name == "right_sac")
+        .map(|(_, pid)| pid)
+        .expect("right_sac started");
     std::thread::sleep(std::time::Duration::from_secs(2));
     let stopped = Command::new("kill")
         .args(["-STOP", &sac.to_string()])
         .status()
         .expect("kill");
     assert!(stopped.success());
-    for line in lines {
-        log.push_str(&line.expect("stderr"));
-        log.push('\n');
-    }
-    let code = child.wait().expect("wait");
+    let (code, log) = child.wait_exit(STOP_WITHIN);
     println!("{log}");
     assert!(!code.success());
     assert!(
@@ -646,7 +622,7 @@ fn paper_structure_short_run_records_its_configuration_and_runs_without_our_addi
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
     let r = launch(
         "ball_handling_paper",
-        77,
+        &domain(77),
         &[
             "--paper-structure",
             "--task-params",
@@ -788,14 +764,14 @@ fn paper_structure_short_run_records_its_configuration_and_runs_without_our_addi
 /// on stderr naming the file, exit status 2, and nothing started (not even the run folder).
 #[test]
 fn plant_params_that_cannot_be_used_exit_2_naming_the_file() {
-    let dir = support::scratch_dir("ball_handling_plant_params_bad");
+    let dir = scratch_dir!("ball_handling_plant_params_bad");
     let bad = dir.join("not_a_plant.yaml");
     std::fs::write(&bad, "/**:\n  ros__parameters:\n    dt_s: 0.001\n").unwrap();
     for file in [PathBuf::from("/nonexistent/plant.yaml"), bad] {
         let run_dir = dir.join("run");
         let _ = std::fs::remove_dir_all(&run_dir);
         let out = Command::new(bin_dir().join("pneumarm_launch"))
-            .args(["--domain", "78", "--plant-params"])
+            .args(["--domain", &domain(78).to_string(), "--plant-params"])
             .arg(&file)
             .arg("--run-dir")
             .arg(&run_dir)
@@ -823,8 +799,8 @@ fn plant_params_that_cannot_be_used_exit_2_naming_the_file() {
 #[test]
 fn plant_params_file_reaches_the_plant_the_task_and_the_report() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
-    let dir = support::scratch_dir("ball_handling_plant_params");
-    let shipped = std::fs::read_to_string(support::repo_path("params/plant.yaml")).unwrap();
+    let dir = scratch_dir!("ball_handling_plant_params");
+    let shipped = std::fs::read_to_string(repo::repo_path("params/plant.yaml")).unwrap();
     let mut text = shipped.clone();
     for (from, to) in [
         ("radius_m: 0.11 ", "radius_m: 0.105 "),
@@ -848,7 +824,7 @@ fn plant_params_file_reaches_the_plant_the_task_and_the_report() {
     let file_arg = file.display().to_string();
     let r = launch(
         "ball_handling_plant_params_run",
-        79,
+        &domain(79),
         &["--plant-params", &file_arg, "--duration", "1"],
     );
     println!("{}", r.stdout);
@@ -890,7 +866,7 @@ fn plant_params_file_reaches_the_plant_the_task_and_the_report() {
 fn a_node_hung_in_its_start_up_is_restarted_once_and_the_run_completes() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
     let real = bin_dir();
-    let bins = support::scratch_dir("ball_handling_hang_bins");
+    let bins = scratch_dir!("ball_handling_hang_bins");
     let _ = std::fs::remove_dir_all(&bins);
     std::fs::create_dir_all(&bins).unwrap();
     for b in [
@@ -914,12 +890,12 @@ fn a_node_hung_in_its_start_up_is_restarted_once_and_the_run_completes() {
     std::fs::write(&fake, script).unwrap();
     use std::os::unix::fs::PermissionsExt;
     std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
-    let task = support::repo_path("params/ball_task_short.yaml");
+    let task = repo::repo_path("params/ball_task_short.yaml");
     let bin_arg = bins.display().to_string();
     let task_arg = task.display().to_string();
     let run = launch(
         "ball_handling_hang",
-        79,
+        &domain(80),
         &[
             "--bin-dir",
             &bin_arg,
@@ -981,36 +957,31 @@ fn stopping_count(run: &Run, name: &str, key: &str) -> u64 {
 /// (the launcher's verdict).
 #[test]
 fn bad_input_on_every_topic_is_rejected_and_counted_and_the_ball_is_held() {
-    support::require_python_modules(&["cyclonedds"]);
+    repo::require_python_modules(&["cyclonedds"]);
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
-    let domain = 76;
+    let domain = domain(86);
     let per_kind = 10u64;
-    let peer = Command::new(support::python())
-        .arg(support::repo_path("tests/python/hostile_peer.py"))
+    let peer_out = scratch_dir!("ball_handling_hostile_peer").join("report.json");
+    let mut peer = NodeProcess::command(repo::python())
+        .arg(repo::repo_path("tests/python/hostile_peer.py"))
         .args(["--domain", &domain.to_string(), "--start", "12"])
         .args(["--per-kind", &per_kind.to_string()])
         .env_remove("CYCLONEDDS_URI")
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("start hostile_peer.py");
+        .stdout_at(&peer_out)
+        .spawn();
     let r = launch(
         "ball_handling_hostile",
-        domain,
+        &domain,
         &[
             "--real-time",
             "--task-params",
             "params/ball_task_short.yaml",
         ],
     );
-    let out = peer.wait_with_output().expect("hostile_peer.py");
-    let text = String::from_utf8_lossy(&out.stdout);
+    let (status, peer_log) = peer.wait_exit(STOP_WITHIN);
+    let text = std::fs::read_to_string(&peer_out).unwrap_or_default();
     println!("{}\nthe peer: {text}", r.stdout);
-    assert!(
-        out.status.success(),
-        "{text}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(status.success(), "{status}: {text}\n{peer_log}");
     let report: Value = serde_json::from_str(text.trim()).expect("the peer's JSON");
     let sent = &report["sent"];
     let n = |topic: &str, kind: &str| sent[topic][kind].as_u64().unwrap_or(0);
@@ -1205,7 +1176,7 @@ fn a_controller_killed_mid_carry_is_started_again_and_the_ball_is_held() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
     let r = launch_with_faults(
         "fault_kill_sac",
-        81,
+        &domain(81),
         &[
             "--real-time",
             "--task-params",
@@ -1256,7 +1227,7 @@ fn a_controller_stopped_and_continued_is_started_again_and_the_ball_is_held() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
     let r = launch_with_faults(
         "fault_stop_impedance",
-        82,
+        &domain(82),
         &[
             "--real-time",
             "--task-params",
@@ -1356,7 +1327,7 @@ fn the_plant_frozen_for_a_second_goes_on_and_the_ball_is_held() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
     let r = launch_with_faults(
         "fault_stop_plant",
-        83,
+        &domain(83),
         &[
             "--real-time",
             "--task-params",
@@ -1404,11 +1375,11 @@ fn the_plant_frozen_for_a_second_goes_on_and_the_ball_is_held() {
 #[test]
 fn the_recorder_killed_mid_run_leaves_a_bag_the_outside_readers_read() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
-    support::require_python_modules(&["mcap", "mcap_ros2", "rosbags"]);
+    repo::require_python_modules(&["mcap", "mcap_ros2", "rosbags"]);
     let kill_at = 12.0;
     let r = launch_with_faults(
         "fault_kill_recorder",
-        84,
+        &domain(84),
         &[
             "--real-time",
             "--task-params",
@@ -1458,8 +1429,8 @@ fn the_recorder_killed_mid_run_leaves_a_bag_the_outside_readers_read() {
         .find(|p| p.extension().is_some_and(|x| x == "truncated"))
         .expect("the cut file kept as .truncated");
     let script = "recorder_bags.py";
-    let stream = support::run_python_script(script, &["stream".as_ref(), cut.as_os_str()]);
-    let rosbags = support::run_python_script(script, &["rosbags".as_ref(), bag_dir.as_os_str()]);
+    let stream = repo::run_python_script(script, &["stream".as_ref(), cut.as_os_str()]);
+    let rosbags = repo::run_python_script(script, &["rosbags".as_ref(), bag_dir.as_os_str()]);
     let stream: Value = serde_json::from_slice(&stream.stdout).expect("stream JSON");
     let rosbags: Value = serde_json::from_slice(&rosbags.stdout).expect("rosbags JSON");
     assert_eq!(rosbags["opened"], true, "{rosbags}");
@@ -1492,10 +1463,11 @@ fn the_recorder_killed_mid_run_leaves_a_bag_the_outside_readers_read() {
 #[test]
 fn a_foreign_clock_jump_fails_the_run() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
-    support::require_python_modules(&["cyclonedds"]);
-    let domain = 85u16;
+    repo::require_python_modules(&["cyclonedds"]);
+    let claim = domain(85);
+    let domain = claim.id();
     let peer = std::thread::spawn(move || {
-        support::run_python_script(
+        repo::run_python_script(
             "foreign_clock.py",
             &[
                 "--domain".as_ref(),
@@ -1507,7 +1479,7 @@ fn a_foreign_clock_jump_fails_the_run() {
     });
     let r = launch_with_faults(
         "fault_foreign_clock",
-        domain,
+        &claim,
         &[
             "--real-time",
             "--task-params",

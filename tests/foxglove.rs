@@ -17,22 +17,23 @@
 //! must still pass (RESULT: passed) with the viewer subscribed. The bridge listens on
 //! 127.0.0.1 only unless told otherwise (checked in the kernel's socket table). Beside a
 //! plant alone, the client checks the subprotocol negotiation and that the topics of a
-//! publisher that leaves are unadvertised. DDS domains: 91 (the run), 92 (the plant alone),
-//! 93 (the bridge alone).
+//! publisher that leaves are unadvertised. DDS domains (fixed, in pneumarm_testkit's
+//! table, claimed while in use): 91 (the run), 92 (the plant alone), 93 (the bridge alone).
 //!
 //! Needs the release binaries (tests/run.sh builds them, `-p pneumarm_foxglove` among them).
-
-mod support;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::ffi::OsStr;
 use std::path::PathBuf;
-use std::process::{Command, Stdio};
+use std::process::Command;
+use std::time::Duration;
 
+use pneumarm_testkit::domain::FOXGLOVE;
+use pneumarm_testkit::{repo, scratch_dir, NodeProcess};
 use serde_json::Value;
 
 fn bin_dir() -> PathBuf {
-    support::release_bin_dir()
+    repo::release_bin_dir()
 }
 
 fn free_port() -> u16 {
@@ -90,7 +91,7 @@ fn urdf_moving_edges() -> BTreeSet<(String, String)> {
 
 #[test]
 fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
-    support::require_python_modules(&["websockets.sync.client", "mcap_ros2.decoder", "rosbags"]);
+    repo::require_python_modules(&["websockets.sync.client", "mcap_ros2.decoder", "rosbags"]);
     let exe = bin_dir().join("pneumarm_launch");
     assert!(
         exe.is_file() && bin_dir().join("foxglove_bridge").is_file(),
@@ -98,24 +99,28 @@ fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
         exe.display()
     );
     let port = free_port();
-    let dir = support::scratch_dir("foxglove").join("run");
-    let launcher = Command::new(&exe)
-        .args(["--domain", "91", "--real-time", "--task-params"])
-        .arg(support::repo_path("params/ball_task_short.yaml"))
+    let dir = scratch_dir!("foxglove").join("run");
+    let domain = FOXGLOVE.claim_fixed(91);
+    let launch_out = dir.with_file_name("launch_stdout.txt");
+    let mut launcher = NodeProcess::command(&exe)
+        .args([
+            "--domain",
+            &domain.to_string(),
+            "--real-time",
+            "--task-params",
+        ])
+        .arg(repo::repo_path("params/ball_task_short.yaml"))
         .arg("--run-dir")
         .arg(&dir)
         .args(["--foxglove", &port.to_string()])
-        .current_dir(support::repo_root())
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start pneumarm_launch");
+        .current_dir(repo::repo_root())
+        .stdout_at(&launch_out)
+        .spawn();
 
     let required: Vec<&str> = EXPECTED.iter().map(|(t, _)| *t).collect();
     let url = format!("ws://127.0.0.1:{port}");
-    let client = Command::new(support::python())
-        .arg(support::repo_path("tests/python/foxglove_client.py"))
+    let client = Command::new(repo::python())
+        .arg(repo::repo_path("tests/python/foxglove_client.py"))
         .args([
             OsStr::new("run"),
             OsStr::new("--url"),
@@ -133,10 +138,8 @@ fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
         ])
         .output()
         .expect("run the Foxglove client");
-    let run = launcher
-        .wait_with_output()
-        .expect("wait for pneumarm_launch");
-    let stdout = String::from_utf8_lossy(&run.stdout);
+    let (run_status, run_stderr) = launcher.wait_exit(Duration::from_secs(300));
+    let stdout = std::fs::read_to_string(&launch_out).unwrap_or_default();
     let client_out = String::from_utf8_lossy(&client.stdout);
     let client_err = String::from_utf8_lossy(&client.stderr);
     let logs = dir.join("logs");
@@ -144,12 +147,12 @@ fn foxglove_client_sees_the_suite_and_decodes_joint_states_and_tf() {
     let context = format!(
         "client ({}):\n{client_out}\n{client_err}\nlauncher ({}):\n{stdout}\n{}\nbridge log:\n{bridge_log}",
         client.status,
-        run.status,
-        String::from_utf8_lossy(&run.stderr)
+        run_status,
+        run_stderr
     );
     assert!(client.status.success(), "the client failed\n{context}");
     // The run with the bridge and a subscribed client still completes and passes.
-    assert_eq!(run.status.code(), Some(0), "{context}");
+    assert_eq!(run_status.code(), Some(0), "{context}");
     assert!(stdout.contains("RESULT: passed"), "{context}");
     assert!(
         stdout.contains(&format!("ws://127.0.0.1:{port}")),
@@ -390,7 +393,7 @@ fn assert_cdr_le(decoded: &Value, topic: &str) {
 
 /// (index into `pressure_pa`, label) of every path of the layout's pressure plots.
 fn layout_pressure_labels() -> Vec<(usize, String)> {
-    let text = std::fs::read_to_string(support::repo_path("launch_scripts/foxglove_layout.json"))
+    let text = std::fs::read_to_string(repo::repo_path("launch_scripts/foxglove_layout.json"))
         .expect("launch_scripts/foxglove_layout.json");
     let layout: Value = serde_json::from_str(&text).expect("the layout is JSON");
     let mut out = Vec::new();
@@ -412,49 +415,27 @@ fn layout_pressure_labels() -> Vec<(usize, String)> {
 /// nowhere else. SIGINT stops it cleanly.
 #[test]
 fn the_bridge_listens_on_loopback_only_by_default() {
-    use std::io::{BufRead, BufReader};
     let exe = bin_dir().join("foxglove_bridge");
     assert!(
         exe.is_file(),
         "{} is missing: build the nodes first",
         exe.display()
     );
-    let mut child = Command::new(&exe)
+    let domain = FOXGLOVE.claim_fixed(93);
+    let mut child = NodeProcess::command(&exe)
         .args(["--port", "0"])
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .env("ROS_DOMAIN_ID", "93")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start foxglove_bridge");
+        .domain(&domain)
+        .stdout_to_log()
+        .spawn();
     // Its start-up line names the address it listens on (with the port the kernel chose).
-    let (tx, rx) = std::sync::mpsc::channel();
-    for stream in [
-        Box::new(child.stderr.take().unwrap()) as Box<dyn std::io::Read + Send>,
-        Box::new(child.stdout.take().unwrap()),
-    ] {
-        let tx = tx.clone();
-        std::thread::spawn(move || {
-            for line in BufReader::new(stream).lines().map_while(Result::ok) {
-                let _ = tx.send(line);
-            }
-        });
-    }
-    let mut seen = Vec::new();
-    let url = loop {
-        match rx.recv_timeout(std::time::Duration::from_secs(30)) {
-            Ok(line) => {
-                if let Some((_, rest)) = line.split_once("Foxglove WebSocket server on ws://") {
-                    break rest.split_whitespace().next().unwrap().to_string();
-                }
-                seen.push(line);
-            }
-            Err(_) => {
-                let _ = child.kill();
-                panic!("no start-up line from foxglove_bridge: {seen:#?}");
-            }
-        }
-    };
+    let line = child.wait_for_log(
+        "Foxglove WebSocket server on ws://",
+        Duration::from_secs(30),
+    );
+    let (_, rest) = line
+        .split_once("Foxglove WebSocket server on ws://")
+        .unwrap();
+    let url = rest.split_whitespace().next().unwrap().to_string();
     let (host, port) = url.rsplit_once(':').unwrap();
     let port: u16 = port.parse().unwrap();
     assert_eq!(host, "127.0.0.1", "{url}");
@@ -475,71 +456,10 @@ fn the_bridge_listens_on_loopback_only_by_default() {
     };
     let v4 = listening("/proc/net/tcp");
     let v6 = listening("/proc/net/tcp6");
-    let _ = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status();
-    let status = child.wait().expect("wait for foxglove_bridge");
+    let (status, _) = child.interrupt();
     assert_eq!(v4, ["0100007F"], "listening on 127.0.0.1 only (IPv4)");
     assert!(v6.is_empty(), "not listening on IPv6: {v6:?}");
     assert!(status.success(), "SIGINT stops it cleanly: {status}");
-}
-
-/// A process of the test's own, stopped on drop (SIGINT, then SIGKILL) if still running.
-struct Proc {
-    child: std::process::Child,
-    log: PathBuf,
-}
-
-impl Proc {
-    fn start(exe: &std::path::Path, args: &[&str], domain: u16, log: PathBuf) -> Proc {
-        let child = Command::new(exe)
-            .args(args)
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env_remove("ROS_LOCALHOST_ONLY")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(std::fs::File::create(&log).expect("a log file"))
-            .spawn()
-            .unwrap_or_else(|e| panic!("cannot start {}: {e}", exe.display()));
-        Proc { child, log }
-    }
-
-    /// Its exit status within `within` (SIGINT first unless `already_told`), SIGKILL after;
-    /// None if it had to be killed.
-    fn stop(&mut self, already_told: bool, within: std::time::Duration) -> Option<i32> {
-        let running = |c: &mut std::process::Child| c.try_wait().ok().flatten().is_none();
-        if running(&mut self.child) && !already_told {
-            let _ = Command::new("kill")
-                .args(["-INT", &self.child.id().to_string()])
-                .status();
-        }
-        let start = std::time::Instant::now();
-        while running(&mut self.child) && start.elapsed() < within {
-            std::thread::sleep(std::time::Duration::from_millis(20));
-        }
-        match self.child.try_wait() {
-            Ok(Some(s)) => s.code(),
-            _ => {
-                let _ = self.child.kill();
-                let _ = self.child.wait();
-                None
-            }
-        }
-    }
-
-    fn log(&self) -> String {
-        std::fs::read_to_string(&self.log).unwrap_or_default()
-    }
-}
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        if self.child.try_wait().ok().flatten().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-    }
 }
 
 /// The plant's topics in stepped mode with no controller (it re-publishes its state twice a
@@ -558,29 +478,31 @@ const PLANT_TOPICS: &[&str] = &["/joint_states", "/tf", "/robot_description", "/
 /// with a warning status.
 #[test]
 fn the_bridge_withdraws_the_topics_of_a_publisher_that_left() {
-    support::require_python_modules(&["websockets.sync.client", "mcap_ros2.decoder", "rosbags"]);
+    repo::require_python_modules(&["websockets.sync.client", "mcap_ros2.decoder", "rosbags"]);
     let (bridge_exe, plant_exe) = (bin_dir().join("foxglove_bridge"), bin_dir().join("plant"));
     assert!(
         bridge_exe.is_file() && plant_exe.is_file(),
         "{} or plant is missing: build the nodes first (tests/run.sh does)",
         bridge_exe.display()
     );
-    let domain = 92;
-    let dir = support::scratch_dir("foxglove-withdraw");
+    let domain = FOXGLOVE.claim_fixed(92);
+    let dir = scratch_dir!("foxglove-withdraw");
     let port = free_port();
-    let port_arg = port.to_string();
-    let mut bridge = Proc::start(
-        &bridge_exe,
-        &["--port", &port_arg],
-        domain,
-        dir.join("foxglove_bridge.log"),
-    );
-    let mut plant = Proc::start(&plant_exe, &["--stepped"], domain, dir.join("plant.log"));
-    let client = Command::new(support::python())
-        .arg(support::repo_path("tests/python/foxglove_client.py"))
+    let mut bridge = NodeProcess::command(&bridge_exe)
+        .args(["--port", &port.to_string()])
+        .domain(&domain)
+        .log_at(dir.join("foxglove_bridge.log"))
+        .spawn();
+    let mut plant = NodeProcess::command(&plant_exe)
+        .arg("--stepped")
+        .domain(&domain)
+        .log_at(dir.join("plant.log"))
+        .spawn();
+    let client = Command::new(repo::python())
+        .arg(repo::repo_path("tests/python/foxglove_client.py"))
         .args(["withdraw", "--url", &format!("ws://127.0.0.1:{port}")])
         .args(["--watch", &PLANT_TOPICS.join(",")])
-        .args(["--kill", &plant.child.id().to_string()])
+        .args(["--kill", &plant.pid().to_string()])
         .args([
             "--samples",
             "1",
@@ -591,16 +513,18 @@ fn the_bridge_withdraws_the_topics_of_a_publisher_that_left() {
         ])
         .output()
         .expect("run the Foxglove client");
-    let plant_status = plant.stop(true, std::time::Duration::from_secs(10));
-    let bridge_status = bridge.stop(false, std::time::Duration::from_secs(10));
+    let within = Duration::from_secs(10);
+    // The client stopped the plant; the bridge gets SIGINT here.
+    let plant_status = plant.stop(None, within).and_then(|s| s.code());
+    let bridge_status = bridge.stop(Some("INT"), within).and_then(|s| s.code());
     let client_out = String::from_utf8_lossy(&client.stdout);
     let context = format!(
         "client ({}):\n{client_out}\n{}\nplant ({plant_status:?}):\n{}\nbridge \
          ({bridge_status:?}):\n{}",
         client.status,
         String::from_utf8_lossy(&client.stderr),
-        plant.log(),
-        bridge.log()
+        plant.log_text(),
+        bridge.log_text()
     );
     assert!(client.status.success(), "the client failed\n{context}");
     let c: Value = serde_json::from_str(client_out.trim()).expect("the client prints JSON");
@@ -675,7 +599,7 @@ fn the_bridge_withdraws_the_topics_of_a_publisher_that_left() {
         Some(0),
         "the bridge stops cleanly on SIGINT\n{context}"
     );
-    let log = bridge.log();
+    let log = bridge.log_text();
     assert!(
         log.contains("/joint_states: no publisher any more; withdrawn"),
         "{log}"
@@ -688,7 +612,7 @@ fn the_bridge_withdraws_the_topics_of_a_publisher_that_left() {
 /// as an empty plot in Foxglove.
 #[test]
 fn the_foxglove_layout_refers_to_the_suites_topics_and_fields() {
-    let text = std::fs::read_to_string(support::repo_path("launch_scripts/foxglove_layout.json"))
+    let text = std::fs::read_to_string(repo::repo_path("launch_scripts/foxglove_layout.json"))
         .expect("launch_scripts/foxglove_layout.json");
     let layout: Value = serde_json::from_str(&text).expect("the layout is JSON");
     let types: BTreeMap<&str, &str> = EXPECTED.iter().copied().collect();

@@ -8,9 +8,8 @@
 //! type hashes with rosbags' `hash_rihs01` (its ROS 2 Jazzy store, with `pneumarm_msgs`
 //! registered from the .msg files). See the script.
 
-mod support;
-
 use pneumarm_interfaces::all_types;
+use pneumarm_testkit::{repo, scratch_dir};
 use serde_json::{json, Value};
 
 /// Samples per type: enough for every sequence to take lengths 0..=3 somewhere.
@@ -35,7 +34,7 @@ fn count_after(stdout: &str, prefix: &str) -> usize {
 
 #[test]
 fn rosbags_encodes_and_decodes_like_us() {
-    support::require_python_modules(&["rosbags", "numpy"]);
+    repo::require_python_modules(&["rosbags", "numpy"]);
 
     let types: Vec<Value> = all_types()
         .iter()
@@ -64,7 +63,7 @@ fn rosbags_encodes_and_decodes_like_us() {
             })
         })
         .collect();
-    let dir = support::scratch_dir("msgs_rosbags");
+    let dir = scratch_dir!("msgs_rosbags");
     let file = dir.join("samples.json");
     std::fs::write(
         &file,
@@ -72,8 +71,8 @@ fn rosbags_encodes_and_decodes_like_us() {
     )
     .unwrap();
 
-    let msgs_dir = support::repo_path("msgs");
-    let out = support::run_python_script(
+    let msgs_dir = repo::repo_path("msgs");
+    let out = repo::run_python_script(
         "rosbags_crosscheck.py",
         &[file.as_os_str(), msgs_dir.as_os_str()],
     );

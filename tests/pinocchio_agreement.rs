@@ -3,10 +3,9 @@
 //! Jacobian (base axes), M(θ), g(θ), h(θ, θ̇) and the RNEA torque must agree within 1e-9
 //! relative. Pinocchio (PyPI `pin`) is required: without it this test fails, it never skips.
 
-mod support;
-
 use nalgebra::{Matrix3, SMatrix, Vector3};
 use pneumarm_model::{ArmModel, JointVector, Side, DOF};
+use pneumarm_testkit::{repo, scratch_dir};
 use serde::Deserialize;
 
 /// States per arm (the issue asks for at least 200).
@@ -71,7 +70,7 @@ fn compare_with_pinocchio(
     let out = scratch.join(format!("{arm_name}-{seed}.json"));
     let states = STATES.to_string();
     let seed = seed.to_string();
-    support::run_python_script(
+    repo::run_python_script(
         "pin_reference.py",
         &[
             "--urdf".as_ref(),
@@ -151,9 +150,9 @@ fn compare_with_pinocchio(
 /// The shipped URDF, both arms.
 #[test]
 fn arm_model_agrees_with_pinocchio_at_random_states() {
-    support::require_python_modules(&["pinocchio", "numpy"]);
-    let urdf = support::repo_path("urdf/pneumarm.urdf");
-    let scratch = support::scratch_dir("pinocchio");
+    repo::require_python_modules(&["pinocchio", "numpy"]);
+    let urdf = repo::repo_path("urdf/pneumarm.urdf");
+    let scratch = scratch_dir!("pinocchio");
     for (side, seed) in [(Side::Left, 20261213u64), (Side::Right, 20261214u64)] {
         println!("{}", compare_with_pinocchio(&urdf, side, seed, &scratch));
     }
@@ -165,8 +164,8 @@ fn arm_model_agrees_with_pinocchio_at_random_states() {
 /// path of the model; this exercises the general one.
 #[test]
 fn arm_model_agrees_with_pinocchio_on_a_general_chain() {
-    support::require_python_modules(&["pinocchio", "numpy"]);
-    let scratch = support::scratch_dir("pinocchio-general");
+    repo::require_python_modules(&["pinocchio", "numpy"]);
+    let scratch = scratch_dir!("pinocchio-general");
     let path = scratch.join("general.urdf");
     std::fs::write(&path, general_chain_urdf(99)).expect("write fixture URDF");
     println!("{}", compare_with_pinocchio(&path, Side::Left, 7, &scratch));

@@ -16,122 +16,31 @@
 //! `cargo build --release --locked --bins -p pneumarm_plant -p pneumarm_bridge` (and, for the
 //! whole launch, the bins of every node package, as tests/run.sh builds them).
 
-mod support;
-
 use std::collections::{BTreeMap, HashMap};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::path::Path;
+use std::process::Command;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use pneumarm_bridge::BridgeParams;
+use pneumarm_testkit::domain::{ROS2_INTEROP, ROS2_INTEROP_NETNS};
+use pneumarm_testkit::{output_within, release_bin, repo, scratch_dir, NodeProcess};
 use serde_json::Value;
 
 /// One test at a time: the rate measurement wants the two cores to itself.
 static SERIAL: Mutex<()> = Mutex::new(());
 
-fn bin(name: &str) -> PathBuf {
-    let dir = support::release_bin_dir();
-    let exe = dir.join(name);
-    assert!(
-        exe.is_file(),
-        "{} is missing: build the nodes first (tests/run.sh does: cargo build --release --locked \
-         --bins -p pneumarm_plant -p pneumarm_bridge ...)",
-        exe.display()
-    );
-    exe
-}
-
-/// A domain of this test process's own within 1..=100 (below the ephemeral ports), offset
-/// from the node tests' choice.
-fn test_domain() -> u16 {
-    (1 + (std::process::id() + 60) % 100) as u16
-}
-
-/// A node binary running as its own process; stopped with SIGINT (then SIGKILL) on drop.
-struct NodeProcess {
-    child: Child,
-    log: PathBuf,
-}
-
-impl NodeProcess {
-    fn start(name: &str, exe: &Path, args: &[&str], domain: u16, dir: &Path) -> Self {
-        let log = dir.join(format!("{name}.log"));
-        let child = Command::new(exe)
-            .args(args)
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env_remove("ROS_LOCALHOST_ONLY")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(std::fs::File::create(&log).expect("node log"))
-            .spawn()
-            .unwrap_or_else(|e| panic!("cannot start {}: {e}", exe.display()));
-        NodeProcess { child, log }
-    }
-
-    /// SIGINT, then the exit status and the log (SIGKILL after 5 s).
-    fn stop(&mut self) -> (Option<i32>, String) {
-        if self.child.try_wait().ok().flatten().is_none() {
-            let _ = Command::new("kill")
-                .args(["-INT", &self.child.id().to_string()])
-                .status();
-            let start = Instant::now();
-            while self.child.try_wait().ok().flatten().is_none()
-                && start.elapsed() < Duration::from_secs(5)
-            {
-                std::thread::sleep(Duration::from_millis(20));
-            }
-        }
-        let status = match self.child.try_wait() {
-            Ok(Some(s)) => s.code(),
-            _ => {
-                let _ = self.child.kill();
-                let _ = self.child.wait();
-                None
-            }
-        };
-        (
-            status,
-            std::fs::read_to_string(&self.log).unwrap_or_default(),
-        )
-    }
-}
-
-impl Drop for NodeProcess {
-    fn drop(&mut self) {
-        if self.child.try_wait().ok().flatten().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-    }
+/// SIGINT, then the exit code and the log (SIGKILL after 5 s: None).
+fn stop(node: &mut NodeProcess) -> (Option<i32>, String) {
+    let status = node.stop(Some("INT"), Duration::from_secs(5));
+    (status.and_then(|s| s.code()), node.log_text())
 }
 
 /// Runs `cmd`, killing it after `limit`; its stdout, or a panic with both outputs.
 fn run_bounded(mut cmd: Command, what: &str, limit: Duration) -> String {
-    let out_path = support::scratch_dir(&format!("interop-{what}")).join("out");
-    let err_path = out_path.with_extension("err");
-    let mut child = cmd
-        .stdin(Stdio::null())
-        .stdout(std::fs::File::create(&out_path).unwrap())
-        .stderr(std::fs::File::create(&err_path).unwrap())
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot run {what}: {e}"));
-    let start = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break Some(s);
-        }
-        if start.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            break None;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    let stdout = std::fs::read_to_string(&out_path).unwrap_or_default();
-    let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
-    match status {
+    let out = output_within(&mut cmd, limit);
+    let (stdout, stderr) = (out.stdout, out.stderr);
+    match out.status {
         Some(s) if s.success() => stdout,
         Some(s) => panic!("{what} failed ({s}):\n--- stdout\n{stdout}\n--- stderr\n{stderr}"),
         None => panic!("{what} did not finish within {limit:?}:\n{stdout}\n{stderr}"),
@@ -182,37 +91,28 @@ const EXPECTED_TOPICS: &[(&str, &str)] = &[
 #[test]
 fn ros2_tools_on_cyclone_dds_see_and_drive_the_suite() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    support::require_python_modules(&["cyclonedds"]);
-    let (plant_exe, bridge_exe) = (bin("plant"), bin("pressure_bridge"));
-    let dir = support::scratch_dir("ros2-interop");
-    let domain = test_domain();
+    repo::require_python_modules(&["cyclonedds"]);
+    let (plant_exe, bridge_exe) = (release_bin("plant"), release_bin("pressure_bridge"));
+    let dir = scratch_dir!("ros2-interop");
+    let domain = ROS2_INTEROP.claim();
     let start = Instant::now();
     // --duration: an orphan stops by itself.
-    let mut plant = NodeProcess::start(
-        "plant",
-        &plant_exe,
-        &[
-            "--duration",
-            "90",
-            "--ros-args",
-            "-p",
-            "use_sim_time:=false",
-        ],
-        domain,
-        &dir,
-    );
-    let mut bridge = NodeProcess::start(
-        "pressure_bridge",
-        &bridge_exe,
+    let mut plant = NodeProcess::command(&plant_exe)
+        .domain(&domain)
+        .log_at(dir.join("plant.log"))
+        .args(["--duration", "90"])
+        .ros_args(["-p", "use_sim_time:=false"])
+        .spawn();
+    let mut bridge = NodeProcess::command(&bridge_exe)
+        .domain(&domain)
+        .log_at(dir.join("pressure_bridge.log"))
         // On the plant's /clock, as the launcher runs the controllers: the plant takes only
         // set points stamped with its own time.
-        &["--ros-args", "-p", "use_sim_time:=true"],
-        domain,
-        &dir,
-    );
+        .ros_args(["-p", "use_sim_time:=true"])
+        .spawn();
 
-    let mut peer = Command::new(support::python());
-    peer.arg(support::repo_path("tests/python/ros2_peer.py"))
+    let mut peer = Command::new(repo::python());
+    peer.arg(repo::repo_path("tests/python/ros2_peer.py"))
         .args([
             "--domain",
             &domain.to_string(),
@@ -228,8 +128,8 @@ fn ros2_tools_on_cyclone_dds_see_and_drive_the_suite() {
         ])
         .env_remove("CYCLONEDDS_URI");
     let stdout = run_bounded(peer, "ros2_peer.py check", Duration::from_secs(90));
-    let (bridge_exit, bridge_log) = bridge.stop();
-    let (plant_exit, plant_log) = plant.stop();
+    let (bridge_exit, bridge_log) = stop(&mut bridge);
+    let (plant_exit, plant_log) = stop(&mut plant);
     println!("wall time {:.1} s", start.elapsed().as_secs_f64());
     let r: Value = serde_json::from_str(stdout.trim()).unwrap_or_else(|e| {
         panic!("the peer's report does not parse ({e}):\n{stdout}");
@@ -468,9 +368,11 @@ fn capture_run(range: &str, plant: &Path, netns_options: &[&str]) -> Value {
     let mut cmd = Command::new("unshare");
     cmd.args(netns_options)
         .arg("--")
-        .arg(support::python())
-        .arg(support::repo_path("tests/python/loopback_only.py"))
-        .args(["--range", range, "--seconds", "3", "--domain", "7", "--"])
+        .arg(repo::python())
+        .arg(repo::repo_path("tests/python/loopback_only.py"))
+        .args(["--range", range, "--seconds", "3", "--domain"])
+        .arg(ROS2_INTEROP_NETNS.in_own_netns(7).to_string())
+        .arg("--")
         .arg(plant)
         .args(["--duration", "30"])
         .env_remove("CYCLONEDDS_URI");
@@ -485,10 +387,10 @@ fn capture_run(range: &str, plant: &Path, netns_options: &[&str]) -> Value {
 #[test]
 fn localhost_discovery_keeps_every_packet_on_loopback() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    support::require_python_modules(&["cyclonedds"]);
-    support::require_tool("ip", "install iproute2");
-    let unshare = support::require_tool("unshare", "install util-linux");
-    let plant = bin("plant");
+    repo::require_python_modules(&["cyclonedds"]);
+    repo::require_tool("ip", "install iproute2");
+    let unshare = repo::require_tool("unshare", "install util-linux");
+    let plant = release_bin("plant");
     // As root a network namespace alone; as a normal user inside a user namespace of its own
     // (root in there, nobody outside), where the kernel allows unprivileged ones.
     let mut errors = String::new();
@@ -543,13 +445,12 @@ fn localhost_discovery_keeps_every_packet_on_loopback() {
 #[test]
 fn a_late_cyclone_peer_lists_every_node_of_the_running_suite() {
     let _one = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
-    support::require_python_modules(&["cyclonedds"]);
-    let domain = 1 + (test_domain() + 37) % 100;
-    let dir = support::scratch_dir("interop_suite");
+    repo::require_python_modules(&["cyclonedds"]);
+    let domain = ROS2_INTEROP.claim();
+    let dir = scratch_dir!("interop_suite");
     let run_dir = dir.join("run");
     let _ = std::fs::remove_dir_all(&run_dir);
-    let log = dir.join("launch.err");
-    let mut launch = Command::new(bin("pneumarm_launch"))
+    let mut launch = NodeProcess::command(release_bin("pneumarm_launch"))
         .args([
             "--real-time",
             "--no-report",
@@ -558,26 +459,10 @@ fn a_late_cyclone_peer_lists_every_node_of_the_running_suite() {
         ])
         .args(["--task-params", "params/ball_task_short.yaml", "--run-dir"])
         .arg(&run_dir)
-        .current_dir(support::repo_root())
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .env_remove("ROS_LOCALHOST_ONLY")
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&log).unwrap())
-        .spawn()
-        .expect("start pneumarm_launch");
-    let start = Instant::now();
-    while !std::fs::read_to_string(&log)
-        .unwrap_or_default()
-        .contains("graph formed")
-    {
-        assert!(
-            start.elapsed() < Duration::from_secs(60) && launch.try_wait().unwrap().is_none(),
-            "the launch did not form its graph:\n{}",
-            std::fs::read_to_string(&log).unwrap_or_default()
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
+        .current_dir(repo::repo_root())
+        .log_at(dir.join("launch.err"))
+        .spawn();
+    launch.wait_for_log("graph formed", Duration::from_secs(60));
     let formed = Instant::now();
     // Join late: the nodes' own announcements are long written.
     std::thread::sleep(Duration::from_secs(2));
@@ -592,8 +477,8 @@ fn a_late_cyclone_peer_lists_every_node_of_the_running_suite() {
         "/right_arm/impedance_controller",
         "/right_arm/sac_controller",
     ];
-    let mut peer = Command::new(support::python());
-    peer.arg(support::repo_path("tests/python/ros2_peer.py"))
+    let mut peer = Command::new(repo::python());
+    peer.arg(repo::repo_path("tests/python/ros2_peer.py"))
         .args([
             "--domain",
             &domain.to_string(),
@@ -613,18 +498,7 @@ fn a_late_cyclone_peer_lists_every_node_of_the_running_suite() {
         joined.duration_since(formed).as_secs_f64(),
         joined.elapsed().as_secs_f64()
     );
-    let _ = Command::new("kill")
-        .args(["-INT", &launch.id().to_string()])
-        .status();
-    let stopped = Instant::now();
-    while launch.try_wait().unwrap().is_none() && stopped.elapsed() < Duration::from_secs(30) {
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    let exited = launch.try_wait().unwrap().is_some();
-    if !exited {
-        let _ = launch.kill();
-        let _ = launch.wait();
-    }
+    let exited = launch.stop(Some("INT"), Duration::from_secs(30)).is_some();
     assert!(exited, "the launch did not stop within 30 s of SIGINT");
     let got: Vec<&str> = listed.lines().collect();
     assert_eq!(got, nodes, "{listed}");

@@ -10,11 +10,8 @@
 //! The node binaries must be built in release first (tests/run.sh does it):
 //! `cargo build --release --locked --bins -p pneumarm_sac`.
 
-mod support;
-
 use std::io::{BufRead, BufReader, Write};
-use std::path::PathBuf;
-use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::process::{ChildStdin, ChildStdout, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use pneumarm_description::Side;
@@ -24,85 +21,12 @@ use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::Header;
 use pneumarm_node::time::time_from_secs;
 use pneumarm_node::{qos, DdsConfig, Node, Publisher, RosArgs, Subscription};
+use pneumarm_testkit::domain::ROS2_PARAMETERS;
+use pneumarm_testkit::{assert_no_own_errors, release_bin, repo, Domain, NodeProcess};
 use serde_json::{json, Value};
 
 const NODE: &str = "/left_arm/sac_controller";
 const P0: f64 = 493_325.0;
-
-fn bin_dir() -> PathBuf {
-    support::release_bin_dir()
-}
-
-fn sac_binary() -> PathBuf {
-    let exe = bin_dir().join("sac_controller");
-    assert!(
-        exe.is_file(),
-        "{} is missing: build it first (tests/run.sh does: cargo build --release --locked \
-         --bins -p pneumarm_sac)",
-        exe.display()
-    );
-    exe
-}
-
-/// A domain of this test's own (101..=200), apart from the other tests' domains.
-fn test_domain() -> u16 {
-    (101 + (std::process::id() + 61) % 100) as u16
-}
-
-/// A child process, killed by its PID if the test ends before it exited.
-struct Proc {
-    child: Child,
-    log: PathBuf,
-}
-
-impl Proc {
-    fn log_text(&self) -> String {
-        std::fs::read_to_string(&self.log).unwrap_or_default()
-    }
-
-    fn running(&mut self) -> bool {
-        self.child.try_wait().unwrap().is_none()
-    }
-
-    /// SIGTERM, then waits (bounded) for the exit; the status and the log.
-    fn terminate(&mut self) -> (std::process::ExitStatus, String) {
-        let ok = Command::new("kill")
-            .args(["-TERM", &self.child.id().to_string()])
-            .status()
-            .unwrap()
-            .success();
-        assert!(ok, "kill -TERM failed");
-        let start = Instant::now();
-        loop {
-            if let Some(s) = self.child.try_wait().unwrap() {
-                return (s, self.log_text());
-            }
-            assert!(
-                start.elapsed() < Duration::from_secs(10),
-                "did not exit:\n{}",
-                self.log_text()
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    }
-}
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        if self.child.try_wait().ok().flatten().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-        let _ = std::fs::remove_file(&self.log);
-    }
-}
-
-fn log_file(tag: &str) -> PathBuf {
-    std::env::temp_dir().join(format!(
-        "pneumarm_params_test_{tag}_{}.log",
-        std::process::id()
-    ))
-}
 
 fn sac_ros_args(extra: &[&str]) -> Vec<String> {
     let mut a: Vec<String> = ["--ros-args", "-r", "__ns:=/left_arm", "-p", "arm:=left"]
@@ -113,26 +37,18 @@ fn sac_ros_args(extra: &[&str]) -> Vec<String> {
     a
 }
 
-fn start_sac(domain: u16) -> Proc {
-    let log = log_file("sac");
-    let child = Command::new(sac_binary())
+fn start_sac(domain: &Domain) -> NodeProcess {
+    NodeProcess::command(release_bin("sac_controller"))
+        .domain(domain)
         .arg("--lock-step")
         .args(sac_ros_args(&[]))
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         .env("RMW_IMPLEMENTATION", "rmw_cyclonedds_cpp")
-        .env_remove("ROS_LOCALHOST_ONLY")
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&log).unwrap())
         .spawn()
-        .unwrap();
-    Proc { child, log }
 }
 
 /// The message a bad start-up value gives: the node refuses to start, naming the key.
 fn start_up_error(extra: &[&str]) -> String {
-    let out = Command::new(sac_binary())
+    let out = Command::new(release_bin("sac_controller"))
         .args(sac_ros_args(extra))
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")
         .stdin(Stdio::null())
@@ -148,27 +64,23 @@ fn start_up_error(extra: &[&str]) -> String {
 
 /// The Cyclone DDS peer in `serve` mode: one JSON request per line, one answer each.
 struct Peer {
-    proc: Proc,
+    proc: NodeProcess,
     stdin: ChildStdin,
     stdout: BufReader<ChildStdout>,
 }
 
 impl Peer {
-    fn start(domain: u16) -> Peer {
-        support::require_python_modules(&["cyclonedds.domain", "cyclonedds.idl"]);
-        let log = log_file("peer");
-        let mut child = Command::new(support::python())
-            .arg(support::repo_path("tests/python/param_peer.py"))
+    fn start(domain: &Domain) -> Peer {
+        repo::require_python_modules(&["cyclonedds.domain", "cyclonedds.idl"]);
+        let mut proc = NodeProcess::command(repo::python())
+            .arg(repo::repo_path("tests/python/param_peer.py"))
             .args(["--domain", &domain.to_string(), "--timeout", "10", "serve"])
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(std::fs::File::create(&log).unwrap())
-            .spawn()
-            .unwrap();
-        let stdin = child.stdin.take().unwrap();
-        let stdout = BufReader::new(child.stdout.take().unwrap());
+            .piped()
+            .spawn();
+        let stdin = proc.take_stdin();
+        let stdout = BufReader::new(proc.take_stdout());
         Peer {
-            proc: Proc { child, log },
+            proc,
             stdin,
             stdout,
         }
@@ -315,7 +227,7 @@ fn stamp(k: u32) -> Time {
 }
 
 /// One lock-step period: the inputs for step k, the node's command for them.
-fn step(fake: &Fake<'_>, sac: &mut Proc, k: u32) -> Vec<f64> {
+fn step(fake: &Fake<'_>, sac: &mut NodeProcess, k: u32) -> Vec<f64> {
     let t = stamp(k);
     fake.send(k, &t);
     match fake.command(&t, Duration::from_secs(5)) {
@@ -333,13 +245,13 @@ fn max_change(a: &[f64], b: &[f64]) -> f64 {
 
 #[test]
 fn ros2_param_list_get_set_describe_through_a_cyclone_dds_peer() {
-    let domain = test_domain();
+    let domain = ROS2_PARAMETERS.claim();
     let bad_start = start_up_error(&["-p", "left.s1.sigma_per_s:=-1.0"]);
-    let mut sac = start_sac(domain);
-    let mut peer = Peer::start(domain);
+    let mut sac = start_sac(&domain);
+    let mut peer = Peer::start(&domain);
     let node = Node::builder("fake_inputs")
         .args(RosArgs::parse(["--ros-args"]).unwrap())
-        .dds(DdsConfig::localhost(domain))
+        .dds(DdsConfig::localhost(domain.id()))
         .build()
         .unwrap();
     let fake = Fake::new(&node);
@@ -504,9 +416,5 @@ fn ros2_param_list_get_set_describe_through_a_cyclone_dds_peer() {
     let (status, log) = sac.terminate();
     assert!(status.success(), "{status}:\n{log}");
     assert!(log.contains("parameter changes 1"), "{log}");
-    let own_errors: Vec<&str> = log
-        .lines()
-        .filter(|l| l.starts_with("[ERROR]") && !l.contains("] [rustdds"))
-        .collect();
-    assert!(own_errors.is_empty(), "{own_errors:?}");
+    assert_no_own_errors(&log);
 }

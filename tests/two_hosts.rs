@@ -20,13 +20,13 @@
 //! (iproute2), `nft` (nftables) and `tc` (iproute2), which tests/setup.sh installs, and the
 //! node binaries built in release (tests/run.sh). A missing tool fails the test.
 
-mod support;
-
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::Mutex;
 use std::time::Instant;
 
+use pneumarm_testkit::domain::TWO_HOSTS;
+use pneumarm_testkit::{repo, scratch_dir};
 use serde_json::Value;
 
 /// One launch at a time: the real-time runs share two cores.
@@ -45,7 +45,7 @@ const NODES: [(&str, &str); 8] = [
 ];
 
 fn bin_dir() -> PathBuf {
-    support::release_bin_dir()
+    repo::release_bin_dir()
 }
 
 /// An outside tool on `PATH` or in the system directories a normal user's `PATH` lacks
@@ -110,7 +110,9 @@ fn launch(tag: &str, domain: u16, args: &[&str]) -> (Output, PathBuf) {
         "{} is missing: build the node binaries in release first (tests/run.sh)",
         exe.display()
     );
-    let dir = support::scratch_dir(tag).join("run");
+    let dir = scratch_dir!(tag).join("run");
+    // A fixed domain of pneumarm_testkit's table, held for the run (another run of it waits).
+    let domain = TWO_HOSTS.claim_fixed(domain);
     let start = Instant::now();
     let out = Command::new(&exe)
         .arg("--run-dir")
@@ -123,7 +125,7 @@ fn launch(tag: &str, domain: u16, args: &[&str]) -> (Output, PathBuf) {
         ])
         .arg("--two-hosts")
         .args(args)
-        .current_dir(support::repo_root())
+        .current_dir(repo::repo_root())
         // What the launcher must override inside the namespaces.
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         .output()
@@ -374,14 +376,14 @@ fn assert_held(run: &Run) {
 #[test]
 fn two_hosts_clean_link_holds_the_ball() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
-    let r = two_host_run("two_hosts_0", 86, "0", &[]);
+    let r = two_host_run("two_hosts_0", 87, "0", &[]);
     assert_held(&r);
 }
 
 #[test]
 fn two_hosts_two_percent_loss_holds_the_ball() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
-    let r = two_host_run("two_hosts_2", 87, "2", &[]);
+    let r = two_host_run("two_hosts_2", 88, "2", &[]);
     assert_held(&r);
 }
 
@@ -398,7 +400,7 @@ fn two_hosts_two_percent_loss_holds_the_ball() {
 #[test]
 fn two_hosts_ten_percent_loss_runs_through_and_tells_the_truth() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
-    let r = two_host_run("two_hosts_10", 88, "10", &[]);
+    let r = two_host_run("two_hosts_10", 89, "10", &[]);
     let verdict = r.summary["ball"]["verdict"]
         .as_str()
         .unwrap_or("")
@@ -453,7 +455,7 @@ fn two_hosts_link_delay_needs_netem() {
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
     if kernel_has_netem() {
         println!("this kernel has netem: a run with 2 ms each way");
-        let r = two_host_run("two_hosts_delay", 89, "0", &["--link-delay", "2"]);
+        let r = two_host_run("two_hosts_delay", 90, "0", &["--link-delay", "2"]);
         assert_eq!(r.link["delay_ms"].as_f64(), Some(2.0), "{}", r.link);
         let plant = r.log("plant");
         let line = plant
@@ -472,7 +474,7 @@ fn two_hosts_link_delay_needs_netem() {
         );
     } else {
         println!("this kernel has no netem: --link-delay must be refused");
-        let (out, dir) = launch("two_hosts_delay", 89, &["--link-delay", "2"]);
+        let (out, dir) = launch("two_hosts_delay", 90, &["--link-delay", "2"]);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{stderr}");
         assert!(

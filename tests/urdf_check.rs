@@ -1,14 +1,12 @@
 //! The shipped URDF: generated from the parameters, accepted by the ROS URDF parser
 //! (`check_urdf` of urdfdom) and by urdf-rs, with physically valid mass properties.
 
-mod support;
-
 use nalgebra::Matrix3;
+use pneumarm_testkit::repo;
 use std::process::Command;
 
 fn shipped_urdf() -> String {
-    std::fs::read_to_string(support::repo_path("urdf/pneumarm.urdf"))
-        .expect("read urdf/pneumarm.urdf")
+    std::fs::read_to_string(repo::repo_path("urdf/pneumarm.urdf")).expect("read urdf/pneumarm.urdf")
 }
 
 const LINK_SUFFIXES: [&str; 10] = [
@@ -28,7 +26,7 @@ const LINK_SUFFIXES: [&str; 10] = [
 /// nobody edited one without the other.
 #[test]
 fn committed_urdf_is_the_generators_output() {
-    let yaml = std::fs::read_to_string(support::repo_path("params/arm_description.yaml"))
+    let yaml = std::fs::read_to_string(repo::repo_path("params/arm_description.yaml"))
         .expect("read params");
     let desc = pneumarm_description::Description::from_yaml(&yaml).expect("parameters valid");
     assert!(
@@ -47,10 +45,10 @@ fn ros_urdf_parser_accepts_it() {
     let tool = if debian.exists() {
         debian
     } else {
-        support::require_tool("check_urdf", "install Debian's liburdfdom-tools")
+        repo::require_tool("check_urdf", "install Debian's liburdfdom-tools")
     };
     let out = Command::new(&tool)
-        .arg(support::repo_path("urdf/pneumarm.urdf"))
+        .arg(repo::repo_path("urdf/pneumarm.urdf"))
         .output()
         .expect("run check_urdf");
     let text = String::from_utf8_lossy(&out.stdout);
@@ -152,7 +150,7 @@ fn urdf_rs_reads_it_and_mass_properties_are_physical() {
 /// Out-of-range parameters are refused with the key that is wrong.
 #[test]
 fn bad_parameters_name_their_key() {
-    let yaml = std::fs::read_to_string(support::repo_path("params/arm_description.yaml")).unwrap();
+    let yaml = std::fs::read_to_string(repo::repo_path("params/arm_description.yaml")).unwrap();
     let cases = [
         ("l15: 517.0", "l15: -517.0", "table1_mm.l15"),
         ("mass_kg: 4.02", "mass_kg: 0.0", "bodies.upper_arm.mass_kg"),
