@@ -347,19 +347,26 @@ fn lock_step_experiment_over_dds_handles_the_ball_records_readably_and_repeats_e
     // loaded machine). Everything before them must be the same, byte for byte.
     // At the start, the recorder may match a writer a moment after its first message in one
     // run and not in the other (discovery on a loaded machine; the nodes themselves get every
-    // message, or the lock-step would stall): the two bags are compared from the first log
-    // time both have, with at most three messages before it in either.
+    // message, or the lock-step would stall), and a message stamped 0 is logged at the newest
+    // `/clock` the recorder has seen, which depends on arrival order: the two bags are
+    // compared from their first common message, with at most three messages before it in
+    // either (the fewest skipped first).
     for (topic, x) in &ours {
         let y = &theirs[topic];
-        let (x0, y0) = (x.first().map_or(0, |m| m.0), y.first().map_or(0, |m| m.0));
-        let skip_x = x.iter().take_while(|m| m.0 < y0).count();
-        let skip_y = y.iter().take_while(|m| m.0 < x0).count();
-        assert!(
-            skip_x <= 3 && skip_y <= 3,
-            "{topic}: the bags start {skip_x} and {skip_y} messages apart"
-        );
+        let mut offsets: Vec<(usize, usize)> =
+            (0..=3).flat_map(|i| (0..=3).map(move |j| (i, j))).collect();
+        offsets.sort_by_key(|&(i, j)| (i + j, i));
+        let Some(&(skip_x, skip_y)) = offsets.iter().find(|&&(i, j)| match (x.get(i), y.get(j)) {
+            (Some(a), Some(b)) => a.1 == b.1,
+            (None, None) => true,
+            _ => false,
+        }) else {
+            panic!("{topic}: no common message among the first four of either bag");
+        };
         if skip_x + skip_y > 0 {
-            println!("{topic}: compared from log time {}", x0.max(y0));
+            println!(
+                "{topic}: compared from message {skip_x} of the first bag, {skip_y} of the second"
+            );
         }
         let (x, y) = (&x[skip_x..], &y[skip_y..]);
         assert!(
@@ -369,7 +376,8 @@ fn lock_step_experiment_over_dds_handles_the_ball_records_readably_and_repeats_e
             y.len()
         );
         let n = x.len().min(y.len());
-        if let Some(i) = x[..n].iter().zip(&y[..n]).position(|(a, b)| a != b) {
+        // The data byte for byte; the log times are the recorder's `/clock` at arrival.
+        if let Some(i) = x[..n].iter().zip(&y[..n]).position(|(a, b)| a.1 != b.1) {
             panic!(
                 "{topic}: message {i} differs (log times {} vs {})",
                 x[i].0, y[i].0

@@ -338,7 +338,9 @@ fn a_lossy_link_stops_the_bridge_and_vents() {
     // Within one window: the window slides, so the new losses add to the old ones.
     let k = stopped_at.expect("stopped");
     assert!(k <= 100, "stopped after {k} periods");
-    let f = b.link_lost_fraction().expect("the fraction that stopped it");
+    let f = b
+        .link_lost_fraction()
+        .expect("the fraction that stopped it");
     assert!(f > 0.15 && f < 0.35, "{f}");
     assert_eq!(b.counters().link_stops, 1);
     // From the stop on, every set point moves towards P0 at the venting rate, never away.
@@ -352,7 +354,11 @@ fn a_lossy_link_stops_the_bridge_and_vents() {
     let ignored = b.counters().ignored_while_stopped;
     assert!(ignored as usize >= (300 - k) / 2, "{ignored}");
     assert_eq!(b.command(&cmd, t), Err(CommandError::LinkLost));
-    assert_eq!(b.counters().rejected, 0, "ignored commands are not bad ones");
+    assert_eq!(
+        b.counters().rejected,
+        0,
+        "ignored commands are not bad ones"
+    );
     // Latched however long good commands come.
     let t = run_periods(&mut b, t, 500, |_| true, &cmd);
     assert_eq!(b.mode(), Mode::LinkLost);

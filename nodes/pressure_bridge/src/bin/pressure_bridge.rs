@@ -570,8 +570,8 @@ impl Shell<'_> {
             .unwrap_or_default();
         log::info!(
             "stopping: updates {}, commands accepted {}, refused {} (by the core {}, \
-             malformed {}), holds {}, vents {}, emergency stops {}, link stops {} (commands \
-             ignored {}), \
+             malformed {}), holds {}, vents {}, emergency stops {} (commands ignored {}), \
+             link stops {}, \
              backend errors {}, stale stamps {}, rejected chamber pressures {}, undecodable {}, \
              unpublished {}",
             self.counts.updates,
@@ -582,8 +582,8 @@ impl Shell<'_> {
             core.holds,
             core.vents,
             core.stops,
-            core.link_stops,
             core.ignored_while_stopped,
+            core.link_stops,
             core.backend_errors,
             self.counts.stale_stamps,
             self.counts.rejected_pressures,
