@@ -294,6 +294,22 @@ pub enum PickError {
 }
 
 impl PickError {
+    /// The refusal of a `ChamberPressures` message, as the nodes that read one log it.
+    pub fn chamber_pressures_detail(&self) -> String {
+        match self {
+            PickError::WrongLength {
+                column,
+                names,
+                values,
+            } => format!("chamber pressures: {names} names but {values} {column}"),
+            PickError::Missing(n) => format!("chamber pressures: no chamber {n}"),
+            PickError::Duplicate(n) => format!("chamber pressures: chamber {n} twice"),
+            PickError::NotFinite { name, value, .. } => {
+                format!("chamber pressures: {name} at {value}")
+            }
+        }
+    }
+
     /// The kind, as nodes count refused input: `wrong length`, `missing name`,
     /// `duplicate name`, `not finite`.
     pub fn kind(&self) -> &'static str {

@@ -736,16 +736,45 @@ struct Monitor<'n> {
     latest: HashMap<&'static str, i128>,
 }
 
-/// The chain's topics as the recorder names them in `/diagnostics`, with the launcher's key.
-const CHAIN_TOPICS: [(&str, &str); 8] = [
-    ("joint_states", topics::JOINT_STATES.name()),
-    ("ref_left", topics::IMPEDANCE_REFERENCE.name(Arm::Left)),
-    ("ref_right", topics::IMPEDANCE_REFERENCE.name(Arm::Right)),
-    ("imp_left", topics::IMPEDANCE_STATE.name(Arm::Left)),
-    ("imp_right", topics::IMPEDANCE_STATE.name(Arm::Right)),
-    ("cmd_left", topics::PRESSURE_COMMAND.name(Arm::Left)),
-    ("cmd_right", topics::PRESSURE_COMMAND.name(Arm::Right)),
-    ("setpoints", topics::PRESSURE_SETPOINTS.name()),
+/// The chain in order: the launcher's key, the topic as the recorder names it in `/diagnostics`,
+/// and the node that publishes it.
+const CHAIN_TOPICS: [(&str, &str, &str); 8] = [
+    ("joint_states", topics::JOINT_STATES.name(), "plant"),
+    (
+        "ref_left",
+        topics::IMPEDANCE_REFERENCE.name(Arm::Left),
+        "ball_task",
+    ),
+    (
+        "ref_right",
+        topics::IMPEDANCE_REFERENCE.name(Arm::Right),
+        "ball_task",
+    ),
+    (
+        "imp_left",
+        topics::IMPEDANCE_STATE.name(Arm::Left),
+        "left_impedance",
+    ),
+    (
+        "imp_right",
+        topics::IMPEDANCE_STATE.name(Arm::Right),
+        "right_impedance",
+    ),
+    (
+        "cmd_left",
+        topics::PRESSURE_COMMAND.name(Arm::Left),
+        "left_sac",
+    ),
+    (
+        "cmd_right",
+        topics::PRESSURE_COMMAND.name(Arm::Right),
+        "right_sac",
+    ),
+    (
+        "setpoints",
+        topics::PRESSURE_SETPOINTS.name(),
+        "pressure_bridge",
+    ),
 ];
 
 fn ns(t: &Time) -> i128 {
@@ -802,7 +831,7 @@ impl<'n> Monitor<'n> {
                     let Some(topic) = kv.key.strip_suffix(" newest_stamp") else {
                         continue;
                     };
-                    let Some((k, _)) = CHAIN_TOPICS.iter().find(|(_, t)| *t == topic) else {
+                    let Some((k, _, _)) = CHAIN_TOPICS.iter().find(|(_, t, _)| *t == topic) else {
                         continue;
                     };
                     if let Some(t) = parse_stamp(&kv.value) {
@@ -818,44 +847,8 @@ impl<'n> Monitor<'n> {
     /// node that publishes it.
     fn silent(&self) -> Option<(&'static str, &'static str, f64)> {
         let t = *self.latest.get("joint_states")?;
-        let chain: [(&str, &str, &str); 7] = [
-            (
-                "ref_left",
-                topics::IMPEDANCE_REFERENCE.name(Arm::Left),
-                "ball_task",
-            ),
-            (
-                "ref_right",
-                topics::IMPEDANCE_REFERENCE.name(Arm::Right),
-                "ball_task",
-            ),
-            (
-                "imp_left",
-                topics::IMPEDANCE_STATE.name(Arm::Left),
-                "left_impedance",
-            ),
-            (
-                "imp_right",
-                topics::IMPEDANCE_STATE.name(Arm::Right),
-                "right_impedance",
-            ),
-            (
-                "cmd_left",
-                topics::PRESSURE_COMMAND.name(Arm::Left),
-                "left_sac",
-            ),
-            (
-                "cmd_right",
-                topics::PRESSURE_COMMAND.name(Arm::Right),
-                "right_sac",
-            ),
-            (
-                "setpoints",
-                topics::PRESSURE_SETPOINTS.name(),
-                "pressure_bridge",
-            ),
-        ];
-        chain.into_iter().find_map(|(k, topic, node)| {
+        // After the states, each link answers the one before it.
+        CHAIN_TOPICS[1..].iter().find_map(|&(k, topic, node)| {
             let seen = self.latest.get(k).copied().unwrap_or(i128::MIN);
             (seen < t).then_some((topic, node, t as f64 * 1e-9))
         })

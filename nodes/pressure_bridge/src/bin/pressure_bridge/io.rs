@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 
 use pneumarm_bridge::{BridgeCounters, Mode, ValveBackend, CHAMBERS, CYLINDERS};
-use pneumarm_description::{pick_by_name, Column, PickError};
+use pneumarm_description::{pick_by_name, Column};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::{BridgeState, ChamberPressures, PressureCommand};
 use pneumarm_interfaces::std_msgs::{Bool, Header};
@@ -193,16 +193,7 @@ pub fn initial_pressures(
         &msg.name,
         [Column::required("pressures", &msg.pressure_pa)],
     )
-    .map_err(|e| match e {
-        PickError::WrongLength {
-            column,
-            names,
-            values,
-        } => format!("chamber pressures: {names} names but {values} {column}"),
-        PickError::Missing(n) => format!("chamber pressures: no chamber {n}"),
-        PickError::Duplicate(n) => format!("chamber pressures: chamber {n} twice"),
-        PickError::NotFinite { name, value, .. } => format!("chamber pressures: {name} at {value}"),
-    })?;
+    .map_err(|e| e.chamber_pressures_detail())?;
     Ok(p)
 }
 

@@ -183,22 +183,8 @@ pub fn delta_p_from_pressures(
         &msg.name,
         [Column::required("pressures", &msg.pressure_pa)],
     )
-    .map_err(chamber_error)?;
+    .map_err(|e| e.chamber_pressures_detail())?;
     Ok(arm_delta_p(&p))
-}
-
-/// A refusal of the picker for chamber pressures, as the log line says it.
-pub fn chamber_error(e: PickError) -> String {
-    match e {
-        PickError::WrongLength {
-            column,
-            names,
-            values,
-        } => format!("chamber pressures: {names} names but {values} {column}"),
-        PickError::Missing(n) => format!("chamber pressures: no chamber {n}"),
-        PickError::Duplicate(n) => format!("chamber pressures: chamber {n} twice"),
-        PickError::NotFinite { name, value, .. } => format!("chamber pressures: {name} at {value}"),
-    }
 }
 
 /// The header of everything published for stamp t.
