@@ -6,7 +6,7 @@ use nalgebra::{Matrix3, Vector3};
 use pneumarm_model::{ArmModel, IkOptions, JointVector, Pose};
 use pneumarm_plant::{Plant, PlantParams};
 use pneumarm_task::params::ParamError;
-use pneumarm_task::{Ball, BallTask, Phase, Side, TaskParams, TaskSample};
+use pneumarm_task::{Ball, BallOnStand, BallTask, Phase, Side, TaskParams, TaskSample};
 
 fn start_joints() -> JointVector {
     JointVector::from(PlantParams::shipped().initial_joint_positions_rad)
@@ -25,7 +25,7 @@ fn start_poses() -> (Pose, Pose) {
 
 fn shipped_task() -> BallTask {
     let (l, r) = start_poses();
-    let ball = Ball::from_plant(&PlantParams::shipped());
+    let ball = Ball::shipped();
     BallTask::new(TaskParams::shipped(), ball, &l, &r).unwrap()
 }
 
@@ -38,21 +38,60 @@ fn position(s: &TaskSample, side: Side) -> Vector3<f64> {
     s.hand(side).pose.translation.vector
 }
 
+/// The task reads the ball from the plant's parameter file itself (it does not depend on
+/// the plant crate): where it puts the ball is where the plant does, for the shipped file
+/// and for one with another ball, stand and gravity.
 #[test]
 fn the_ball_is_the_plants() {
-    let params = PlantParams::shipped();
-    let ball = Ball::from_plant(&params);
-    let plant = Plant::new(params.clone()).unwrap();
-    let diff = (plant.ball_pose().translation.vector - ball.centre).amax();
-    assert!(
-        diff < 1e-12,
-        "task ball {:?} vs plant {:?}",
-        ball.centre,
-        plant.ball_pose()
-    );
-    assert_eq!(ball.radius_m, params.ball.radius_m);
+    let other = pneumarm_task::PLANT_YAML
+        .replacen("radius_m: 0.11 ", "radius_m: 0.125 ", 1)
+        .replacen("mass_kg: 3.7 ", "mass_kg: 4.1 ", 1)
+        .replacen(
+            "circle_centre_m: [0.70, 0.0, 0.296]",
+            "circle_centre_m: [0.66, 0.02, 0.31]",
+            1,
+        )
+        .replacen("pin_radius_m: 0.01", "pin_radius_m: 0.015", 1)
+        .replacen("gravity_m_per_s2: 9.80665", "gravity_m_per_s2: 9.81", 1);
+    assert_eq!(other.matches("0.125").count(), 1, "the radius was replaced");
+    for (what, yaml) in [("shipped", pneumarm_task::PLANT_YAML), ("other", &other)] {
+        let params = PlantParams::from_yaml(yaml).unwrap();
+        let ball = Ball::resting(&BallOnStand::from_plant_yaml(yaml).unwrap());
+        let plant = Plant::new(params.clone()).unwrap();
+        let diff = (plant.ball_pose().translation.vector - ball.centre).amax();
+        assert!(
+            diff < 1e-12,
+            "{what}: task ball {:?} vs plant {:?}",
+            ball.centre,
+            plant.ball_pose()
+        );
+        assert_eq!(ball.radius_m, params.ball.radius_m, "{what}");
+        assert_eq!(
+            ball.weight_n,
+            params.ball.mass_kg * params.gravity_m_per_s2,
+            "{what}"
+        );
+    }
+    assert_eq!(Ball::shipped(), Ball::resting(&BallOnStand::shipped()));
     // The paper's 22 cm ball.
-    assert!((2.0 * ball.radius_m - 0.22).abs() < 1e-12);
+    assert!((2.0 * Ball::shipped().radius_m - 0.22).abs() < 1e-12);
+    // Values the plant would refuse, the task refuses too, naming the key.
+    for (from, to, key) in [
+        ("radius_m: 0.11 ", "radius_m: -0.11 ", "ball.radius_m"),
+        ("mass_kg: 3.7 ", "mass_kg: .nan ", "ball.mass_kg"),
+        (
+            "circle_radius_m: 0.06",
+            "circle_radius_m: 0.2",
+            "ball.stand_pins.circle_radius_m",
+        ),
+    ] {
+        let yaml = pneumarm_task::PLANT_YAML.replacen(from, to, 1);
+        assert_ne!(yaml, pneumarm_task::PLANT_YAML, "{from}");
+        let e = BallOnStand::from_plant_yaml(&yaml).unwrap_err().to_string();
+        assert!(e.contains(key), "{e}");
+        assert!(PlantParams::from_yaml(&yaml).is_err(), "{from}");
+    }
+    assert!(BallOnStand::from_plant_yaml("/**: {ros__parameters: {ball: {}}}").is_err());
 }
 
 #[test]
@@ -69,7 +108,7 @@ fn shipped_parameters_load_and_bad_ones_name_the_key() {
         TaskParams::from_yaml(&yaml).unwrap_err()
     };
     let key = |e: ParamError| match e {
-        ParamError::Invalid { key, .. } => key,
+        ParamError::Invalid(e) => e.parameter().to_string(),
         other => panic!("expected an invalid value, got {other}"),
     };
     assert_eq!(
@@ -105,12 +144,8 @@ fn node_parameter_errors_name_file_node_and_key() {
         let mut p = Parameters::new(&node);
         p.add_file_text("params/ball_task.yaml", yaml).unwrap();
         let task: TaskParams = p.typed_except(SHELL_KEYS)?;
-        task.validated().map_err(|e| match e {
-            ParamError::Invalid { key, value, reason } => {
-                p.error_at(&key, format!("{value}: {reason}"))
-            }
-            other => panic!("{other}"),
-        })
+        task.validated()
+            .map_err(|e| p.error_at(e.parameter(), e.element_reason()))
     };
     assert_eq!(load(DEFAULT_YAML).unwrap(), TaskParams::shipped());
     let e = load(&DEFAULT_YAML.replacen("open_s: 3.0", "open_s: fast", 1)).unwrap_err();
@@ -360,7 +395,7 @@ fn state(s: &TaskSample) -> Vec<f64> {
 #[test]
 fn references_are_c2_with_analytic_rates() {
     let (l, r) = start_poses();
-    let ball = Ball::from_plant(&PlantParams::shipped());
+    let ball = Ball::shipped();
     // Also from a start orientation well off the task's, so that APPROACH slerps.
     let tilted = Pose::from_parts(
         (r.translation.vector + Vector3::new(-0.05, -0.03, 0.04)).into(),
@@ -595,7 +630,7 @@ fn load_feedforward_carries_half_the_ball_from_the_lift_until_it_is_set_down() {
 #[test]
 fn paper_structure_announces_no_load_and_keeps_the_timeline() {
     let (l, r) = start_poses();
-    let ball = Ball::from_plant(&PlantParams::shipped());
+    let ball = Ball::shipped();
     let ours = shipped_task();
     let paper = BallTask::new(TaskParams::shipped().paper_structure(), ball, &l, &r).unwrap();
     assert_eq!(paper.duration_s(), ours.duration_s());
@@ -614,4 +649,64 @@ fn paper_structure_announces_no_load_and_keeps_the_timeline() {
         }
     }
     assert!(loaded > 0, "the shipped task announces the load");
+}
+
+/// The declarations are the parameters: params/ball_task.yaml holds exactly the declared
+/// defaults (the task's and the node's own), and a refusal holds the values involved.
+#[test]
+fn the_shipped_file_holds_the_declared_defaults() {
+    use pneumarm_task::params::{CheckError, NodeParams, DEFAULT_YAML, SHELL_KEYS};
+    assert_eq!(TaskParams::shipped(), TaskParams::declared_defaults());
+    assert_eq!(
+        NodeParams::PARAMS
+            .iter()
+            .map(|p| p.name)
+            .collect::<Vec<_>>(),
+        SHELL_KEYS
+    );
+    // The node's own values in the file are their declared defaults too.
+    let node = pneumarm_node::NodeIdentity::new("ball_task", "/").unwrap();
+    let mut p = pneumarm_node::Parameters::new(&node);
+    p.add_file_text("params/ball_task.yaml", DEFAULT_YAML)
+        .unwrap();
+    let own: NodeParams = p.typed_only(SHELL_KEYS).unwrap();
+    assert_eq!(own, NodeParams::declared_defaults());
+    let names: Vec<&str> = TaskParams::TABLES
+        .iter()
+        .flat_map(|t| t.iter().map(|p| p.name))
+        .collect();
+    assert_eq!(names.len(), 22, "{names:?}");
+    assert!(names.contains(&"lift.heights_m") && names.contains(&"load_feedforward.settle_s"));
+    assert!(TaskParams::TABLES
+        .iter()
+        .flat_map(|t| t.iter())
+        .all(|p| p.read_only));
+
+    let mut t = TaskParams::shipped();
+    t.lift.hold_s[1] = -3.0;
+    let e = t.clone().validated().unwrap_err();
+    assert!(
+        matches!(&e, CheckError::OutOfRange { name, value, .. }
+            if name == "lift.hold_s[1]" && *value == -3.0),
+        "{e:?}"
+    );
+    t.lift.hold_s = vec![4.0];
+    assert_eq!(
+        t.clone().validated().unwrap_err(),
+        CheckError::WrongCount {
+            name: "lift.hold_s".into(),
+            count: 1,
+            min: 3,
+            max: 3
+        }
+    );
+    let mut t = TaskParams::shipped();
+    t.load_feedforward.ramp_s = 2.5;
+    match t.validated().unwrap_err() {
+        CheckError::Inconsistent { name, values, .. } => {
+            assert_eq!(name, "load_feedforward.ramp_s");
+            assert_eq!(values, [2.5, 1.0, 3.0]);
+        }
+        other => panic!("{other:?}"),
+    }
 }

@@ -47,7 +47,9 @@ use pneumarm_interfaces::diagnostic_msgs::DiagnosticArray;
 use pneumarm_interfaces::geometry_msgs::PoseStamped;
 use pneumarm_interfaces::pneumarm_msgs::{BridgeState, TaskPhase};
 use pneumarm_interfaces::rosgraph_msgs::Clock;
+use pneumarm_interfaces::topics;
 use pneumarm_node::{qos, DdsConfig, Node, NodeError, RosArgs, Shutdown, Subscription};
+use pneumarm_plant::Side as Arm;
 
 const USAGE: &str = "\
 usage: pneumarm_launch [options]
@@ -449,7 +451,7 @@ impl Configuration {
             let values: serde_json::Map<String, serde_json::Value> = list
                 .iter()
                 .map(|(name, value)| {
-                    let v = serde_yaml::from_str::<serde_json::Value>(value)
+                    let v = serde_norway::from_str::<serde_json::Value>(value)
                         .unwrap_or_else(|_| serde_json::Value::String(value.to_string()));
                     (name.to_string(), v)
                 })
@@ -734,16 +736,45 @@ struct Monitor<'n> {
     latest: HashMap<&'static str, i128>,
 }
 
-/// The chain's topics as the recorder names them in `/diagnostics`, with the launcher's key.
-const CHAIN_TOPICS: [(&str, &str); 8] = [
-    ("joint_states", "/joint_states"),
-    ("ref_left", "/left_arm/impedance_reference"),
-    ("ref_right", "/right_arm/impedance_reference"),
-    ("imp_left", "/left_arm/impedance_state"),
-    ("imp_right", "/right_arm/impedance_state"),
-    ("cmd_left", "/left_arm/pressure_command"),
-    ("cmd_right", "/right_arm/pressure_command"),
-    ("setpoints", "/pressure_setpoints"),
+/// The chain in order: the launcher's key, the topic as the recorder names it in `/diagnostics`,
+/// and the node that publishes it.
+const CHAIN_TOPICS: [(&str, &str, &str); 8] = [
+    ("joint_states", topics::JOINT_STATES.name(), "plant"),
+    (
+        "ref_left",
+        topics::IMPEDANCE_REFERENCE.name(Arm::Left),
+        "ball_task",
+    ),
+    (
+        "ref_right",
+        topics::IMPEDANCE_REFERENCE.name(Arm::Right),
+        "ball_task",
+    ),
+    (
+        "imp_left",
+        topics::IMPEDANCE_STATE.name(Arm::Left),
+        "left_impedance",
+    ),
+    (
+        "imp_right",
+        topics::IMPEDANCE_STATE.name(Arm::Right),
+        "right_impedance",
+    ),
+    (
+        "cmd_left",
+        topics::PRESSURE_COMMAND.name(Arm::Left),
+        "left_sac",
+    ),
+    (
+        "cmd_right",
+        topics::PRESSURE_COMMAND.name(Arm::Right),
+        "right_sac",
+    ),
+    (
+        "setpoints",
+        topics::PRESSURE_SETPOINTS.name(),
+        "pressure_bridge",
+    ),
 ];
 
 fn ns(t: &Time) -> i128 {
@@ -762,11 +793,11 @@ fn parse_stamp(s: &str) -> Option<i128> {
 impl<'n> Monitor<'n> {
     fn new(node: &'n Node) -> Result<Monitor<'n>, NodeError> {
         Ok(Monitor {
-            clock: node.subscription("/clock", qos::clock())?,
-            diagnostics: node.subscription("/diagnostics", qos::reliable(10))?,
-            phase: node.subscription("/task_phase", qos::clock())?,
-            ball: node.subscription("/ball/pose", qos::clock())?,
-            bridge: node.subscription("/pressure_bridge/state", qos::ros_default())?,
+            clock: node.subscription(topics::CLOCK.name(), qos::clock())?,
+            diagnostics: node.subscription(topics::DIAGNOSTICS.name(), qos::reliable(10))?,
+            phase: node.subscription(topics::TASK_PHASE.name(), qos::clock())?,
+            ball: node.subscription(topics::BALL_POSE.name(), qos::clock())?,
+            bridge: node.subscription(topics::BRIDGE_STATE.name(), qos::ros_default())?,
             link_lost_s: None,
             status: progress::Status::default(),
             clock_ns: None,
@@ -800,7 +831,7 @@ impl<'n> Monitor<'n> {
                     let Some(topic) = kv.key.strip_suffix(" newest_stamp") else {
                         continue;
                     };
-                    let Some((k, _)) = CHAIN_TOPICS.iter().find(|(_, t)| *t == topic) else {
+                    let Some((k, _, _)) = CHAIN_TOPICS.iter().find(|(_, t, _)| *t == topic) else {
                         continue;
                     };
                     if let Some(t) = parse_stamp(&kv.value) {
@@ -816,16 +847,8 @@ impl<'n> Monitor<'n> {
     /// node that publishes it.
     fn silent(&self) -> Option<(&'static str, &'static str, f64)> {
         let t = *self.latest.get("joint_states")?;
-        let chain: [(&str, &str, &str); 7] = [
-            ("ref_left", "/left_arm/impedance_reference", "ball_task"),
-            ("ref_right", "/right_arm/impedance_reference", "ball_task"),
-            ("imp_left", "/left_arm/impedance_state", "left_impedance"),
-            ("imp_right", "/right_arm/impedance_state", "right_impedance"),
-            ("cmd_left", "/left_arm/pressure_command", "left_sac"),
-            ("cmd_right", "/right_arm/pressure_command", "right_sac"),
-            ("setpoints", "/pressure_setpoints", "pressure_bridge"),
-        ];
-        chain.into_iter().find_map(|(k, topic, node)| {
+        // After the states, each link answers the one before it.
+        CHAIN_TOPICS[1..].iter().find_map(|&(k, topic, node)| {
             let seen = self.latest.get(k).copied().unwrap_or(i128::MIN);
             (seen < t).then_some((topic, node, t as f64 * 1e-9))
         })
@@ -835,54 +858,74 @@ impl<'n> Monitor<'n> {
 /// The graph the plant needs before its first state: (topic, writers, readers) as DDS
 /// discovery must show them (other participants only: not the launcher's own monitor).
 const GRAPH: &[(&str, usize, usize, &str)] = &[
-    ("/joint_states", 0, 6, "ball_task, impedance, sac, recorder"),
     (
-        "/left_arm/wrench",
+        topics::JOINT_STATES.name(),
+        0,
+        6,
+        "ball_task, impedance, sac, recorder",
+    ),
+    (
+        topics::WRENCH.name(Arm::Left),
         0,
         2,
         "left impedance_controller, recorder",
     ),
     (
-        "/right_arm/wrench",
+        topics::WRENCH.name(Arm::Right),
         0,
         2,
         "right impedance_controller, recorder",
     ),
     (
-        "/chamber_pressures",
+        topics::CHAMBER_PRESSURES.name(),
         0,
         4,
         "sac_controller x2, pressure_bridge, recorder",
     ),
-    ("/air_supply", 0, 1, "recorder"),
+    (topics::AIR_SUPPLY.name(), 0, 1, "recorder"),
     (
-        "/left_arm/impedance_reference",
+        topics::IMPEDANCE_REFERENCE.name(Arm::Left),
         1,
         2,
         "ball_task -> left impedance",
     ),
     (
-        "/right_arm/impedance_reference",
+        topics::IMPEDANCE_REFERENCE.name(Arm::Right),
         1,
         2,
         "ball_task -> right impedance",
     ),
-    ("/task_phase", 1, 1, "ball_task -> recorder"),
+    (topics::TASK_PHASE.name(), 1, 1, "ball_task -> recorder"),
     (
-        "/left_arm/impedance_state",
+        topics::IMPEDANCE_STATE.name(Arm::Left),
         1,
         2,
         "left impedance -> left sac",
     ),
     (
-        "/right_arm/impedance_state",
+        topics::IMPEDANCE_STATE.name(Arm::Right),
         1,
         2,
         "right impedance -> right sac",
     ),
-    ("/left_arm/pressure_command", 1, 2, "left sac -> bridge"),
-    ("/right_arm/pressure_command", 1, 2, "right sac -> bridge"),
-    ("/pressure_setpoints", 1, 1, "pressure_bridge -> recorder"),
+    (
+        topics::PRESSURE_COMMAND.name(Arm::Left),
+        1,
+        2,
+        "left sac -> bridge",
+    ),
+    (
+        topics::PRESSURE_COMMAND.name(Arm::Right),
+        1,
+        2,
+        "right sac -> bridge",
+    ),
+    (
+        topics::PRESSURE_SETPOINTS.name(),
+        1,
+        1,
+        "pressure_bridge -> recorder",
+    ),
 ];
 
 /// How long a node may take to join DDS before it counts as hung in its start-up.
@@ -1627,7 +1670,7 @@ mod tests {
             assert_eq!(parsed.params.len(), list.len(), "{program}");
             for (o, (name, value)) in parsed.params.iter().zip(list.iter()) {
                 assert_eq!(o.name, *name);
-                let v: serde_yaml::Value = serde_yaml::from_str(value).unwrap();
+                let v: serde_norway::Value = serde_norway::from_str(value).unwrap();
                 assert_eq!(o.value, v, "{program} {name}");
             }
             assert!(config(false, None).ros_args(program).is_empty());
@@ -1669,7 +1712,7 @@ mod tests {
         let parsed = RosArgs::parse(argv).unwrap();
         assert_eq!(parsed.params.len(), 1);
         assert_eq!(parsed.params[0].name, "plant_params_file");
-        assert_eq!(parsed.params[0].value, serde_yaml::Value::from(path));
+        assert_eq!(parsed.params[0].value, serde_norway::Value::from(path));
         assert!(c.ros_args("sac_controller").is_empty());
         let json = c.json(&parse(&[]).unwrap());
         assert_eq!(json["plant_params"], path);

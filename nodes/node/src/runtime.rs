@@ -194,9 +194,13 @@ impl<O> Context<'_, O> {
     }
 
     /// The parameter services of a node whose parameters do not change while it runs:
-    /// `ros2 param list|get|describe` (docs/PARAMETERS.md).
-    pub fn serve_read_only_parameters(&self) -> Result<ParamServer<'_, ()>, Failure> {
-        self.serve_parameters(ParamRules::all_read_only(), |_| Ok(()))
+    /// `ros2 param list|get|describe` with `rules`' declarations (docs/PARAMETERS.md); every
+    /// change is refused.
+    pub fn serve_read_only_parameters(
+        &self,
+        rules: ParamRules,
+    ) -> Result<ParamServer<'_, ()>, Failure> {
+        self.serve_parameters(rules, |_| Ok(()))
     }
 
     /// "real time every P s of the system|/clock clock" or `lock_step`, for the start line.
@@ -205,7 +209,7 @@ impl<O> Context<'_, O> {
             Mode::RealTime => format!(
                 "real time every {period_s} s of the {} clock",
                 if self.clock.is_sim() {
-                    "/clock"
+                    pneumarm_interfaces::topics::CLOCK.name()
                 } else {
                     "system"
                 }

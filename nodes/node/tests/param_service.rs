@@ -10,6 +10,7 @@ use pneumarm_node::{
     DdsConfig, Node, NodeIdentity, ParamClient, ParamError, ParamRules, ParamServer, Parameters,
     RosArgs,
 };
+use pneumarm_testkit::domain::PARAM_SERVICE;
 use serde::Deserialize;
 
 const DEFAULTS: &str = "
@@ -227,11 +228,6 @@ fn an_atomic_set_is_all_or_nothing() {
     assert_eq!(change.value.pressure.limits, vec![0.0, 4.0]);
 }
 
-/// A domain of this test process's own (1..=100), apart from the other tests' domains.
-fn test_domain(offset: u32) -> u16 {
-    (1 + (std::process::id() + 31 + offset) % 100) as u16
-}
-
 fn dds_node(name: &str, ros_args: &str, domain: u16) -> Node {
     Node::builder(name)
         .args(RosArgs::parse(ros_args.split_whitespace()).unwrap())
@@ -241,7 +237,9 @@ fn dds_node(name: &str, ros_args: &str, domain: u16) -> Node {
         .unwrap()
 }
 
-fn round_trip(mapping: ServiceMapping, domain: u16) {
+fn round_trip(mapping: ServiceMapping) {
+    let claim = PARAM_SERVICE.claim();
+    let domain = claim.id();
     let node = dds_node("toy", "--ros-args -r __ns:=/sim", domain);
     let server = ParamServer::start(
         &node,
@@ -312,10 +310,60 @@ fn round_trip(mapping: ServiceMapping, domain: u16) {
 
 #[test]
 fn client_and_server_over_dds_in_the_enhanced_mapping() {
-    round_trip(ServiceMapping::Enhanced, test_domain(0));
+    round_trip(ServiceMapping::Enhanced);
 }
 
 #[test]
 fn client_and_server_over_dds_in_the_cyclone_mapping() {
-    round_trip(ServiceMapping::Cyclone, test_domain(50));
+    round_trip(ServiceMapping::Cyclone);
+}
+
+/// Declared parameters: `describe` gives the declaration's description, unit and range, and a
+/// read-only declaration makes the parameter read-only for `set` too.
+#[test]
+fn declared_parameters_are_described_from_their_declaration() {
+    use pneumarm_param::{Kind, Param, Range, Value};
+    const DECLARED: &[Param] = &[
+        Param {
+            name: "gain",
+            kind: Kind::Double,
+            unit: "1/s",
+            default: Value::Double(1.5),
+            range: Range::open_closed(0.0, 10.0),
+            read_only: false,
+            doc: " The gain,\n on two lines. ",
+        },
+        Param {
+            name: "pressure.tau_s",
+            kind: Kind::Double,
+            unit: "s",
+            default: Value::Double(0.05),
+            range: Range::positive(),
+            read_only: true,
+            doc: "The time constant.",
+        },
+    ];
+    let v: Validator<Toy> = Box::new(load);
+    let rules = ParamRules::read_only(&["mode"]).declared(&[DECLARED]);
+    let mut t = ParamTable::new(params("--ros-args"), rules, v);
+    let d = t.describe(&names(&["gain", "pressure.tau_s", "enabled"]));
+    assert_eq!(d.len(), 3);
+    assert_eq!(
+        d[0].description,
+        "The gain, on two lines. [1/s]; value from built-in toy.yaml"
+    );
+    assert!(!d[0].read_only);
+    assert_eq!(d[0].floating_point_range.len(), 1);
+    let r = &d[0].floating_point_range[0];
+    assert_eq!((r.from_value, r.to_value, r.step), (0.0, 10.0, 0.0));
+    assert!(d[0].integer_range.is_empty());
+    assert!(d[1].read_only, "read-only by its declaration");
+    let r = &d[1].floating_point_range[0];
+    assert_eq!((r.from_value, r.to_value), (0.0, f64::MAX));
+    // Not declared: as before.
+    assert_eq!(d[2].description, "value from built-in toy.yaml");
+    assert!(d[2].floating_point_range.is_empty() && !d[2].read_only);
+    let (r, change) = t.set(vec![set_one("pressure.tau_s", ParameterValue::Double(0.1))]);
+    assert!(change.is_none() && !r[0].successful);
+    assert!(r[0].reason.contains(READ_ONLY_REASON), "{}", r[0].reason);
 }

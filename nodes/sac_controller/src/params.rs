@@ -25,6 +25,7 @@
 
 use crate::model::{check_conditions, ConditionReport};
 use nalgebra::{SMatrix, SVector};
+pub use pneumarm_description::Side;
 use serde::Deserialize;
 
 /// The parameter file shipped with pneumarm, `params/sac.yaml`.
@@ -74,7 +75,7 @@ pub enum ParamError {
     /// The YAML did not parse into the expected keys and types (the message names the key
     /// path and the line).
     #[error("sac parameters: {0}")]
-    Yaml(#[from] serde_yaml::Error),
+    Yaml(#[from] serde_norway::Error),
     /// A value is out of range or of the wrong length.
     #[error("sac parameter `{key}` = {value}: {reason}")]
     Invalid {
@@ -85,28 +86,6 @@ pub enum ParamError {
         /// Why it is refused.
         reason: String,
     },
-}
-
-/// Which arm.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Arm {
-    /// The left arm.
-    Left,
-    /// The right arm.
-    Right,
-}
-
-impl Arm {
-    /// Both arms, left first.
-    pub const BOTH: [Arm; 2] = [Arm::Left, Arm::Right];
-
-    /// `left` or `right`, the key of the arm's block.
-    pub fn key(self) -> &'static str {
-        match self {
-            Arm::Left => "left",
-            Arm::Right => "right",
-        }
-    }
 }
 
 /// How the reference model's input u_r is held over a control period.
@@ -801,7 +780,7 @@ impl SacConfig {
     /// keys, missing keys, wrong types, wrong lengths and out-of-range values are errors that
     /// name the key.
     pub fn from_yaml(yaml: &str) -> Result<Self, ParamError> {
-        let file: RawFile = serde_yaml::from_str(yaml)?;
+        let file: RawFile = serde_norway::from_str(yaml)?;
         let p = file.all.params;
         let common = Common {
             leak_target: p.sigma_leak_target,
@@ -817,8 +796,8 @@ impl SacConfig {
                 hold: p.reference_model.hold,
             },
         };
-        let arm = |arm: Arm, g: &PerSubsystem<RawGains>| -> Result<ArmParams, ParamError> {
-            let a = arm.key();
+        let arm = |arm: Side, g: &PerSubsystem<RawGains>| -> Result<ArmParams, ParamError> {
+            let a = arm.name();
             let fg = &p.friction_compensation.gain;
             let s1 = subsystem::<1, 3>(
                 &common,
@@ -849,8 +828,8 @@ impl SacConfig {
             })
         };
         Ok(SacConfig {
-            left: arm(Arm::Left, &p.left)?,
-            right: arm(Arm::Right, &p.right)?,
+            left: arm(Side::Left, &p.left)?,
+            right: arm(Side::Right, &p.right)?,
         })
     }
 
@@ -860,10 +839,10 @@ impl SacConfig {
     }
 
     /// One arm's parameters.
-    pub fn arm(&self, arm: Arm) -> &ArmParams {
+    pub fn arm(&self, arm: Side) -> &ArmParams {
         match arm {
-            Arm::Left => &self.left,
-            Arm::Right => &self.right,
+            Side::Left => &self.left,
+            Side::Right => &self.right,
         }
     }
 
@@ -909,7 +888,7 @@ impl SacConfig {
 mod paper_structure_tests {
     use super::*;
     use pneumarm_node::{NodeIdentity, Parameters, RosArgs};
-    use serde_yaml::{Mapping, Value};
+    use serde_norway::{Mapping, Value};
 
     /// The shipped file with `overrides` applied as the node applies `-p NAME:=VALUE`
     /// (built-in defaults, then each override), read back as the node reads it.
@@ -926,7 +905,7 @@ mod paper_structure_tests {
         section.insert("ros__parameters".into(), Value::Mapping(p.values().clone()));
         let mut file = Mapping::new();
         file.insert("/**".into(), Value::Mapping(section));
-        SacConfig::from_yaml(&serde_yaml::to_string(&file).unwrap()).unwrap()
+        SacConfig::from_yaml(&serde_norway::to_string(&file).unwrap()).unwrap()
     }
 
     #[test]

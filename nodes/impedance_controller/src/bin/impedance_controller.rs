@@ -48,7 +48,7 @@ use pneumarm_node::diagnostics::{Diagnostics, Rejections};
 use pneumarm_node::runtime::{self, Context, Failure, Mode, Spec, Tick, Ticker};
 use pneumarm_node::sync::{clock_stamp, stamp_key, stamp_time, ExactTime, Stamp};
 use pneumarm_node::time::secs_from_time;
-use pneumarm_node::{Clock, ParamRules, ParamServer, Shutdown, WaitSet};
+use pneumarm_node::{Clock, ParamServer, Shutdown, WaitSet};
 
 const SPEC: Spec = Spec {
     name: "impedance_controller",
@@ -96,8 +96,7 @@ fn run(
     let (node, clock) = (ctx.node, ctx.clock);
     let side = cfg.side();
     let io = Io::new(node, ctx.mode.lock_step())?;
-    let params =
-        ctx.serve_parameters(ParamRules::read_only(config::READ_ONLY_KEYS), config::load)?;
+    let params = ctx.serve_parameters(config::param_rules(), config::load)?;
     log::info!(
         "{} on {}; {:?} arm; {}",
         node.fully_qualified_name(),

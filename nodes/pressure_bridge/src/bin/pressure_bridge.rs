@@ -82,7 +82,7 @@ fn main() -> ExitCode {
 fn run(ctx: Context<'_, ()>, cfg: Config) -> Result<(), Failure> {
     let node = ctx.node;
     let io = Io::new(node, ctx.mode.lock_step())?;
-    let _params = ctx.serve_read_only_parameters()?;
+    let _params = ctx.serve_read_only_parameters(config::param_rules())?;
     let backend = match cfg.backend {
         Backend::Dds => DdsBackend::new(node)?,
     };
@@ -109,7 +109,7 @@ fn run(ctx: Context<'_, ()>, cfg: Config) -> Result<(), Failure> {
         io,
         backend,
         map: CylinderMap::new(),
-        chambers: io::chamber_names(),
+        chambers: pneumarm_description::chamber_names().to_vec(),
         bridge: None,
         counts: Counts::default(),
         rejections: Rejections::new(),
@@ -548,8 +548,8 @@ impl Shell<'_> {
             .unwrap_or_default();
         log::info!(
             "stopping: updates {}, commands accepted {}, refused {} (by the core {}, \
-             malformed {}), holds {}, vents {}, emergency stops {}, link stops {} (commands \
-             ignored {}), \
+             malformed {}), holds {}, vents {}, emergency stops {} (commands ignored {}), \
+             link stops {}, \
              backend errors {}, stale stamps {}, rejected chamber pressures {}, undecodable {}, \
              unpublished {}",
             self.counts.updates,
@@ -560,8 +560,8 @@ impl Shell<'_> {
             core.holds,
             core.vents,
             core.stops,
-            core.link_stops,
             core.ignored_while_stopped,
+            core.link_stops,
             core.backend_errors,
             self.counts.stale_stamps + self.sync.counts().total(),
             self.counts.rejected_pressures,

@@ -20,6 +20,7 @@ use config::{OwnArgs, Params};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use pneumarm_interfaces::std_msgs::Header;
+use pneumarm_interfaces::topics as table;
 use pneumarm_node::runtime::{self, Context, Failure, Spec};
 use pneumarm_node::{qos, Parameters, WaitSet};
 use pneumarm_recorder::{BagWriter, WriterOptions};
@@ -134,7 +135,7 @@ fn run(
     let mut recs: Vec<Box<dyn Recorded + '_>> = Vec::new();
     // Under use_sim_time /clock is followed even when it is not recorded, and it is drained
     // first, so that unstamped messages get the newest simulated time.
-    let records_clock = selected.iter().any(|(n, _, _)| *n == "/clock");
+    let records_clock = selected.iter().any(|(n, _, _)| *n == table::CLOCK.name());
     if time.sim && !records_clock {
         let (n, k, c) = TOPICS[0];
         recs.push(
@@ -156,7 +157,7 @@ fn run(
             .map_err(Failure::run)?,
         );
     }
-    recs.sort_by_key(|r| r.topic() != "/clock");
+    recs.sort_by_key(|r| r.topic() != table::CLOCK.name());
     bag.flush().map_err(Failure::run)?;
     let mut waitset = WaitSet::new().map_err(Failure::of("wait set"))?;
     for r in recs.iter_mut() {
@@ -174,7 +175,7 @@ fn run(
     );
 
     let status = node
-        .publisher::<DiagnosticArray>("/diagnostics", qos::reliable(10))
+        .publisher::<DiagnosticArray>(table::DIAGNOSTICS.name(), qos::reliable(10))
         .map_err(Failure::run)?;
     let name = node.fully_qualified_name();
     let mut last_status = Instant::now();

@@ -43,7 +43,6 @@ use std::time::{Duration, Instant};
 use config::Config;
 use io::Io;
 use nalgebra::SVector;
-use pneumarm_description::Side;
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::{PressureCommand, SacState};
 use pneumarm_model::plausible::Plausibility;
@@ -53,7 +52,7 @@ use pneumarm_node::runtime::{self, Context, Failure, Mode, Spec, Tick, Ticker};
 use pneumarm_node::sync::{clock_stamp, stamp_key, stamp_time, ExactTime};
 use pneumarm_node::time::secs_from_time;
 use pneumarm_node::{Clock, ParamRules, ParamServer, Shutdown, WaitSet};
-use pneumarm_sac::{Arm, ArmInput, ArmSac, SacInput};
+use pneumarm_sac::{ArmInput, ArmSac, SacInput};
 
 const SPEC: Spec = Spec {
     name: "sac_controller",
@@ -76,13 +75,6 @@ fn main() -> ExitCode {
     runtime::main(&SPEC, runtime::no_args, |start| start.run(configure, run))
 }
 
-fn side(arm: Arm) -> Side {
-    match arm {
-        Arm::Left => Side::Left,
-        Arm::Right => Side::Right,
-    }
-}
-
 /// Everything checked before the node joins DDS.
 fn configure(
     p: &pneumarm_node::Parameters,
@@ -90,7 +82,7 @@ fn configure(
 ) -> Result<(Config, ArmSac, Plausibility), Failure> {
     let cfg = config::load(p)?;
     let sac = ArmSac::new(&cfg.sac).map_err(Failure::config)?;
-    let model = ArmModel::from_description(side(cfg.arm)).map_err(Failure::of("arm model"))?;
+    let model = ArmModel::from_description(cfg.arm).map_err(Failure::of("arm model"))?;
     Ok((cfg, sac, Plausibility::of(&model)))
 }
 
@@ -109,7 +101,7 @@ fn run(
         "{} on {}; {} arm, subsystems {:?}; {}",
         node.fully_qualified_name(),
         node.dds_config(),
-        cfg.arm.key(),
+        cfg.arm.name(),
         cfg.subsystems,
         ctx.describe_mode(cfg.period_s, "lock-step on joint_states + impedance_state"),
     );
@@ -227,12 +219,12 @@ impl<'n> Shell<'n> {
         limits: Plausibility,
         diagnostics: Diagnostics<'n>,
     ) -> Shell<'n> {
-        let side = side(cfg.arm);
+        let side = cfg.arm;
         Shell {
             ticker: Ticker::new(cfg.period_s),
             joint_names: side.joint_names(),
-            chambers: io::chamber_names(side),
-            cylinders: io::cylinder_names(side),
+            chambers: side.chamber_names(),
+            cylinders: side.cylinder_names(),
             cfg,
             sac,
             io,
@@ -373,7 +365,7 @@ impl<'n> Shell<'n> {
             subsystems: Vec::new(),
         };
         for &j in &self.cfg.subsystems {
-            let idx = io::indices(j);
+            let idx: Vec<usize> = pneumarm_description::subsystem_indices(j).collect();
             let (dp, entry): (Vec<f64>, _) = if j == 1 {
                 let pick = |v: &[f64; 7]| SVector::<f64, 1>::new(v[0]);
                 let o = self.sac.s1.step(

@@ -1,6 +1,7 @@
 //! The ball_task node's topics and the messages it builds from the core.
 
 use nalgebra::UnitQuaternion;
+use pneumarm_description::{pick_by_name, Column, PickError, ARM_JOINTS, JOINTS};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::geometry_msgs::{Point, Pose, Quaternion, Twist, Vector3, Wrench};
 use pneumarm_interfaces::pneumarm_msgs::{
@@ -15,24 +16,52 @@ use pneumarm_task::{HandReference, Side, TaskSample};
 /// The frame of the references.
 pub const BASE_FRAME: &str = "base_link";
 
-/// Topic names as the node asks for them; relative ones follow the node's namespace.
+/// Topic names as the node asks for them (the topic table, `pneumarm_interfaces::topics`);
+/// relative ones follow the node's namespace.
 pub mod topics {
+    use pneumarm_description::Side;
+    use pneumarm_interfaces::topics as table;
+
     /// pneumarm_msgs/ImpedanceReference of each hand, left then right.
     pub const REFERENCE: [&str; 2] = [
-        "left_arm/impedance_reference",
-        "right_arm/impedance_reference",
+        table::IMPEDANCE_REFERENCE.relative(Side::Left),
+        table::IMPEDANCE_REFERENCE.relative(Side::Right),
     ];
     /// pneumarm_msgs/TaskPhase.
-    pub const TASK_PHASE: &str = "task_phase";
+    pub const TASK_PHASE: &str = table::TASK_PHASE.relative();
     /// sensor_msgs/JointState (subscribed).
-    pub const JOINT_STATES: &str = "joint_states";
+    pub const JOINT_STATES: &str = table::JOINT_STATES.relative();
     /// pneumarm_msgs/BridgeState (subscribed): the task waits while the valves do not
     /// follow the controllers.
-    pub const BRIDGE_STATE: &str = "pressure_bridge/state";
+    pub const BRIDGE_STATE: &str = table::BRIDGE_STATE.relative();
     /// pneumarm_msgs/ImpedanceState of each arm, left then right (subscribed): the task
     /// waits while an impedance controller is silent.
-    pub const IMPEDANCE_STATE: [&str; 2] =
-        ["left_arm/impedance_state", "right_arm/impedance_state"];
+    pub const IMPEDANCE_STATE: [&str; 2] = [
+        table::IMPEDANCE_STATE.relative(Side::Left),
+        table::IMPEDANCE_STATE.relative(Side::Right),
+    ];
+
+    #[cfg(test)]
+    mod tests {
+        /// The names as the node asked for them before the table.
+        #[test]
+        fn names_as_before() {
+            assert_eq!(
+                super::REFERENCE,
+                [
+                    "left_arm/impedance_reference",
+                    "right_arm/impedance_reference",
+                ]
+            );
+            assert_eq!(super::TASK_PHASE, "task_phase");
+            assert_eq!(super::JOINT_STATES, "joint_states");
+            assert_eq!(super::BRIDGE_STATE, "pressure_bridge/state");
+            assert_eq!(
+                super::IMPEDANCE_STATE,
+                ["left_arm/impedance_state", "right_arm/impedance_state"]
+            );
+        }
+    }
 }
 
 /// The node's publishers and its joint-state subscription; all reliable, keep last 10
@@ -146,47 +175,41 @@ pub fn reference(h: &HandReference, stamp: &Time) -> ImpedanceReference {
     }
 }
 
-/// Picks one arm's seven joint angles out of a joint-state message by name.
+/// Picks both arms' joint angles out of a joint-state message by name.
 #[derive(Debug, Clone)]
 pub struct JointPicker {
-    names: [[String; 7]; 2],
+    names: [String; JOINTS],
 }
 
 impl JointPicker {
     /// For both arms' joints.
     pub fn new() -> JointPicker {
         JointPicker {
-            names: Side::BOTH.map(|s| s.joint_names()),
+            names: pneumarm_description::joint_names(),
         }
     }
 
     /// Both arms' angles (left, right), or why not: every joint must be there once, with a
     /// finite position.
     pub fn pick(&self, msg: &JointState) -> Result<[JointVector; 2], String> {
-        if msg.position.len() != msg.name.len() {
-            return Err(format!(
-                "{} names but {} positions",
-                msg.name.len(),
-                msg.position.len()
-            ));
-        }
-        let mut out = [JointVector::zeros(); 2];
-        for (k, names) in self.names.iter().enumerate() {
-            for (i, n) in names.iter().enumerate() {
-                let mut found = msg.name.iter().enumerate().filter(|(_, m)| *m == n);
-                let Some((j, _)) = found.next() else {
-                    return Err(format!("no joint {n}"));
-                };
-                if found.next().is_some() {
-                    return Err(format!("joint {n} twice"));
-                }
-                let v = msg.position[j];
-                if !v.is_finite() {
-                    return Err(format!("joint {n} at {v}"));
-                }
-                out[k][i] = v;
-            }
-        }
-        Ok(out)
+        let [q] = pick_by_name(
+            &self.names,
+            &msg.name,
+            [Column::required("positions", &msg.position)],
+        )
+        .map_err(|e| match e {
+            PickError::WrongLength {
+                column,
+                names,
+                values,
+            } => format!("{names} names but {values} {column}"),
+            PickError::Missing(n) => format!("no joint {n}"),
+            PickError::Duplicate(n) => format!("joint {n} twice"),
+            PickError::NotFinite { name, value, .. } => format!("joint {name} at {value}"),
+        })?;
+        Ok(Side::BOTH.map(|s| {
+            let base = s.index() * ARM_JOINTS;
+            JointVector::from_column_slice(&q[base..base + ARM_JOINTS])
+        }))
     }
 }

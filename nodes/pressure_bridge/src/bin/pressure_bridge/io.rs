@@ -4,48 +4,45 @@
 use std::collections::HashMap;
 
 use pneumarm_bridge::{BridgeCounters, Mode, ValveBackend, CHAMBERS, CYLINDERS};
-use pneumarm_description::Side;
+use pneumarm_description::{pick_by_name, Column};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::{BridgeState, ChamberPressures, PressureCommand};
 use pneumarm_interfaces::std_msgs::{Bool, Header};
 use pneumarm_node::time::time_from_secs;
 use pneumarm_node::{qos, Node, NodeError, Publisher, Subscription};
 
-/// Topic names as the node asks for them; relative ones follow the node's namespace.
+/// Topic names as the node asks for them (the topic table, `pneumarm_interfaces::topics`);
+/// relative ones follow the node's namespace.
 pub mod topics {
+    use pneumarm_interfaces::topics as table;
+
     /// pneumarm_msgs/PressureCommand of each arm, left then right (subscribed).
-    pub const COMMAND: [&str; 2] = ["/left_arm/pressure_command", "/right_arm/pressure_command"];
+    pub const COMMAND: [&str; 2] = table::PRESSURE_COMMAND.names();
     /// pneumarm_msgs/ChamberPressures, measured (subscribed; the first one is the start).
-    pub const CHAMBER_PRESSURES: &str = "/chamber_pressures";
+    pub const CHAMBER_PRESSURES: &str = table::CHAMBER_PRESSURES.name();
     /// pneumarm_msgs/ChamberPressures, set points (published by the DDS backend).
-    pub const SETPOINTS: &str = "/pressure_setpoints";
+    pub const SETPOINTS: &str = table::PRESSURE_SETPOINTS.name();
     /// pneumarm_msgs/BridgeState (published).
-    pub const STATE: &str = "pressure_bridge/state";
+    pub const STATE: &str = table::BRIDGE_STATE.relative();
     /// std_msgs/Bool, the emergency stop: true stops (latched), false releases (subscribed).
     /// Absolute: one stop for the whole robot, wherever the bridge's namespace is.
-    pub const EMERGENCY_STOP: &str = "/emergency_stop";
-}
+    pub const EMERGENCY_STOP: &str = table::EMERGENCY_STOP.name();
 
-/// Chamber names of both arms in plant order (`{side}_s{j}_p{k}`): cylinder c owns chambers
-/// 2c (P1) and 2c + 1 (P2).
-pub fn chamber_names() -> Vec<String> {
-    let mut out = Vec::with_capacity(CHAMBERS);
-    for side in Side::BOTH {
-        for (j, lines) in [(1, 2), (2, 4), (3, 4), (4, 4)] {
-            for k in 1..=lines {
-                out.push(format!("{}s{j}_p{k}", side.prefix()));
-            }
+    #[cfg(test)]
+    mod tests {
+        /// The names as the node asked for them before the table.
+        #[test]
+        fn names_as_before() {
+            assert_eq!(
+                super::COMMAND,
+                ["/left_arm/pressure_command", "/right_arm/pressure_command"]
+            );
+            assert_eq!(super::CHAMBER_PRESSURES, "/chamber_pressures");
+            assert_eq!(super::SETPOINTS, "/pressure_setpoints");
+            assert_eq!(super::STATE, "pressure_bridge/state");
+            assert_eq!(super::EMERGENCY_STOP, "/emergency_stop");
         }
     }
-    out
-}
-
-/// Cylinder names of both arms in plant order: `left_c1..7`, then `right_c1..7`.
-pub fn cylinder_names() -> Vec<String> {
-    Side::BOTH
-        .iter()
-        .flat_map(|s| (1..=7).map(move |n| format!("{}c{n}", s.prefix())))
-        .collect()
 }
 
 /// The header of everything published for stamp t.
@@ -69,7 +66,7 @@ impl<'n> DdsBackend<'n> {
     pub fn new(node: &'n Node) -> Result<DdsBackend<'n>, NodeError> {
         Ok(DdsBackend {
             publisher: node.publisher(topics::SETPOINTS, qos::ros_default())?,
-            names: chamber_names(),
+            names: pneumarm_description::chamber_names().to_vec(),
             stamp: None,
         })
     }
@@ -188,29 +185,16 @@ pub fn initial_pressures(
     names: &[String],
     msg: &ChamberPressures,
 ) -> Result<[f64; CHAMBERS], String> {
-    if msg.pressure_pa.len() != msg.name.len() {
-        return Err(format!(
-            "chamber pressures: {} names but {} pressures",
-            msg.name.len(),
-            msg.pressure_pa.len()
-        ));
-    }
-    let mut out = [0.0; CHAMBERS];
-    for (i, n) in names.iter().enumerate() {
-        let mut found = msg.name.iter().enumerate().filter(|(_, m)| *m == n);
-        let Some((j, _)) = found.next() else {
-            return Err(format!("chamber pressures: no chamber {n}"));
-        };
-        if found.next().is_some() {
-            return Err(format!("chamber pressures: chamber {n} twice"));
-        }
-        let v = msg.pressure_pa[j];
-        if !v.is_finite() {
-            return Err(format!("chamber pressures: {n} at {v}"));
-        }
-        out[i] = v;
-    }
-    Ok(out)
+    let names: &[String; CHAMBERS] = names
+        .try_into()
+        .map_err(|_| format!("{} chamber names, not {CHAMBERS}", names.len()))?;
+    let [p] = pick_by_name(
+        names,
+        &msg.name,
+        [Column::required("pressures", &msg.pressure_pa)],
+    )
+    .map_err(|e| e.chamber_pressures_detail())?;
+    Ok(p)
 }
 
 /// Maps a command message's cylinder names onto the 14 cylinders.
@@ -220,10 +204,10 @@ pub struct CylinderMap {
 }
 
 impl CylinderMap {
-    /// For [`cylinder_names`].
+    /// For [`pneumarm_description::cylinder_names`].
     pub fn new() -> CylinderMap {
         CylinderMap {
-            index: cylinder_names()
+            index: pneumarm_description::cylinder_names()
                 .into_iter()
                 .enumerate()
                 .map(|(i, n)| (n, i))
@@ -292,17 +276,6 @@ impl CylinderMap {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn names() {
-        let c = chamber_names();
-        assert_eq!(c.len(), CHAMBERS);
-        assert_eq!(c[0], "left_s1_p1");
-        assert_eq!(c[14], "right_s1_p1");
-        assert_eq!(c[27], "right_s4_p4");
-        let n = cylinder_names();
-        assert_eq!((n[0].as_str(), n[13].as_str()), ("left_c1", "right_c7"));
-    }
 
     #[test]
     fn parts_by_name() {

@@ -3,9 +3,9 @@
 
 use pneumarm_node::params::STANDARD_PARAMETERS;
 use pneumarm_node::{ParamError, Parameters};
-use pneumarm_sac::{Arm, ArmParams, SacConfig};
+use pneumarm_sac::{ArmParams, SacConfig, Side};
 use serde::Deserialize;
-use serde_yaml::{Mapping, Value};
+use serde_norway::{Mapping, Value};
 
 /// The usage text for `--help`.
 pub const USAGE: &str = "\
@@ -49,11 +49,8 @@ pub const SHELL_KEYS: &[&str] = &["arm", "subsystems", "input_timeout_s", "input
 /// The parameters that cannot change while the node runs (the parameter services refuse
 /// them): which arm and subsystems it hosts, the control period, the reference model (its
 /// input u_r would step), and the other arm's gains (not used by this node).
-pub fn read_only_keys(arm: Arm) -> Vec<&'static str> {
-    let other = match arm {
-        Arm::Left => "right",
-        Arm::Right => "left",
-    };
+pub fn read_only_keys(arm: Side) -> Vec<&'static str> {
+    let other = arm.other().name();
     vec![
         "arm",
         "subsystems",
@@ -99,7 +96,7 @@ pub struct Config {
     /// The node's own parameters.
     pub shell: ShellParams,
     /// The arm.
-    pub arm: Arm,
+    pub arm: Side,
     /// Hosted subsystems, ascending, each 1..=4 once.
     pub subsystems: Vec<usize>,
     /// The arm's SAC parameters, validated.
@@ -121,7 +118,7 @@ fn sac_config(p: &Parameters) -> Result<SacConfig, ParamError> {
     section.insert(Value::from("ros__parameters"), Value::Mapping(own));
     let mut file = Mapping::new();
     file.insert(Value::from("/**"), Value::Mapping(section));
-    let text = serde_yaml::to_string(&Value::Mapping(file))
+    let text = serde_norway::to_string(&Value::Mapping(file))
         .map_err(|e| p.error_at("", format!("cannot re-serialise the parameters: {e}")))?;
     SacConfig::from_yaml(&text).map_err(|e| match e {
         pneumarm_sac::ParamError::Invalid { key, value, reason } => {
@@ -131,9 +128,9 @@ fn sac_config(p: &Parameters) -> Result<SacConfig, ParamError> {
     })
 }
 
-/// A serde_yaml error ("path: message at line …") as an error naming the key (the lines are
+/// A serde_norway error ("path: message at line …") as an error naming the key (the lines are
 /// those of the merged set, not of a file: dropped).
-fn yaml_error(p: &Parameters, e: &serde_yaml::Error) -> ParamError {
+fn yaml_error(p: &Parameters, e: &serde_norway::Error) -> ParamError {
     let text = e.to_string();
     let text = match text.rfind(" at line ") {
         Some(i) => text[..i].to_string(),
@@ -168,16 +165,15 @@ fn yaml_error(p: &Parameters, e: &serde_yaml::Error) -> ParamError {
 /// The node's and the SAC's parameters from the node's merged parameter set.
 pub fn load(p: &Parameters) -> Result<Config, ParamError> {
     let shell: ShellParams = p.typed_only(SHELL_KEYS)?;
-    let arm = match shell.arm.as_str() {
-        "left" => Arm::Left,
-        "right" => Arm::Right,
-        "" => {
+    let arm = match Side::from_name(&shell.arm) {
+        Some(arm) => arm,
+        None if shell.arm.is_empty() => {
             return Err(p.error_at(
                 "arm",
                 "not set: give -p arm:=left or -p arm:=right".to_string(),
             ))
         }
-        other => return Err(p.error_at("arm", format!("{other:?}: must be left or right"))),
+        None => return Err(p.error_at("arm", format!("{:?}: must be left or right", shell.arm))),
     };
     let mut subsystems = Vec::new();
     for &j in &shell.subsystems {
