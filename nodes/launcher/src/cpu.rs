@@ -51,6 +51,36 @@ impl Cpu {
     }
 }
 
+/// The run's `cpu.json`: each process's user and system seconds (`processes`, in start
+/// order, the launcher's own last), their sums, and the run's wall and simulated seconds with
+/// their ratio (the real-time factor).
+pub fn json(per_node: &[(&str, Cpu)], wall_s: f64, sim_s: f64) -> serde_json::Value {
+    let processes: Vec<serde_json::Value> = per_node
+        .iter()
+        .map(|(n, c)| {
+            serde_json::json!({
+                "name": n,
+                "user_s": round_ms(c.user_s),
+                "system_s": round_ms(c.system_s),
+            })
+        })
+        .collect();
+    let user: f64 = per_node.iter().map(|(_, c)| c.user_s).sum();
+    let system: f64 = per_node.iter().map(|(_, c)| c.system_s).sum();
+    serde_json::json!({
+        "wall_s": round_ms(wall_s),
+        "simulated_s": round_ms(sim_s),
+        "real_time_factor": if wall_s > 0.0 { (sim_s / wall_s * 100.0).round() / 100.0 } else { 0.0 },
+        "user_s": round_ms(user),
+        "system_s": round_ms(system),
+        "processes": processes,
+    })
+}
+
+fn round_ms(s: f64) -> f64 {
+    (s * 1000.0).round() / 1000.0
+}
+
 /// One line: `name user+system`, largest first, and the sum.
 pub fn summary(per_node: &[(&str, Cpu)]) -> String {
     let mut v: Vec<(&str, Cpu)> = per_node.to_vec();
@@ -86,5 +116,10 @@ mod tests {
             line.starts_with("CPU per process (user+system s): a "),
             "{line}"
         );
+        let j = json(&[("a", used), ("b", Cpu::default())], 2.0, 10.0);
+        assert_eq!(j["real_time_factor"], 5.0);
+        assert_eq!(j["processes"][0]["name"], "a");
+        assert_eq!(j["processes"][1]["user_s"], 0.0);
+        assert!(j["user_s"].as_f64().unwrap() + j["system_s"].as_f64().unwrap() > 0.0);
     }
 }

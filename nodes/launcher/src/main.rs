@@ -106,7 +106,8 @@ Runs the paper's ball-handling experiment on the simulated plant, every node a p
   -h, --help
 
 The run's configuration (structure, plant parameters, overrides) goes to RUN/run_config.json
-and into summary.json. Exit status: 0 when the run completed and the experiment passed (the
+and into summary.json; each node's user and system CPU seconds, with the run's wall and
+simulated seconds, to RUN/cpu.json. Exit status: 0 when the run completed and the experiment passed (the
 task reached DONE, the ball was held: the last line says RESULT: passed); 3 when the run
 completed but the experiment failed (the ball fell or left the hands during the carry, or
 the task did not complete: RESULT: FAILED and why; summary.json has the details), and
@@ -1174,6 +1175,12 @@ fn run() -> Result<(), (u8, String)> {
         "node_failure": outcome.node_failure,
         "safe_stop": outcome.safe_stop,
     });
+    let cpu_path = run_dir.join("cpu.json");
+    fs::write(
+        &cpu_path,
+        serde_json::to_string_pretty(&cpu::json(&used, wall, sim)).expect("JSON") + "\n",
+    )
+    .map_err(|e| (1, format!("{}: {e}", cpu_path.display())))?;
     let events_path = run_dir.join("faults.json");
     fs::write(
         &events_path,

@@ -7,8 +7,8 @@
 
 use std::io;
 use std::marker::PhantomData;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use pneumarm_interfaces::RosMessage;
@@ -404,6 +404,8 @@ impl Node {
             topic: resolved,
             decode_errors: AtomicU64::new(0),
             read_errors: AtomicU64::new(0),
+            readiness: Arc::new(Readiness::default()),
+            more: AtomicBool::new(false),
             _node: PhantomData,
         })
     }
@@ -459,12 +461,48 @@ impl<T: RosMessage> Publisher<'_, T> {
     }
 }
 
+/// Whether a subscription can have received something since it last came up empty, as its
+/// [`WaitSet`]s saw it; shared by the subscription and the wait sets it is in.
+///
+/// RustDDS tells a reader's owner of each sample by a byte on a socket pair, and the
+/// subscription reads that socket empty (a system call, two when there are bytes) before it
+/// looks into the reader's cache. A node that wakes for one input and takes from all of them
+/// would pay that for every input on every wake-up. A subscription in a wait set instead reads
+/// it only after the wait set has reported it since its last empty take: the byte of every
+/// sample that comes after that read wakes the wait set again, and what came before the read
+/// is found by the take that follows it.
+#[derive(Debug, Default)]
+pub(crate) struct Readiness {
+    /// The number of live wait sets the subscription is in; with none, every take reads the
+    /// notifications (as when nobody waits for them).
+    watched: AtomicUsize,
+    /// A wait set reported the subscription since its last read of the notifications.
+    ready: AtomicBool,
+}
+
+impl Readiness {
+    /// Whether a take must look (and read the notifications first): `more` says the last take
+    /// gave a sample. Clears the report, which the read that follows consumes.
+    pub(crate) fn must_look(&self, more: bool) -> bool {
+        let reported = self.ready.swap(false, Ordering::AcqRel);
+        more || reported || self.watched.load(Ordering::Acquire) == 0
+    }
+
+    /// Look again at the next take (after a failed read, which took nothing).
+    pub(crate) fn look_again(&self) {
+        self.ready.store(true, Ordering::Release);
+    }
+}
+
 /// A typed subscription; it lives no longer than its node.
 pub struct Subscription<'n, T: RosMessage> {
     inner: ros2_client::Subscription<T>,
     topic: String,
     decode_errors: AtomicU64,
     read_errors: AtomicU64,
+    readiness: Arc<Readiness>,
+    /// The last take gave a sample (more may wait in the cache).
+    more: AtomicBool,
     _node: PhantomData<&'n Node>,
 }
 
@@ -476,17 +514,30 @@ impl<T: RosMessage> Subscription<'_, T> {
     }
 
     /// Like [`Subscription::take`], with the sample's metadata (source timestamp, publisher).
+    ///
+    /// In a [`WaitSet`], a subscription that the wait set has not reported since it last came
+    /// up empty returns `None` without asking DDS (see [`Readiness`]).
     pub fn take_with_info(&self) -> Option<(T, MessageInfo)> {
+        let more = self.more.swap(false, Ordering::AcqRel);
+        if !self.readiness.must_look(more) {
+            return None;
+        }
         loop {
+            // ros2-client reads the notifications before each take.
             match self.inner.take() {
                 Ok(None) => return None,
-                Ok(Some((msg, info))) => match msg.check_bounds() {
-                    Ok(()) => return Some((msg, info)),
-                    Err(e) => self.count_decode_error(&format!("bound exceeded: {e}")),
-                },
+                Ok(Some((msg, info))) => {
+                    self.more.store(true, Ordering::Release);
+                    match msg.check_bounds() {
+                        Ok(()) => return Some((msg, info)),
+                        Err(e) => self.count_decode_error(&format!("bound exceeded: {e}")),
+                    }
+                }
                 Err(ReadError::Deserialization { reason }) => self.count_decode_error(&reason),
                 Err(e) => {
-                    // Not about one sample: report and give up for now.
+                    // Not about one sample: report and give up for now (the next take tries
+                    // again).
+                    self.readiness.look_again();
                     if self.read_errors.fetch_add(1, Ordering::Relaxed) == 0 {
                         log::warn!("{}: read error: {e}", self.topic);
                     }
@@ -544,50 +595,92 @@ impl<T: RosMessage> Subscription<'_, T> {
 /// Readiness is edge-triggered: after [`WaitSet::wait`] returns, take from the
 /// subscriptions until they return `None`, or the data that is left will not wake the next
 /// wait. Take once after [`WaitSet::add`] too, for data that came before it.
+///
+/// A subscription in a wait set asks DDS only when the wait set has reported it since it last
+/// came up empty (or when its last take gave a sample); taking from every subscription after
+/// each wake-up is cheap. [`WaitSet::ready`] names the reported ones.
 pub struct WaitSet {
     poll: mio1::Poll,
     events: mio1::Events,
-    count: usize,
+    /// By token: the readiness of each added subscription.
+    added: Vec<Arc<Readiness>>,
 }
+
+/// How many wake-ups one [`WaitSet::wait`] collects; more are reported by the next.
+const EVENTS: usize = 64;
 
 impl WaitSet {
     /// An empty wait set.
     pub fn new() -> io::Result<WaitSet> {
         Ok(WaitSet {
             poll: mio1::Poll::new()?,
-            events: mio1::Events::with_capacity(16),
-            count: 0,
+            events: mio1::Events::with_capacity(EVENTS),
+            added: Vec::new(),
         })
+    }
+
+    fn watch(&mut self, readiness: &Arc<Readiness>) {
+        readiness.watched.fetch_add(1, Ordering::AcqRel);
+        // Whatever came before it was watched is looked for at the next take.
+        readiness.look_again();
+        self.added.push(Arc::clone(readiness));
     }
 
     /// Wakes [`WaitSet::wait`] when `sub` receives data.
     pub fn add<T: RosMessage>(&mut self, sub: &mut Subscription<'_, T>) -> io::Result<()> {
         self.poll.registry().register(
             &mut sub.inner,
-            mio1::Token(self.count),
+            mio1::Token(self.added.len()),
             mio1::Interest::READABLE,
         )?;
-        self.count += 1;
+        self.watch(&sub.readiness);
         Ok(())
     }
 
     /// Wakes [`WaitSet::wait`] when `sub` receives data.
     pub fn add_raw(&mut self, sub: &mut crate::raw::RawSubscription<'_>) -> io::Result<()> {
+        let readiness = Arc::clone(sub.readiness());
         self.poll.registry().register(
             sub.reader_mut(),
-            mio1::Token(self.count),
+            mio1::Token(self.added.len()),
             mio1::Interest::READABLE,
         )?;
-        self.count += 1;
+        self.watch(&readiness);
         Ok(())
     }
 
     /// Waits up to `timeout` for data on any added subscription; whether there was some.
     pub fn wait(&mut self, timeout: Duration) -> io::Result<bool> {
         match self.poll.poll(&mut self.events, Some(timeout)) {
-            Ok(()) => Ok(!self.events.is_empty()),
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => Ok(false),
+            Ok(()) => {
+                for e in self.events.iter() {
+                    if let Some(r) = self.added.get(e.token().0) {
+                        r.ready.store(true, Ordering::Release);
+                    }
+                }
+                Ok(!self.events.is_empty())
+            }
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {
+                self.events.clear();
+                Ok(false)
+            }
             Err(e) => Err(e),
+        }
+    }
+
+    /// The subscriptions that the last [`WaitSet::wait`] reported, by the order they were
+    /// added in (the first added is 0); none after a timeout. A subscription that is not
+    /// among them and came up empty since it was last reported has nothing new.
+    pub fn ready(&self) -> impl Iterator<Item = usize> + '_ {
+        self.events.iter().map(|e| e.token().0)
+    }
+}
+
+impl Drop for WaitSet {
+    fn drop(&mut self) {
+        // Its subscriptions go back to asking DDS at every take.
+        for r in &self.added {
+            r.watched.fetch_sub(1, Ordering::AcqRel);
         }
     }
 }

@@ -13,6 +13,7 @@
 //! `ros2 topic info`, sees it as any other reader.
 
 use std::marker::PhantomData;
+use std::sync::Arc;
 
 use ros2_client::dds::rustdds::dds::adapters::no_key::{
     Decode, DefaultDecoder, DeserializerAdapter,
@@ -22,7 +23,7 @@ use ros2_client::dds::rustdds::{QosPolicies, RepresentationIdentifier, Subscribe
 
 use ros2_client::QosProfile;
 
-use crate::node::{Node, NodeError};
+use crate::node::{Node, NodeError, Readiness};
 
 /// A sample's bytes: the encapsulation header, then the CDR body.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -87,6 +88,10 @@ impl<'de> Decode<'de, RawCdr> for RawDecoder {
 pub struct RawSample {
     /// The encapsulation header and the CDR body.
     pub cdr: Vec<u8>,
+    /// The writer that published it: its DDS GUID, 16 bytes (the ROS 2 publisher GID).
+    pub writer: [u8; 16],
+    /// Its sequence number from that writer (from 1).
+    pub sequence: i64,
 }
 
 /// A subscription that yields CDR bytes; it lives no longer than its node.
@@ -97,6 +102,7 @@ pub struct RawSubscription<'n> {
     topic: String,
     type_name: String,
     read_errors: u64,
+    readiness: Arc<Readiness>,
     _node: PhantomData<&'n Node>,
 }
 
@@ -133,6 +139,7 @@ impl Node {
             topic: resolved,
             type_name: format!("{package}/msg/{name}"),
             read_errors: 0,
+            readiness: Arc::new(Readiness::default()),
             _node: PhantomData,
         })
     }
@@ -140,12 +147,29 @@ impl Node {
 
 impl RawSubscription<'_> {
     /// The next received sample, if any; never blocks.
+    ///
+    /// Looks into the reader's cache first; the notifications are read (a system call) only
+    /// when it is empty, and, in a [`WaitSet`](crate::WaitSet), only if the wait set has
+    /// reported the subscription since then (see [`Readiness`]): a run of takes until `None`
+    /// reads them once.
     pub fn take(&mut self) -> Option<RawSample> {
+        if let Some(s) = self.take_cached() {
+            return Some(s);
+        }
+        if !self.readiness.must_look(false) {
+            return None;
+        }
         self.reader.drain_read_notifications();
+        self.take_cached()
+    }
+
+    fn take_cached(&mut self) -> Option<RawSample> {
         loop {
             match self.reader.try_take_one() {
                 Ok(Some(change)) => {
                     return Some(RawSample {
+                        writer: change.writer_guid.to_bytes(),
+                        sequence: change.sequence_number.into(),
                         cdr: change.into_value().0,
                     })
                 }
@@ -157,6 +181,7 @@ impl RawSubscription<'_> {
                     }
                     // A sample that failed is gone; try the next one, but not forever.
                     if self.read_errors.is_multiple_of(1000) {
+                        self.readiness.look_again();
                         return None;
                     }
                 }
@@ -181,5 +206,9 @@ impl RawSubscription<'_> {
 
     pub(crate) fn reader_mut(&mut self) -> &mut SimpleDataReader<RawCdr, RawAdapter> {
         &mut self.reader
+    }
+
+    pub(crate) fn readiness(&self) -> &Arc<Readiness> {
+        &self.readiness
     }
 }
