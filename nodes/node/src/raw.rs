@@ -92,6 +92,8 @@ pub struct RawSample {
     pub writer: [u8; 16],
     /// Its sequence number from that writer (from 1).
     pub sequence: i64,
+    /// When this participant received it, ns since the Unix epoch (wall time).
+    pub received_ns: Option<u64>,
 }
 
 /// A subscription that yields CDR bytes; it lives no longer than its node.
@@ -167,11 +169,17 @@ impl RawSubscription<'_> {
         loop {
             match self.reader.try_take_one() {
                 Ok(Some(change)) => {
+                    let received_ns = ros2_client::ROSTime::try_from(change.receive_instant)
+                        .ok()
+                        .map(|t| t.to_nanos())
+                        .filter(|&t| t > 0)
+                        .map(|t| t as u64);
                     return Some(RawSample {
                         writer: change.writer_guid.to_bytes(),
                         sequence: change.sequence_number.into(),
+                        received_ns,
                         cdr: change.into_value().0,
-                    })
+                    });
                 }
                 Ok(None) => return None,
                 Err(e) => {

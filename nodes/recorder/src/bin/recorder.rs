@@ -2,8 +2,10 @@
 //!
 //! Subscribes every topic of docs/TOPICS.md (or those of `--topics`) with a QoS that
 //! matches its publishers (reliable where they are, best effort for `/clock`, transient
-//! local for `/robot_description`), re-encodes each message with `to_cdr` (ros2-client 0.12
-//! hands out only deserialized samples) and writes it with [`BagWriter`]. On SIGINT or SIGTERM
+//! local for `/robot_description`), takes each sample's CDR bytes as they came, checks that
+//! they decode as the topic's type (what does not is counted and dropped) and writes them
+//! with [`BagWriter`], the padding after the body cut off (so a message of our nodes is stored
+//! as `to_cdr` gives it; a big-endian one is encoded again with `to_cdr`). On SIGINT or SIGTERM
 //! it takes what is left, finishes the file, logs the counts per topic and writes
 //! `recorder_report.json` into the bag directory. See `--help`.
 
@@ -180,9 +182,17 @@ fn run(
     let name = node.fully_qualified_name();
     let mut last_status = Instant::now();
     let mut result = Ok(());
+    // Every subscription at the start (what came before it was watched) and after a wait that
+    // timed out; otherwise only those that woke the wait, in the order of `recs` (`/clock`
+    // first): the others have nothing new (see `WaitSet::ready`).
+    let mut drain_all = true;
+    let mut woken = vec![false; recs.len()];
     while !ctx.shutdown.requested() {
-        for r in recs.iter_mut() {
-            r.drain(&mut bag, &mut time);
+        for (r, woken) in recs.iter_mut().zip(woken.iter_mut()) {
+            if drain_all || *woken {
+                r.drain(&mut bag, &mut time);
+            }
+            *woken = false;
         }
         if last_status.elapsed() >= DIAGNOSTICS_PERIOD {
             last_status = Instant::now();
@@ -198,9 +208,19 @@ fn run(
             result = Err(Failure::run(format!("flush: {e}")));
             break;
         }
-        if let Err(e) = waitset.wait(Duration::from_millis(100)) {
-            result = Err(Failure::run(format!("wait: {e}")));
-            break;
+        match waitset.wait(Duration::from_millis(100)) {
+            Ok(any) => {
+                drain_all = !any;
+                for i in waitset.ready() {
+                    if let Some(w) = woken.get_mut(i) {
+                        *w = true;
+                    }
+                }
+            }
+            Err(e) => {
+                result = Err(Failure::run(format!("wait: {e}")));
+                break;
+            }
         }
     }
     // What arrived before the signal.

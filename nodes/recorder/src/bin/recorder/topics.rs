@@ -2,6 +2,9 @@
 //! receives into the bag, counting what it can tell was lost.
 
 use std::collections::HashMap;
+use std::marker::PhantomData;
+
+use byteorder::LittleEndian;
 
 use pneumarm_description::Side;
 use pneumarm_interfaces::geometry_msgs::{PoseStamped, WrenchStamped};
@@ -14,10 +17,10 @@ use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::String as RosString;
 use pneumarm_interfaces::tf2_msgs::TFMessage;
 use pneumarm_interfaces::topics as table;
-use pneumarm_interfaces::{to_cdr, RosMessage};
+use pneumarm_interfaces::{from_cdr, to_cdr, RosMessage};
+use pneumarm_node::raw::RawSubscription;
 use pneumarm_node::ros2_client::qos::{History, QosProfile};
-use pneumarm_node::ros2_client::Gid;
-use pneumarm_node::{qos, Node, NodeError, Subscription, WaitSet};
+use pneumarm_node::{qos, Node, NodeError, WaitSet};
 use pneumarm_recorder::{BagWriter, OfferedQos, Reliability, Stamped, TopicId, TopicSpec};
 use serde_json::{json, Value};
 
@@ -236,14 +239,45 @@ pub trait Recorded {
 }
 
 struct TopicRecorder<'n, T: RosMessage> {
-    sub: Subscription<'n, T>,
+    sub: RawSubscription<'n>,
     /// `None`: followed for the clock only.
     id: Option<TopicId>,
     class: QosClass,
     is_clock: bool,
-    last_seq: HashMap<Gid, i64>,
+    /// Per publisher (its GID), the newest sequence number.
+    last_seq: HashMap<[u8; 16], i64>,
     counts: Counts,
+    undecodable: u64,
     first_write_error: Option<String>,
+    _type: PhantomData<fn() -> T>,
+}
+
+/// The encapsulation header [`to_cdr`] writes: CDR_LE, options 0.
+const CDR_LE_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
+
+/// At most this much padding may follow a body (as `from_cdr` allows).
+const MAX_TRAILING_PADDING: usize = 3;
+
+/// Decodes a received sample as `T`, with the checks of `from_cdr`, and says which of its
+/// bytes go into the bag: `Some(len)`, its first `len` bytes, for a little-endian sample with
+/// encapsulation options 0 (the body as it came, the padding after it cut off: what
+/// [`to_cdr`] gives for a message our nodes published, without encoding it again); `None`
+/// for any other (big-endian, or flagged options), which is stored as `to_cdr` of the message.
+fn decode<T: RosMessage>(raw: &[u8]) -> Result<(T, Option<usize>), String> {
+    if raw.len() >= 4 && raw[..4] == CDR_LE_HEADER {
+        let body = &raw[4..];
+        let (msg, used) =
+            cdr_encoding::from_bytes::<T, LittleEndian>(body).map_err(|e| format!("CDR: {e}"))?;
+        let trailing = body.len() - used;
+        if trailing > MAX_TRAILING_PADDING {
+            return Err(format!("{trailing} bytes left over after the message"));
+        }
+        msg.check_bounds()
+            .map_err(|e| format!("bound exceeded: {e}"))?;
+        return Ok((msg, Some(4 + used)));
+    }
+    let msg: T = from_cdr(raw).map_err(|e| e.to_string())?;
+    Ok((msg, None))
 }
 
 impl<T: RosMessage + Stamped> Recorded for TopicRecorder<'_, T> {
@@ -252,20 +286,34 @@ impl<T: RosMessage + Stamped> Recorded for TopicRecorder<'_, T> {
     }
 
     fn watch(&mut self, ws: &mut WaitSet) -> std::io::Result<()> {
-        ws.add(&mut self.sub)
+        ws.add_raw(&mut self.sub)
     }
 
     fn drain(&mut self, bag: &mut BagWriter, time: &mut TimeSource) -> u64 {
         let mut n = 0;
-        while let Some((msg, info)) = self.sub.take_with_info() {
+        while let Some(sample) = self.sub.take() {
+            let (msg, stored_len) = match decode::<T>(&sample.cdr) {
+                Ok(d) => d,
+                Err(reason) => {
+                    self.undecodable += 1;
+                    if self.undecodable == 1 {
+                        log::warn!(
+                            "{}: dropped a sample that does not decode as {}: {reason}",
+                            self.sub.topic(),
+                            T::type_name()
+                        );
+                    }
+                    continue;
+                }
+            };
             n += 1;
-            let seq = info.sequence_number();
-            match self.last_seq.insert(info.publisher_gid(), seq) {
+            let seq = sample.sequence;
+            match self.last_seq.insert(sample.writer, seq) {
                 None => self.counts.before_first += (seq - 1).max(0) as u64,
                 Some(last) if seq > last => self.counts.gaps += (seq - last - 1) as u64,
                 Some(last) => {
                     self.counts.out_of_order += 1;
-                    self.last_seq.insert(info.publisher_gid(), last);
+                    self.last_seq.insert(sample.writer, last);
                 }
             }
             let stamp = msg.stamp_ns();
@@ -279,16 +327,16 @@ impl<T: RosMessage + Stamped> Recorded for TopicRecorder<'_, T> {
                 }
             }
             let Some(id) = self.id else { continue };
-            let received = info
-                .received_timestamp()
-                .map(|t| t.to_nanos())
-                .filter(|&t| t > 0)
-                .map(|t| t as u64);
-            let (log, publish) = time.times(stamp, received);
-            let result = to_cdr(&msg).map_err(|e| e.to_string()).and_then(|cdr| {
-                bag.write_cdr(id, log, publish, &cdr)
-                    .map_err(|e| e.to_string())
-            });
+            let (log, publish) = time.times(stamp, sample.received_ns);
+            let result = match stored_len {
+                Some(len) => bag
+                    .write_cdr(id, log, publish, &sample.cdr[..len])
+                    .map_err(|e| e.to_string()),
+                None => to_cdr(&msg).map_err(|e| e.to_string()).and_then(|cdr| {
+                    bag.write_cdr(id, log, publish, &cdr)
+                        .map_err(|e| e.to_string())
+                }),
+            };
             match result {
                 Ok(()) => self.counts.recorded += 1,
                 Err(e) => {
@@ -319,7 +367,7 @@ impl<T: RosMessage + Stamped> Recorded for TopicRecorder<'_, T> {
             "lost_in_gaps": c.gaps,
             "out_of_order": c.out_of_order,
             "before_first": c.before_first,
-            "undecodable": self.sub.decode_errors(),
+            "undecodable": self.undecodable,
             "read_errors": self.sub.read_errors(),
             "write_errors": c.write_errors,
             "first_write_error": self.first_write_error,
@@ -336,7 +384,7 @@ fn make<'n, T: RosMessage + Stamped>(
     record: bool,
 ) -> Result<Box<dyn Recorded + 'n>, String> {
     let sub = node
-        .subscription::<T>(name, class.subscription(depth))
+        .raw_subscription(name, &T::type_name(), class.subscription(depth))
         .map_err(|e: NodeError| e.to_string())?;
     let id = if record {
         let spec = TopicSpec::of::<T>(sub.topic(), &[class.offered()]);
@@ -344,14 +392,16 @@ fn make<'n, T: RosMessage + Stamped>(
     } else {
         None
     };
-    Ok(Box::new(TopicRecorder {
+    Ok(Box::new(TopicRecorder::<T> {
         sub,
         id,
         class,
         is_clock: name == table::CLOCK.name(),
         last_seq: HashMap::new(),
         counts: Counts::default(),
+        undecodable: 0,
         first_write_error: None,
+        _type: PhantomData,
     }))
 }
 
