@@ -129,10 +129,7 @@ fn run(
     (selected, params, mut bag): (Selected, Params, BagWriter),
 ) -> Result<(), Failure> {
     let (node, output) = (ctx.node, &ctx.own.output);
-    let mut time = TimeSource {
-        sim: node.use_sim_time(),
-        latest_clock_ns: 0,
-    };
+    let mut time = TimeSource::new(node.use_sim_time());
 
     let mut recs: Vec<Box<dyn Recorded + '_>> = Vec::new();
     // Under use_sim_time /clock is followed even when it is not recorded, and it is drained

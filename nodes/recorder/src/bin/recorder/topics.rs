@@ -1,7 +1,7 @@
 //! The recorded topics (docs/TOPICS.md) and one subscription per topic that writes what it
 //! receives into the bag, counting what it can tell was lost.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, VecDeque};
 use std::marker::PhantomData;
 
 use byteorder::LittleEndian;
@@ -174,15 +174,58 @@ pub const TOPICS: &[(&str, Kind, QosClass)] = &[
 ];
 
 /// The bag's clock: wall time, or simulated time under `use_sim_time`.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Default)]
 pub struct TimeSource {
     /// Whether log times are simulated time.
     pub sim: bool,
     /// The latest `/clock`, ns (0 before the first).
     pub latest_clock_ns: u64,
+    /// The recent `/clock`s as they arrived: (wall time received, ns; the time, ns), oldest
+    /// first, at most [`CLOCK_HISTORY`].
+    clocks: VecDeque<(u64, u64)>,
 }
 
+/// How many `/clock`s [`TimeSource`] remembers: some seconds of a lock-step run, far more
+/// than arrive between two takes.
+const CLOCK_HISTORY: usize = 4096;
+
 impl TimeSource {
+    /// Wall or simulated time.
+    pub fn new(sim: bool) -> TimeSource {
+        TimeSource {
+            sim,
+            ..TimeSource::default()
+        }
+    }
+
+    /// A `/clock` of time `ns` received at wall time `received_ns`.
+    fn clock(&mut self, ns: u64, received_ns: Option<u64>) {
+        self.latest_clock_ns = ns;
+        if let Some(r) = received_ns {
+            if self.clocks.len() == CLOCK_HISTORY {
+                self.clocks.pop_front();
+            }
+            self.clocks.push_back((r, ns));
+        }
+    }
+
+    /// The simulated time when a message arrived at wall time `received_ns`: the newest
+    /// `/clock` received before it. So it does not depend on how many messages the recorder
+    /// takes at once (it takes `/clock` first); the latest `/clock` when that is not known.
+    fn clock_at(&self, received_ns: Option<u64>) -> u64 {
+        let Some(r) = received_ns else {
+            return self.latest_clock_ns;
+        };
+        let after = self.clocks.partition_point(|&(at, _)| at <= r);
+        match after.checked_sub(1) {
+            Some(i) => self.clocks[i].1,
+            // Before every remembered one: before the first (time 0), or, once some were
+            // forgotten, the oldest remembered.
+            None if self.clocks.len() == CLOCK_HISTORY => self.clocks[0].1,
+            None => 0,
+        }
+    }
+
     /// Log and publish time of a message with stamp `stamp` received at wall time
     /// `received_ns`.
     fn times(&self, stamp: Option<u64>, received_ns: Option<u64>) -> (u64, u64) {
@@ -190,7 +233,7 @@ impl TimeSource {
             // In lock-step every message of step k is stamped t_k and sim time is t_k while
             // it is computed: the stamp is its receive time on the sim clock, and unlike the
             // latest /clock it does not depend on which reader DDS serves first.
-            stamp.unwrap_or(self.latest_clock_ns)
+            stamp.unwrap_or_else(|| self.clock_at(received_ns))
         } else {
             received_ns.unwrap_or_else(wall_now_ns)
         };
@@ -323,7 +366,7 @@ impl<T: RosMessage + Stamped> Recorded for TopicRecorder<'_, T> {
             }
             if self.is_clock {
                 if let Some(ns) = stamp {
-                    time.latest_clock_ns = ns;
+                    time.clock(ns, sample.received_ns);
                 }
             }
             let Some(id) = self.id else { continue };
@@ -438,6 +481,31 @@ pub fn subscribe<'n>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An unstamped message is logged at the newest `/clock` received before it, however
+    /// late the recorder takes it.
+    #[test]
+    fn unstamped_messages_are_logged_at_the_clock_when_they_arrived() {
+        let mut t = TimeSource::new(true);
+        assert_eq!(t.times(None, Some(5)), (0, 0));
+        t.clock(0, Some(10));
+        t.clock(10_000_000, Some(20));
+        t.clock(20_000_000, Some(30));
+        assert_eq!(t.times(None, Some(5)), (0, 0));
+        assert_eq!(t.times(None, Some(25)), (10_000_000, 10_000_000));
+        assert_eq!(t.times(None, Some(30)), (20_000_000, 20_000_000));
+        assert_eq!(t.times(None, None), (20_000_000, 20_000_000));
+        // A stamp is its own log time.
+        assert_eq!(t.times(Some(7), Some(25)), (7, 7));
+        for i in 0..CLOCK_HISTORY as u64 {
+            t.clock(30_000_000 + i, Some(40 + i));
+        }
+        assert_eq!(t.times(None, Some(1)), (30_000_000, 30_000_000));
+        // Wall time: the receive time.
+        let w = TimeSource::new(false);
+        assert_eq!(w.times(None, Some(25)), (25, 25));
+        assert_eq!(w.times(Some(7), Some(25)), (25, 7));
+    }
     use pneumarm_interfaces::diagnostic_msgs::DiagnosticArray;
     use pneumarm_interfaces::std_msgs::Bool;
 
