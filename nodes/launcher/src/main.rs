@@ -30,6 +30,7 @@
 //! `RUN/run_config.json` before any node starts and recorded in `summary.json`.
 
 mod cpu;
+mod placement;
 mod progress;
 mod twohosts;
 
@@ -94,6 +95,11 @@ Runs the paper's ball-handling experiment on the simulated plant, every node a p
                        ros2 launch's respawn does (default 3; 0: a node that exits fails
                        the run)
   --no-report          skip the plots and the summary
+  --no-pin             lock-step: let the scheduler place the nodes freely (default: with two
+                       CPUs or more, the plant, the recorder and the left arm's controllers
+                       on the first half of the CPUs this launcher may use, the task, the
+                       right arm's controllers and the bridge on the other; faster, and no
+                       message changes)
   --foxglove [PORT]    also start the Foxglove bridge: the whole graph live in Foxglove or
                        Lichtblick at ws://127.0.0.1:PORT (default 8765; layout
                        launch_scripts/foxglove_layout.json); it subscribes only to what a
@@ -206,6 +212,8 @@ struct Options {
     two_hosts: bool,
     loss_percent: f64,
     link_delay_ms: f64,
+    /// Lock-step: keep each node on its half of the CPUs (`placement`).
+    pin: bool,
 }
 
 fn parse(args: &[String]) -> Result<Options, String> {
@@ -228,6 +236,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
         two_hosts: false,
         loss_percent: 0.0,
         link_delay_ms: 0.0,
+        pin: true,
     };
     let mut it = args.iter().peekable();
     while let Some(a) = it.next() {
@@ -294,6 +303,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
                     .ok_or(format!("--link-delay {v:?}: expected 0 to 10000 ms"))?;
             }
             "--no-report" => o.report = false,
+            "--no-pin" => o.pin = false,
             "--verbose" => o.verbose = true,
             "--foxglove" => {
                 // The port is optional: a number next, or the default.
@@ -556,6 +566,8 @@ struct Launch {
     /// holds); each node runs in its host's with discovery range SUBNET, which there reaches
     /// only the veth pair.
     netns: Option<(RawFd, RawFd)>,
+    /// Lock-step: the CPUs of each half (`placement`), when the nodes are kept on them.
+    halves: Option<(Vec<usize>, Vec<usize>)>,
 }
 
 impl Launch {
@@ -654,6 +666,14 @@ impl Launch {
                 "SUBNET"
             }
         };
+        if let Some(cpus) = self.halves.as_ref().and_then(|(a, b)| {
+            placement::half(name).map(|h| match h {
+                placement::Half::First => a.as_slice(),
+                placement::Half::Second => b.as_slice(),
+            })
+        }) {
+            placement::keep_on(&mut cmd, cpus);
+        }
         let child = cmd
             .args(args)
             .env("ROS_AUTOMATIC_DISCOVERY_RANGE", range)
@@ -1106,7 +1126,13 @@ fn run() -> Result<(), (u8, String)> {
         domain,
         procs: Vec::new(),
         netns: link.as_ref().map(|l| (l.a.netns_fd(), l.b.netns_fd())),
+        halves: (o.pin && !o.real_time)
+            .then(|| placement::split(&placement::allowed_cpus()))
+            .flatten(),
     };
+    if let Some((a, b)) = &launch.halves {
+        log::info!("lock-step: nodes on CPUs {a:?} and {b:?} (placement; --no-pin to leave it to the scheduler)");
+    }
     let result = experiment(&o, &config, &mut launch, &shutdown);
     launch.stop_all();
     if let Some(link) = &link {

@@ -172,9 +172,9 @@ fn run_in(ns: RawFd, program: &Path, args: &[&str], input: Option<&str>) -> Resu
 
 /// The command will run in the network namespace `ns` (an open namespace file that outlives
 /// the spawn): `setns(2)` in the child between fork and exec.
-// The one unsafe block of the launcher: `pre_exec` is unsafe because the closure runs in the
-// forked child, where only async-signal-safe calls are allowed. This one makes a single
-// system call (no allocation, no lock).
+// One of the launcher's two unsafe blocks (the other: `placement::keep_on`): `pre_exec` is
+// unsafe because the closure runs in the forked child, where only async-signal-safe calls
+// are allowed. This one makes a single system call (no allocation, no lock).
 #[allow(unsafe_code)]
 pub fn join_netns(cmd: &mut Command, ns: RawFd) {
     // SAFETY: setns is a plain system call, safe between fork and exec; the file stays open
