@@ -182,3 +182,102 @@ fn sim_clock_follows_clock_topic() {
     let seen = clock.now_secs();
     assert!(seen > 0.0 && seen <= t + 1e-9, "{seen} vs {t}");
 }
+
+/// A wait set remembers which subscriptions it reported: one that was not reported since it
+/// came up empty returns `None` without asking DDS, and still nothing is lost: a typed and a
+/// raw subscription in one wait set get every message of bursts on either topic, in order;
+/// once the wait set is gone, takes ask DDS again without any wait.
+#[test]
+fn a_wait_set_loses_nothing_while_it_skips_the_quiet_subscriptions() {
+    let domain = DDS_ROUNDTRIP.claim();
+    let talker = node("talker", "--ros-args", domain.id());
+    let listener = node("listener", "--ros-args", domain.id());
+    let pub_a = talker
+        .publisher::<WrenchStamped>("/a", qos::ros_default())
+        .unwrap();
+    let pub_b = talker
+        .publisher::<WrenchStamped>("/b", qos::reliable(100))
+        .unwrap();
+    let mut sub_a = listener
+        .subscription::<WrenchStamped>("/a", qos::ros_default())
+        .unwrap();
+    let mut sub_b = listener
+        .raw_subscription("/b", "geometry_msgs/msg/WrenchStamped", qos::reliable(100))
+        .unwrap();
+    let mut waitset = WaitSet::new().unwrap();
+    waitset.add(&mut sub_a).unwrap();
+    waitset.add_raw(&mut sub_b).unwrap();
+    let start = Instant::now();
+    while talker.discovered_subscriptions("/a").unwrap() < 1
+        || talker.discovered_subscriptions("/b").unwrap() < 1
+        || listener.discovered_publishers("/a").unwrap() < 1
+        || listener.discovered_publishers("/b").unwrap() < 1
+    {
+        assert!(start.elapsed() < TIMEOUT, "not matched in {TIMEOUT:?}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Matched on both sides; the writers may still need a moment to learn the readers'
+    // locators: the first messages of /a are repeated until one arrives.
+    let mut n = 0;
+    let start = Instant::now();
+    loop {
+        assert!(start.elapsed() < TIMEOUT, "nothing on /a in {TIMEOUT:?}");
+        pub_a.publish(wrench(n)).unwrap();
+        n += 1;
+        waitset.wait(Duration::from_millis(50)).unwrap();
+        if sub_a.take_latest().is_some() {
+            break;
+        }
+    }
+    while sub_a.take().is_some() {}
+    let z = |m: &WrenchStamped| m.wrench.force.z as u32;
+    let decode = |cdr: &[u8]| pneumarm_interfaces::from_cdr::<WrenchStamped>(cdr).unwrap();
+    let (mut got_a, mut got_b) = (Vec::new(), Vec::new());
+    for burst in 0..20u32 {
+        let on_a = burst % 2 == 0;
+        for k in 0..7 {
+            let m = wrench(10_000 + burst * 10 + k);
+            if on_a {
+                pub_a.publish(m).unwrap();
+            } else {
+                pub_b.publish(m).unwrap();
+            }
+        }
+        let want = |a: &Vec<u32>, b: &Vec<u32>| a.len() + b.len() >= 7 * (burst as usize + 1);
+        let start = Instant::now();
+        while !want(&got_a, &got_b) {
+            assert!(
+                start.elapsed() < TIMEOUT,
+                "burst {burst}: {} on /a, {} on /b",
+                got_a.len(),
+                got_b.len()
+            );
+            waitset.wait(Duration::from_millis(100)).unwrap();
+            got_a.extend(std::iter::from_fn(|| sub_a.take()).map(|m| z(&m)));
+            got_b.extend(std::iter::from_fn(|| sub_b.take()).map(|s| z(&decode(&s.cdr))));
+        }
+    }
+    let expected = |parity: u32| -> Vec<u32> {
+        (0..20u32)
+            .filter(|b| b % 2 == parity)
+            .flat_map(|b| (0..7).map(move |k| 10_000 + b * 10 + k))
+            .collect()
+    };
+    assert_eq!(got_a, expected(0));
+    assert_eq!(got_b, expected(1));
+    assert_eq!(pub_a.failures() + pub_b.failures(), 0);
+
+    // Without a wait set every take asks DDS.
+    drop(waitset);
+    pub_a.publish(wrench(7)).unwrap();
+    pub_b.publish(wrench(8)).unwrap();
+    let start = Instant::now();
+    let (mut a, mut b) = (None, None);
+    while a.is_none() || b.is_none() {
+        assert!(start.elapsed() < TIMEOUT, "polling: {a:?} {b:?}");
+        std::thread::sleep(Duration::from_millis(5));
+        a = a.or_else(|| sub_a.take().map(|m| z(&m)));
+        b = b.or_else(|| sub_b.take().map(|s| z(&decode(&s.cdr))));
+    }
+    assert_eq!((a, b), (Some(7), Some(8)));
+}
