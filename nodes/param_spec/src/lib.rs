@@ -89,6 +89,9 @@ pub enum Value {
     BoolArray(&'static [bool]),
     /// One default per arm: the left arm's, then the right arm's.
     PerArm(&'static [Value; 2]),
+    /// One default per instance of a section declared `each [...]` (the instances' names,
+    /// then their defaults, in the same order).
+    Each(&'static [&'static str], &'static [Value]),
 }
 
 impl fmt::Display for Value {
@@ -106,6 +109,17 @@ impl fmt::Display for Value {
             Value::IntegerArray(v) => write!(f, "{v:?}"),
             Value::BoolArray(v) => write!(f, "{v:?}"),
             Value::PerArm([left, right]) => write!(f, "left: {left}; right: {right}"),
+            Value::Each(names, values) => {
+                let items: Vec<String> = values
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| match names.get(i) {
+                        Some(name) => format!("{name}: {v}"),
+                        None => format!("{i}: {v}"),
+                    })
+                    .collect();
+                write!(f, "{}", items.join("; "))
+            }
         }
     }
 }
@@ -154,6 +168,17 @@ impl Range {
         Range::Float {
             min: f64::NEG_INFINITY,
             max: f64::INFINITY,
+            min_open: true,
+            max_open: true,
+        }
+    }
+
+    /// `(min, max)`; an infinite end for a half line (`Range::open(f64::NEG_INFINITY, 0.0)`:
+    /// negative).
+    pub const fn open(min: f64, max: f64) -> Range {
+        Range::Float {
+            min,
+            max,
             min_open: true,
             max_open: true,
         }
@@ -383,6 +408,15 @@ impl Param {
             }),
             _ => Ok(()),
         }
+    }
+}
+
+/// The dotted name of `name` under `prefix` (`name` itself under the empty prefix).
+pub fn join(prefix: &str, name: &str) -> String {
+    if prefix.is_empty() {
+        name.to_string()
+    } else {
+        format!("{prefix}.{name}")
     }
 }
 
@@ -690,8 +724,19 @@ pub trait TextValue: Sized {
 ///         gain: f64 = per_arm(1.0, 2.0), "", RANGE, online;
 ///         /// a text-valued enum implementing [`TextValue`]
 ///         arm: (Side) = per_arm("left", "right"), "", Range::OneOf(&[..]), read_only;
-///         /// a nested section, itself declared `in "sub"`
+///         /// a nested section, itself declared `in "sub"` (sections nest to any depth)
 ///         sub: Sub, section;
+///         /// a section of several instances (declared `each [...]`, below): the second
+///         second: Item, section 1;
+///     }
+/// }
+///
+/// declare! {
+///     /// One shape under several names, each with defaults of its own: `*` in the prefix
+///     /// stands for the instance's name (its field in the struct that holds it).
+///     pub struct Item in "items.*" each ["items.a", "items.b"] {
+///         size_m: f64 = each(0.1, 0.2), "m", RANGE, read_only;
+///         count: u32 = 3, "", RANGE, read_only;     // the same for every instance
 ///     }
 /// }
 /// ```
@@ -699,22 +744,32 @@ pub trait TextValue: Sized {
 /// Field types: `f64`, `i64`, `i32`, `u32`, `u64`, `usize`, `bool`, `String` (its default a
 /// `&'static str`), lists of `f64`, `i64` and `bool` (`[T]`, a `Vec<T>`, or `[T; N]`), and
 /// `(T)` for a [`TextValue`] (its default its text). Every field is `pub`. A section's
-/// parameters are named `prefix.field`; sections nest one level. Writes `Name::PARAMS` (the
-/// declarations in field order), `Name::TABLES` (`PARAMS` and each section's),
-/// `Name::declared_defaults()` (the left arm's where the defaults are per arm),
-/// `Name::declared_defaults_of(right_arm)` and `Name::check_ranges()` (each field against its
-/// range, sections included, in field order; the first refusal).
+/// parameters are named `prefix.field`. Writes `Name::PARAMS` (the declarations in field
+/// order), `Name::TABLES` (`PARAMS` and each direct section's), `Name::tables()` (`PARAMS` and
+/// every section's at any depth, each once), `Name::INSTANCES` (the names of `each [...]`),
+/// `Name::declared_defaults()` (the left arm's where the defaults are per arm, the first
+/// instance's where they are per instance), `Name::declared_defaults_of(right_arm)`,
+/// `Name::declared_instance(i)`, `Name::check_ranges()` (each field against its range,
+/// sections included, in field order; the first refusal) and `Name::check_ranges_in(prefix)`
+/// (the same, the refusal named under `prefix`: a section checks itself under the name its
+/// field has in the struct that holds it).
 #[macro_export]
 macro_rules! declare {
     (
         $(#[$meta:meta])*
-        $vis:vis struct $name:ident $(in $prefix:literal)? {
+        $vis:vis struct $name:ident $(in $prefix:literal)? $(each [$($instance:literal),+ $(,)?])? {
             $($body:tt)*
         }
     ) => {
+        impl $name {
+            /// The names of the instances whose defaults are declared `each(...)`, in order.
+            #[allow(dead_code)]
+            pub const INSTANCES: &'static [&'static str] = &[$($($instance),+)?];
+        }
+
         $crate::__declare! {
             [$(#[$meta])*] [$vis] [$name] [$($prefix)?]
-            fields [] params [] left [] right [] checks [] sections []
+            fields [] params [] inits [] checks [] sections []
             rest [$($body)*]
         }
     };
@@ -723,14 +778,15 @@ macro_rules! declare {
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __declare {
-    // A section: a struct declared on its own, `in "field"`.
+    // A section: a struct declared on its own, `in "field"` (or `in "parent.*"`); `section N`
+    // takes instance N's defaults.
     (
         $meta:tt $vis:tt $name:tt $prefix:tt
-        fields [$($f:tt)*] params [$($p:tt)*] left [$($l:tt)*] right [$($r:tt)*]
+        fields [$($f:tt)*] params [$($p:tt)*] inits [$($i:tt)*]
         checks [$($c:tt)*] sections [$($s:tt)*]
         rest [
             $(#[doc = $doc:literal])*
-            $field:ident : $ty:ident, section;
+            $field:ident : $ty:ident, section $($instance:literal)?;
             $($rest:tt)*
         ]
     ) => {
@@ -738,8 +794,9 @@ macro_rules! __declare {
             $meta $vis $name $prefix
             fields [$($f)* $(#[doc = $doc])* pub $field: $ty,]
             params [$($p)*]
-            left [$($l)* $field: $ty::declared_defaults(),]
-            right [$($r)* $field: $ty::declared_defaults(),]
+            inits [$($i)* $field: (|_: usize| {
+                $ty::declared_instance($crate::__instance!($($instance)?))
+            }),]
             checks [$($c)* [section $field ()]]
             sections [$($s)* $ty]
             rest [$($rest)*]
@@ -748,10 +805,10 @@ macro_rules! __declare {
     // A parameter, its defaults read (below).
     (
         $meta:tt $vis:tt $name:tt [$($prefix:literal)?]
-        fields [$($f:tt)*] params [$($p:tt)*] left [$($l:tt)*] right [$($r:tt)*]
+        fields [$($f:tt)*] params [$($p:tt)*] inits [$($i:tt)*]
         checks [$($c:tt)*] sections [$($s:tt)*]
         rest [
-            @leaf [$($doc:tt)*] $field:ident $ty:tt [$value:expr] [$lo:expr] [$ro:expr]
+            @leaf [$($doc:tt)*] $field:ident $ty:tt [$value:expr] [$init:expr]
             $unit:tt [$range:expr] $access:ident;
             $($rest:tt)*
         ]
@@ -770,8 +827,7 @@ macro_rules! __declare {
                     doc: concat!($($doc, " "),*),
                 },
             ]
-            left [$($l)* $field: $lo,]
-            right [$($r)* $field: $ro,]
+            inits [$($i)* $field: $init,]
             checks [$($c)* [leaf $field $ty (concat!($($prefix, ".",)? stringify!($field)))]]
             sections [$($s)*]
             rest [$($rest)*]
@@ -780,7 +836,7 @@ macro_rules! __declare {
     // A parameter with a default per arm.
     (
         $meta:tt $vis:tt $name:tt $prefix:tt
-        fields $f:tt params $p:tt left $l:tt right $r:tt checks $c:tt sections $s:tt
+        fields $f:tt params $p:tt inits $i:tt checks $c:tt sections $s:tt
         rest [
             $(#[doc = $doc:literal])*
             $field:ident : $ty:tt = per_arm($left:expr, $right:expr), $unit:literal,
@@ -790,14 +846,46 @@ macro_rules! __declare {
     ) => {
         $crate::__declare! {
             $meta $vis $name $prefix
-            fields $f params $p left $l right $r checks $c sections $s
+            fields $f params $p inits $i checks $c sections $s
             rest [
                 @leaf [$($doc)*] $field $ty
                 [$crate::Value::PerArm(&[
                     $crate::__value!($ty, $left),
                     $crate::__value!($ty, $right),
                 ])]
-                [$crate::__owned!($ty, $left)] [$crate::__owned!($ty, $right)]
+                [(|i: usize| if i == 0 {
+                    $crate::__owned!($ty, $left)
+                } else {
+                    $crate::__owned!($ty, $right)
+                })]
+                $unit [$range] $access;
+                $($rest)*
+            ]
+        }
+    };
+    // A parameter with a default per instance.
+    (
+        $meta:tt $vis:tt $name:tt $prefix:tt
+        fields $f:tt params $p:tt inits $i:tt checks $c:tt sections $s:tt
+        rest [
+            $(#[doc = $doc:literal])*
+            $field:ident : $ty:tt = each($($each:expr),+ $(,)?), $unit:literal,
+            $range:expr, $access:ident;
+            $($rest:tt)*
+        ]
+    ) => {
+        $crate::__declare! {
+            $meta $vis $name $prefix
+            fields $f params $p inits $i checks $c sections $s
+            rest [
+                @leaf [$($doc)*] $field $ty
+                [$crate::Value::Each(Self::INSTANCES, &[$($crate::__value!($ty, $each)),+])]
+                [(|i: usize| {
+                    [$($crate::__owned!($ty, $each)),+]
+                        .into_iter()
+                        .nth(i)
+                        .expect("a declared instance")
+                })]
                 $unit [$range] $access;
                 $($rest)*
             ]
@@ -806,7 +894,7 @@ macro_rules! __declare {
     // A parameter.
     (
         $meta:tt $vis:tt $name:tt $prefix:tt
-        fields $f:tt params $p:tt left $l:tt right $r:tt checks $c:tt sections $s:tt
+        fields $f:tt params $p:tt inits $i:tt checks $c:tt sections $s:tt
         rest [
             $(#[doc = $doc:literal])*
             $field:ident : $ty:tt = $default:expr, $unit:literal, $range:expr, $access:ident;
@@ -815,10 +903,10 @@ macro_rules! __declare {
     ) => {
         $crate::__declare! {
             $meta $vis $name $prefix
-            fields $f params $p left $l right $r checks $c sections $s
+            fields $f params $p inits $i checks $c sections $s
             rest [
                 @leaf [$($doc)*] $field $ty [$crate::__value!($ty, $default)]
-                [$crate::__owned!($ty, $default)] [$crate::__owned!($ty, $default)]
+                [(|_: usize| $crate::__owned!($ty, $default))]
                 $unit [$range] $access;
                 $($rest)*
             ]
@@ -826,8 +914,8 @@ macro_rules! __declare {
     };
     // Everything read: the struct and its declarations.
     (
-        [$(#[$meta:meta])*] [$vis:vis] [$name:ident] $prefix:tt
-        fields [$($f:tt)*] params [$($p:tt)*] left [$($l:tt)*] right [$($r:tt)*]
+        [$(#[$meta:meta])*] [$vis:vis] [$name:ident] [$($prefix:literal)?]
+        fields [$($f:tt)*] params [$($p:tt)*] inits [$($field:ident: $init:expr,)*]
         checks [$([$($ck:tt)*])*]
         sections [$($s:ident)*]
         rest []
@@ -841,35 +929,61 @@ macro_rules! __declare {
             /// The declaration of each parameter, in field order (sections not included).
             pub const PARAMS: &'static [$crate::Param] = &[$($p)*];
 
-            /// [`Self::PARAMS`], then each section's declarations.
+            /// [`Self::PARAMS`], then each direct section's declarations.
             #[allow(dead_code)]
             pub const TABLES: &'static [&'static [$crate::Param]] =
                 &[Self::PARAMS, $($s::PARAMS),*];
 
-            /// The declared defaults (the left arm's, where they are per arm).
+            /// [`Self::PARAMS`], then every section's declarations at any depth, each table
+            /// once (a shape of several instances is declared once), empty ones left out.
+            #[allow(dead_code)]
+            pub fn tables() -> Vec<&'static [$crate::Param]> {
+                let mut all: Vec<&'static [$crate::Param]> = Vec::new();
+                let mut add = |t: &'static [$crate::Param]| {
+                    if !t.is_empty() && !all.contains(&t) {
+                        all.push(t);
+                    }
+                };
+                add(Self::PARAMS);
+                $( for t in $s::tables() { add(t); } )*
+                all
+            }
+
+            /// The declared defaults (the left arm's, where they are per arm; the first
+            /// instance's, where they are per instance).
             #[allow(dead_code)]
             pub fn declared_defaults() -> Self {
-                Self::declared_defaults_of(false)
+                Self::declared_instance(0)
             }
 
             /// The declared defaults of the left arm (`false`) or the right arm (`true`); the
             /// same for both where a parameter has one default.
-            #[allow(dead_code, clippy::if_same_then_else)]
+            #[allow(dead_code)]
             pub fn declared_defaults_of(right_arm: bool) -> Self {
-                if right_arm {
-                    $name {
-                        $($r)*
-                    }
-                } else {
-                    $name {
-                        $($l)*
-                    }
+                Self::declared_instance(usize::from(right_arm))
+            }
+
+            /// The declared defaults of instance `instance` (an index into
+            /// [`Self::INSTANCES`]; 0 the left arm and 1 the right where defaults are per
+            /// arm); the same for every instance where a parameter has one default.
+            #[allow(dead_code, clippy::redundant_closure_call, unused_variables)]
+            pub fn declared_instance(instance: usize) -> Self {
+                $name {
+                    $($field: ($init)(instance),)*
                 }
             }
 
             /// Each field against its declared range, sections included, in field order.
+            #[allow(dead_code)]
             pub fn check_ranges(&self) -> Result<(), $crate::CheckError> {
-                $( $crate::__check!(self, Self::PARAMS, $($ck)*)?; )*
+                self.check_ranges_in(concat!($($prefix)?))
+            }
+
+            /// [`Self::check_ranges`], a refused value named under `prefix` (this struct's
+            /// name in the one that holds it: `actuators.s2` for `actuators.*`).
+            #[allow(unused_variables)]
+            pub fn check_ranges_in(&self, prefix: &str) -> Result<(), $crate::CheckError> {
+                $( $crate::__check!(self, prefix, Self::PARAMS, $($ck)*)?; )*
                 Ok(())
             }
         }
@@ -878,19 +992,35 @@ macro_rules! __declare {
 
 #[doc(hidden)]
 #[macro_export]
-macro_rules! __check {
-    ($this:tt, $params:expr, section $field:ident ()) => {
-        $this.$field.check_ranges()
+macro_rules! __instance {
+    () => {
+        0
     };
-    ($this:tt, $params:expr, leaf $field:ident ($t:ident) ($name:expr)) => {
+    ($i:literal) => {
+        $i
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __check {
+    ($this:tt, $prefix:ident, $params:expr, section $field:ident ()) => {
+        $this
+            .$field
+            .check_ranges_in(&$crate::join($prefix, stringify!($field)))
+    };
+    ($this:tt, $prefix:ident, $params:expr, leaf $field:ident ($t:ident) ($name:expr)) => {
         $crate::find($params, $name)
             .expect("declared by the same macro")
-            .check_text($name, $crate::TextValue::text(&$this.$field))
+            .check_text(
+                &$crate::join($prefix, stringify!($field)),
+                $crate::TextValue::text(&$this.$field),
+            )
     };
-    ($this:tt, $params:expr, leaf $field:ident $ty:tt ($name:expr)) => {
+    ($this:tt, $prefix:ident, $params:expr, leaf $field:ident $ty:tt ($name:expr)) => {
         $crate::Checked::check(
             &$this.$field,
-            $name,
+            &$crate::join($prefix, stringify!($field)),
             $crate::find($params, $name).expect("declared by the same macro"),
         )
     };
@@ -1193,6 +1323,92 @@ mod tests {
         let mut bad = right;
         bad.gain[1] = 0.0;
         assert_eq!(bad.check_ranges().unwrap_err().name(), "gain[1]");
+    }
+
+    declare! {
+        #[derive(Debug, Clone, PartialEq)]
+        struct Cylinder in "arm.cylinders.*" each ["arm.cylinders.a", "arm.cylinders.b"] {
+            /// The bore.
+            bore_m: f64 = each(0.05, 0.032), "m", Range::open(0.0, 0.2), read_only;
+            /// Seals, the same for both.
+            seal_pa: f64 = 3.0e4, "Pa", Range::at_least(0.0), read_only;
+            /// A list per instance.
+            gains: [f64] = each([1.0], [2.0, 3.0]), "", Range::finite(), read_only;
+        }
+    }
+
+    declare! {
+        #[derive(Debug, Clone, PartialEq)]
+        struct Cylinders in "arm.cylinders" {
+            /// The first.
+            a: Cylinder, section;
+            /// The second.
+            b: Cylinder, section 1;
+        }
+    }
+
+    declare! {
+        #[derive(Debug, Clone, PartialEq)]
+        struct ArmSection in "arm" {
+            /// How many.
+            count: u32 = 2, "", Range::integers(1, 4), read_only;
+            /// The cylinders.
+            cylinders: Cylinders, section;
+        }
+    }
+
+    declare! {
+        #[derive(Debug, Clone, PartialEq)]
+        struct Robot {
+            /// The arm.
+            arm: ArmSection, section;
+        }
+    }
+
+    #[test]
+    fn instances_and_deep_sections() {
+        let r = Robot::declared_defaults();
+        assert_eq!(r.arm.cylinders.a.bore_m, 0.05);
+        assert_eq!(r.arm.cylinders.b.bore_m, 0.032);
+        assert_eq!(r.arm.cylinders.b.gains, vec![2.0, 3.0]);
+        assert_eq!(r.arm.cylinders.a.seal_pa, r.arm.cylinders.b.seal_pa);
+        assert_eq!(r.check_ranges(), Ok(()));
+        // Every level's declarations, the instances' shape once.
+        let names: Vec<&str> = Robot::tables()
+            .iter()
+            .flat_map(|t| t.iter().map(|p| p.name))
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "arm.count",
+                "arm.cylinders.*.bore_m",
+                "arm.cylinders.*.seal_pa",
+                "arm.cylinders.*.gains"
+            ]
+        );
+        assert_eq!(
+            Cylinder::PARAMS[0].default.to_string(),
+            "arm.cylinders.a: 0.05; arm.cylinders.b: 0.032"
+        );
+        assert_eq!(
+            Cylinder::PARAMS[2].default.to_string(),
+            "arm.cylinders.a: [1.0]; arm.cylinders.b: [2.0, 3.0]"
+        );
+        assert!(Cylinder::PARAMS[0].matches("arm.cylinders.b.bore_m"));
+        // A refusal names the instance.
+        let mut bad = r.clone();
+        bad.arm.cylinders.b.bore_m = 0.3;
+        let e = bad.check_ranges().unwrap_err();
+        assert_eq!(e.name(), "arm.cylinders.b.bore_m");
+        assert_eq!(e.reason(), "0.3: must be in (0, 0.2) m");
+        let mut bad = r;
+        bad.arm.cylinders.a.gains[0] = f64::INFINITY;
+        assert_eq!(
+            bad.check_ranges().unwrap_err().name(),
+            "arm.cylinders.a.gains[0]"
+        );
+        assert_eq!(join("", "x"), "x");
     }
 
     #[test]
