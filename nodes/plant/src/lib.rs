@@ -36,7 +36,7 @@ use contact::{
     ContactState,
 };
 use nalgebra::{IsometryMatrix3, SMatrix, Translation3, UnitQuaternion, Vector3};
-pub use params::{ParamError, PlantParams, PressureModel};
+pub use params::{CheckError, ParamError, PlantParams, PressureModel};
 pub use pneumarm_description::Side;
 use pneumarm_model::{ArmModel, JointVector, MassMatrix, DOF};
 use pneumatics::Line;

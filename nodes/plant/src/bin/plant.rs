@@ -76,7 +76,7 @@ fn run(
 ) -> Result<(), Failure> {
     let node = ctx.node;
     let io = Io::new(node, cfg.shell.publish_clock, tree.clone())?;
-    let _params = ctx.serve_read_only_parameters(pneumarm_node::ParamRules::all_read_only())?;
+    let _params = ctx.serve_read_only_parameters(config::param_rules())?;
     if again {
         log::info!(
             "{} on {} again, with a new DDS participant",

@@ -1,9 +1,8 @@
 //! The plant node's configuration: its own command-line arguments and parameters, and the
 //! core's parameters, all checked before the node starts.
 
-use pneumarm_node::{ParamError, Parameters};
+use pneumarm_node::{ParamError, ParamRules, Parameters};
 use pneumarm_plant::PlantParams;
-use serde::Deserialize;
 
 /// The usage text for `--help`.
 pub const USAGE: &str = "\
@@ -67,34 +66,16 @@ impl OwnArgs {
     }
 }
 
-/// The parameters of the node itself; the rest are the plant's.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ShellParams {
-    /// State publishing period, s.
-    #[serde(default = "default_publish_period_s")]
-    pub publish_period_s: f64,
-    /// Whether to publish `/clock`.
-    #[serde(default = "default_true")]
-    pub publish_clock: bool,
-    /// Set points stamped further than this from the simulated time are stale, s.
-    #[serde(default = "default_setpoint_timeout_s")]
-    pub setpoint_timeout_s: f64,
-}
+/// The parameters of the node itself, declared in the library; the rest are the plant's.
+pub use pneumarm_plant::params::NodeParams as ShellParams;
 
-/// The top-level keys of [`ShellParams`].
-pub const SHELL_KEYS: &[&str] = &["publish_period_s", "publish_clock", "setpoint_timeout_s"];
-
-fn default_publish_period_s() -> f64 {
-    0.01
-}
-
-fn default_true() -> bool {
-    true
-}
-
-fn default_setpoint_timeout_s() -> f64 {
-    0.1
+/// The rules of the node's parameter service: every declared parameter, the plant's and the
+/// node's own, with its description and range; all read-only (the node applies nothing
+/// online).
+pub fn param_rules() -> ParamRules {
+    let mut tables = PlantParams::tables();
+    tables.push(ShellParams::PARAMS);
+    ParamRules::all_read_only().declared(&tables)
 }
 
 /// Everything the node needs, checked.
@@ -110,49 +91,26 @@ pub struct Config {
 
 /// The node's and the plant's parameters from the node's merged parameter set.
 pub fn load(p: &Parameters) -> Result<Config, ParamError> {
-    let shell: ShellParams = p.typed_only(SHELL_KEYS)?;
-    let plant: PlantParams = p.typed_except(SHELL_KEYS).map_err(|mut e| {
+    let shell_keys = ShellParams::keys();
+    let shell: ShellParams = p.typed_only(&shell_keys)?;
+    let plant: PlantParams = p.typed_except(&shell_keys).map_err(|mut e| {
         // The plant's struct lists only its own keys: name the node's too.
         if e.message.starts_with("unknown key") && e.key.as_ref().is_some_and(|k| !k.contains('.'))
         {
             e.message.push_str(&format!(
                 "; the node's own are {} and use_sim_time",
-                SHELL_KEYS.join(", ")
+                shell_keys.join(", ")
             ));
         }
         e
     })?;
-    let plant = plant.validated().map_err(|e| match e {
-        pneumarm_plant::ParamError::Invalid { key, value, reason } => {
-            p.error_at(&key, format!("{value}: {reason}"))
-        }
-        other => ParamError {
-            origin: "plant parameters".to_string(),
-            node: Some(p.node().to_string()),
-            key: None,
-            message: other.to_string(),
-        },
-    })?;
-    let period = shell.publish_period_s;
-    let ratio = period / plant.dt_s;
-    let steps = ratio.round();
-    if !(period.is_finite() && period > 0.0 && steps >= 1.0 && (ratio - steps).abs() < 1e-6) {
-        return Err(p.error_at(
-            "publish_period_s",
-            format!(
-                "{period}: must be a positive whole multiple of dt_s ({})",
-                plant.dt_s
-            ),
-        ));
-    }
-    let timeout = shell.setpoint_timeout_s;
-    if !(timeout.is_finite() && timeout > 0.0) {
-        return Err(p.error_at("setpoint_timeout_s", format!("{timeout}: must be positive")));
-    }
+    let check = |e: pneumarm_plant::CheckError| p.error_at(e.parameter(), e.element_reason());
+    let plant = plant.validated().map_err(check)?;
+    let steps = shell.steps_per_publish(plant.dt_s).map_err(check)?;
     Ok(Config {
         shell,
         plant,
-        steps_per_publish: steps as u64,
+        steps_per_publish: steps,
     })
 }
 
