@@ -53,8 +53,8 @@ pub mod params;
 use discrete::{derivative_filter, leak_step, HoldStep};
 use nalgebra::{SMatrix, SVector};
 pub use params::{
-    Adaptation, ArmParams, ChannelMap, Compensator, Hold, LeakTarget, NominalPlant, ParamError,
-    ReferenceModel, SacConfig, Side, SubsystemParams,
+    Adaptation, ArmParams, ChannelMap, CheckError, Compensator, Hold, LeakTarget, NominalPlant,
+    ParamError, ReferenceModel, SacConfig, SacParams, Side, SubsystemParams,
 };
 
 /// 1 kgf/cm² in Pa (standard gravity, 9.80665 N per kgf).
@@ -394,11 +394,11 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
         let new_to_pa = new.map.input * new.compensator.k * KGF_PER_CM2_PA;
         let Some(new_inv_k) = new.compensator.k.try_inverse() else {
             // validate() checks Condition 4(i), which needs K_H regular.
-            return Err(ParamError::Invalid {
-                key: "compensator.k".to_string(),
-                value: format!("{:?}", new.compensator.k.transpose().as_slice()),
-                reason: "K_H must be regular".to_string(),
-            });
+            return Err(ParamError::Invalid(CheckError::Inconsistent {
+                name: "compensator.k".to_string(),
+                values: new.compensator.k.transpose().as_slice().to_vec(),
+                rule: "K_H must be regular",
+            }));
         };
         if !self.started {
             // At rest: keep a preset output (w in Pa terms), take the new K(0).

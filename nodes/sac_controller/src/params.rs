@@ -26,7 +26,10 @@
 use crate::model::{check_conditions, ConditionReport};
 use nalgebra::{SMatrix, SVector};
 pub use pneumarm_description::Side;
+use pneumarm_param::{declare, join, Checked, Param, Range, TextValue};
 use serde::Deserialize;
+
+pub use pneumarm_param::CheckError;
 
 /// The parameter file shipped with pneumarm, `params/sac.yaml`.
 pub const DEFAULT_YAML: &str = include_str!("../../../params/sac.yaml");
@@ -76,16 +79,107 @@ pub enum ParamError {
     /// path and the line).
     #[error("sac parameters: {0}")]
     Yaml(#[from] serde_norway::Error),
-    /// A value is out of range or of the wrong length.
-    #[error("sac parameter `{key}` = {value}: {reason}")]
-    Invalid {
-        /// The key path, e.g. `left.s2.gamma_i_kgf_per_cm2_per_rad3_s`.
-        key: String,
-        /// The value, printed.
-        value: String,
-        /// Why it is refused.
-        reason: String,
-    },
+    /// A key of the file unknown, missing or of the wrong type: the key's dotted path and
+    /// serde's message.
+    #[error("sac parameters: {0}")]
+    Key(#[from] serde_path_to_error::Error<serde_norway::Error>),
+    /// A value out of its declared range, of the wrong length, or inconsistent with others:
+    /// the parameter's name and the values involved.
+    #[error("sac parameter {0}")]
+    Invalid(#[from] CheckError),
+    /// A compensator H(s) under which the compensated nominal plant breaks a condition of SAC.
+    #[error("sac parameter {0}")]
+    Condition(#[from] ConditionFailure),
+}
+
+impl ParamError {
+    /// The dotted name of the parameter refused (without an element's index), if the error
+    /// names one.
+    pub fn parameter(&self) -> Option<String> {
+        match self {
+            ParamError::Yaml(_) => None,
+            ParamError::Key(e) => Some(e.path().to_string()).filter(|p| p != "."),
+            ParamError::Invalid(e) => Some(e.parameter().to_string()),
+            ParamError::Condition(c) => Some(c.name.clone()),
+        }
+    }
+
+    /// Why, without the name (see [`CheckError::element_reason`]).
+    pub fn reason(&self) -> String {
+        match self {
+            ParamError::Yaml(e) => e.to_string(),
+            ParamError::Key(e) => e.inner().to_string(),
+            ParamError::Invalid(e) => e.element_reason(),
+            ParamError::Condition(c) => c.reason(),
+        }
+    }
+}
+
+/// Which condition of SAC a compensated nominal plant breaks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Condition {
+    /// Condition 1: a transmission zero not in the open left half-plane.
+    MinimumPhase,
+    /// Condition 2: C·B of the compensated plant singular.
+    RelativeDegreeOne,
+    /// Condition 3: C·B of the compensated plant not positive definite.
+    CbPositive,
+    /// Condition 4(i): det [[A, B], [C, 0]] = 0.
+    SystemMatrixRegular,
+}
+
+impl Condition {
+    /// The condition and what to check, in words.
+    pub fn text(self) -> &'static str {
+        match self {
+            Condition::RelativeDegreeOne => {
+                "Condition 2 fails: C·B of the compensated plant is singular (check D_H)"
+            }
+            Condition::CbPositive => {
+                "Condition 3 fails: C·B of the compensated plant is not positive definite \
+                 (check the signs of D_H)"
+            }
+            Condition::MinimumPhase => {
+                "Condition 1 fails: a zero of the compensated plant, a root of \
+                 det(D_H s + K_H), is not in the open left half-plane"
+            }
+            Condition::SystemMatrixRegular => {
+                "Condition 4(i) fails: det [[A, B], [C, 0]] = 0 (K_H singular)"
+            }
+        }
+    }
+}
+
+/// A compensator refused by a condition of SAC, with the values involved.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{name}: {}", self.reason())]
+pub struct ConditionFailure {
+    /// The compensator's block, e.g. `compensator.s3`.
+    pub name: String,
+    /// The condition broken.
+    pub condition: Condition,
+    /// K_H, row-major.
+    pub k: Vec<f64>,
+    /// D_H, row-major, s.
+    pub d_s: Vec<f64>,
+    /// Eigenvalues of the symmetric part of C·B of the compensated plant, ascending.
+    pub cb_sym_eigenvalues: Vec<f64>,
+    /// Transmission zeros of the compensated plant.
+    pub zeros: Vec<nalgebra::Complex<f64>>,
+}
+
+impl ConditionFailure {
+    /// Why, without the name.
+    pub fn reason(&self) -> String {
+        format!(
+            "k {:?}, d_s {:?} (eigenvalues of sym(CB): {:?}, zeros: {:?}): {}",
+            self.k,
+            self.d_s,
+            self.cb_sym_eigenvalues,
+            self.zeros,
+            self.condition.text()
+        )
+    }
 }
 
 /// How the reference model's input u_r is held over a control period.
@@ -111,6 +205,38 @@ pub enum LeakTarget {
     /// keeps the stiffness it started with (the usual variant, e.g. Ioannou's σ-modification
     /// towards a prior estimate).
     InitialGain,
+}
+
+impl TextValue for Hold {
+    fn from_text(text: &str) -> Option<Self> {
+        match text {
+            "first_order" => Some(Hold::FirstOrder),
+            "zero_order" => Some(Hold::ZeroOrder),
+            _ => None,
+        }
+    }
+    fn text(&self) -> &'static str {
+        match self {
+            Hold::FirstOrder => "first_order",
+            Hold::ZeroOrder => "zero_order",
+        }
+    }
+}
+
+impl TextValue for LeakTarget {
+    fn from_text(text: &str) -> Option<Self> {
+        match text {
+            "zero" => Some(LeakTarget::Zero),
+            "initial_gain" => Some(LeakTarget::InitialGain),
+            _ => None,
+        }
+    }
+    fn text(&self) -> &'static str {
+        match self {
+            LeakTarget::Zero => "zero",
+            LeakTarget::InitialGain => "initial_gain",
+        }
+    }
 }
 
 /// The reference model of eq. (18), the same on every channel: ẋ_r = a_r·x_r + b_r·u_r,
@@ -257,28 +383,14 @@ pub struct SubsystemParams<const M: usize, const Z: usize> {
     pub map: ChannelMap<M>,
 }
 
-fn invalid(key: &str, value: impl std::fmt::Debug, reason: impl Into<String>) -> ParamError {
-    ParamError::Invalid {
-        key: key.to_string(),
-        value: format!("{value:?}"),
-        reason: reason.into(),
-    }
-}
-
-fn check(ok: bool, key: &str, value: impl std::fmt::Debug, reason: &str) -> Result<(), ParamError> {
-    if ok {
-        Ok(())
-    } else {
-        Err(invalid(key, value, reason))
-    }
-}
-
-fn join(prefix: &str, key: &str) -> String {
-    if prefix.is_empty() {
-        key.to_string()
-    } else {
-        format!("{prefix}.{key}")
-    }
+/// The declaration named `declared` (its declared name, `*` included) of the SAC's
+/// parameters.
+fn declaration(declared: &str) -> &'static Param {
+    SacParams::tables()
+        .into_iter()
+        .flat_map(|t| t.iter())
+        .find(|p| p.name == declared)
+        .unwrap_or_else(|| panic!("{declared} is declared"))
 }
 
 /// Where a subsystem's keys live in the file, for error messages: the shared keys, the
@@ -341,194 +453,130 @@ impl<const M: usize, const Z: usize> SubsystemParams<M, Z> {
         let kg = |name: &str| join(at.gains, name);
         let kh = |name: &str| join(at.compensator, name);
         let kn = |name: &str| join(at.nominal, name);
-        check(
-            (M == 1 || M == 2) && Z == 3 * M,
-            &kg("(dimensions)"),
-            (M, Z),
-            "M must be 1 or 2, and z = [e, x_r, u_r] needs Z = 3 M",
-        )?;
+        if !((M == 1 || M == 2) && Z == 3 * M) {
+            return Err(CheckError::Inconsistent {
+                name: kg("(dimensions)"),
+                values: vec![M as f64, Z as f64],
+                rule: "M must be 1 or 2, and z = [e, x_r, u_r] needs Z = 3 M",
+            }
+            .into());
+        }
+        // Each value against its declaration (the declared name, the name to give).
+        let one = |declared: &str, name: String, v: f64| declaration(declared).check_f64(&name, v);
+        let each = |declared: &str, name: String, v: &[f64]| v.check(&name, declaration(declared));
         let t = self.control_period_s;
-        check(
-            t.is_finite() && t > 0.0 && t <= 0.1,
-            &kc("control_period_s"),
-            t,
-            "must be in (0, 0.1] s",
+        one("control_period_s", kc("control_period_s"), t)?;
+        one("delta_p_max_pa", kc("delta_p_max_pa"), self.delta_p_max_pa)?;
+        one(
+            "joint_torque_feedforward_gain",
+            kc("joint_torque_feedforward_gain"),
+            self.torque_feedforward_gain,
         )?;
-        check(
-            self.delta_p_max_pa.is_finite()
-                && self.delta_p_max_pa > 0.0
-                && self.delta_p_max_pa <= 1.0e6,
-            &kc("delta_p_max_pa"),
-            self.delta_p_max_pa,
-            "must be in (0, 1e6] Pa",
+        let subsystem = at.nominal.rsplit('.').next().unwrap_or_default();
+        one(
+            "friction_compensation.gain.s1",
+            kc(&format!("friction_compensation.gain.{subsystem}")),
+            self.friction_compensation_gain,
         )?;
-        let g = self.torque_feedforward_gain;
-        check(
-            g.is_finite() && (0.0..=2.0).contains(&g),
-            &kc("joint_torque_feedforward_gain"),
-            g,
-            "must be in [0, 2] (0: none, 1: the nominal plant's R̃⁻¹)",
+        one(
+            "friction_compensation.velocity_rad_per_s",
+            kc("friction_compensation.velocity_rad_per_s"),
+            self.friction_compensation_velocity_rad_per_s,
         )?;
-        let g = self.friction_compensation_gain;
-        check(
-            g.is_finite() && (0.0..=2.0).contains(&g),
-            &kc(&format!(
-                "friction_compensation.gain.{}",
-                at.nominal.rsplit('.').next().unwrap_or_default()
-            )),
-            g,
-            "must be in [0, 2] (0: none, 1: the nominal Coulomb friction in full)",
+        one(
+            "friction_compensation.error_rate_per_s",
+            kc("friction_compensation.error_rate_per_s"),
+            self.friction_compensation_error_rate_per_s,
         )?;
-        let v = self.friction_compensation_velocity_rad_per_s;
-        check(
-            v.is_finite() && v > 0.0 && v <= 10.0,
-            &kc("friction_compensation.velocity_rad_per_s"),
-            v,
-            "must be in (0, 10] rad/s",
-        )?;
-        let l = self.friction_compensation_error_rate_per_s;
-        check(
-            l.is_finite() && (0.0..=100.0).contains(&l),
-            &kc("friction_compensation.error_rate_per_s"),
-            l,
-            "must be in [0, 100] 1/s",
-        )?;
-        let tf = self.derivative_filter_time_constant_s;
-        check(
-            tf.is_finite() && (0.0..=1.0).contains(&tf),
-            &kc("derivative_filter_time_constant_s"),
-            tf,
-            "must be in [0, 1] s",
+        one(
+            "derivative_filter_time_constant_s",
+            kc("derivative_filter_time_constant_s"),
+            self.derivative_filter_time_constant_s,
         )?;
         let r = &self.reference;
-        check(
-            r.a_r_per_s.is_finite() && r.a_r_per_s < 0.0 && r.a_r_per_s * t > -10.0,
-            &kc("reference_model.a_r_per_s"),
+        one(
+            "reference_model.a_r_per_s",
+            kc("reference_model.a_r_per_s"),
             r.a_r_per_s,
-            "must be negative (a stable model) and above -10/control_period_s",
         )?;
-        check(
-            r.b_r.is_finite() && r.b_r > 0.0,
-            &kc("reference_model.b_r"),
-            r.b_r,
-            "must be positive",
-        )?;
+        if r.a_r_per_s * t <= -10.0 {
+            return Err(CheckError::Inconsistent {
+                name: kc("reference_model.a_r_per_s"),
+                values: vec![r.a_r_per_s, t],
+                rule: "must be above -10/control_period_s",
+            }
+            .into());
+        }
+        one("reference_model.b_r", kc("reference_model.b_r"), r.b_r)?;
         let a = &self.adaptation;
-        check(
-            a.sigma_per_s.is_finite() && (0.0..=100.0).contains(&a.sigma_per_s),
-            &kg("sigma_per_s"),
-            a.sigma_per_s,
-            "must be in [0, 100] 1/s",
-        )?;
-        let nonneg = |v: &[f64]| v.iter().all(|x| x.is_finite() && *x >= 0.0);
-        check(
-            nonneg(a.gamma_p.as_slice()),
-            &kg("gamma_p_kgf_per_cm2_per_rad3"),
-            a.gamma_p.as_slice(),
-            "each must be finite and >= 0",
-        )?;
-        check(
-            nonneg(a.gamma_i.as_slice()),
-            &kg("gamma_i_kgf_per_cm2_per_rad3_s"),
-            a.gamma_i.as_slice(),
-            "each must be finite and >= 0",
-        )?;
-        check(
-            nonneg(a.integrator_gain.as_slice()),
-            &kg("integrator_gain_kgf_per_cm2_per_rad_s"),
-            a.integrator_gain.as_slice(),
-            "each must be finite and >= 0",
-        )?;
-        check(
-            self.initial_gain.iter().all(|x| x.is_finite()),
-            &kg("initial_gain_kgf_per_cm2_per_rad"),
+        one("*.*.sigma_per_s", kg("sigma_per_s"), a.sigma_per_s)?;
+        for (name, v) in [
+            ("gamma_p_kgf_per_cm2_per_rad3", a.gamma_p.as_slice()),
+            ("gamma_i_kgf_per_cm2_per_rad3_s", a.gamma_i.as_slice()),
+            (
+                "integrator_gain_kgf_per_cm2_per_rad_s",
+                a.integrator_gain.as_slice(),
+            ),
+        ] {
+            each(&format!("*.*.{name}"), kg(name), v)?;
+        }
+        // Matrices row-major, as the file has them.
+        each(
+            "*.*.initial_gain_kgf_per_cm2_per_rad",
+            kg("initial_gain_kgf_per_cm2_per_rad"),
             self.initial_gain.transpose().as_slice(),
-            "must be finite",
         )?;
         let h = &self.compensator;
-        check(
-            h.k.iter().all(|x| x.is_finite()),
-            &kh("k"),
-            h.k.transpose().as_slice(),
-            "must be finite",
-        )?;
-        check(
-            h.d_s.iter().all(|x| x.is_finite()),
-            &kh("d_s"),
-            h.d_s.transpose().as_slice(),
-            "must be finite",
-        )?;
+        each("compensator.*.k", kh("k"), h.k.transpose().as_slice())?;
+        each("compensator.*.d_s", kh("d_s"), h.d_s.transpose().as_slice())?;
         let n = &self.nominal;
-        check(
-            n.inertia_kg_m2.iter().all(|x| x.is_finite() && *x > 0.0),
-            &kn("inertia_kg_m2"),
-            n.inertia_kg_m2.as_slice(),
-            "each must be positive",
-        )?;
-        check(
-            nonneg(n.viscous_nm_s_per_rad.as_slice()),
-            &kn("viscous_nm_s_per_rad"),
-            n.viscous_nm_s_per_rad.as_slice(),
-            "each must be finite and >= 0",
-        )?;
-        check(
-            n.twin_cylinder_torque_per_pa_nm_per_pa.is_finite()
-                && n.twin_cylinder_torque_per_pa_nm_per_pa > 0.0,
-            &kn("twin_cylinder_torque_per_pa_nm_per_pa"),
-            n.twin_cylinder_torque_per_pa_nm_per_pa,
-            "must be positive",
-        )?;
-        for (key, v) in [
+        for (name, v) in [
+            ("inertia_kg_m2", n.inertia_kg_m2.as_slice()),
+            ("viscous_nm_s_per_rad", n.viscous_nm_s_per_rad.as_slice()),
+        ] {
+            each(&format!("nominal_plant.*.{name}"), kn(name), v)?;
+        }
+        for (name, v) in [
+            (
+                "twin_cylinder_torque_per_pa_nm_per_pa",
+                n.twin_cylinder_torque_per_pa_nm_per_pa,
+            ),
             ("sprocket_coulomb_nm", n.sprocket_coulomb_nm),
             ("output_coulomb_nm", n.output_coulomb_nm),
         ] {
-            check(
-                v.is_finite() && (0.0..=1.0e3).contains(&v),
-                &kn(key),
-                v,
-                "must be in [0, 1000] N·m",
-            )?;
+            one(&format!("nominal_plant.*.{name}"), kn(name), v)?;
         }
-        check(
-            self.map.is_signed_permutation(),
-            &kg("(channel map)"),
-            (self.map.output.as_slice(), self.map.input.as_slice()),
-            "must be signed permutations",
-        )?;
+        if !self.map.is_signed_permutation() {
+            return Err(CheckError::Inconsistent {
+                name: kg("(channel map)"),
+                values: self
+                    .map
+                    .output
+                    .iter()
+                    .chain(self.map.input.iter())
+                    .copied()
+                    .collect(),
+                rule: "must be signed permutations",
+            }
+            .into());
+        }
         let report = self.conditions();
-        let conds = [
-            (
-                report.relative_degree_one,
-                "Condition 2 fails: C·B of the compensated plant is singular (check D_H)",
-            ),
-            (
-                report.cb_positive,
-                "Condition 3 fails: C·B of the compensated plant is not positive definite \
-                 (check the signs of D_H)",
-            ),
-            (
-                report.minimum_phase,
-                "Condition 1 fails: a zero of the compensated plant, a root of \
-                 det(D_H s + K_H), is not in the open left half-plane",
-            ),
-            (
-                report.system_matrix_regular,
-                "Condition 4(i) fails: det [[A, B], [C, 0]] = 0 (K_H singular)",
-            ),
-        ];
-        for (ok, reason) in conds {
+        for (ok, condition) in [
+            (report.relative_degree_one, Condition::RelativeDegreeOne),
+            (report.cb_positive, Condition::CbPositive),
+            (report.minimum_phase, Condition::MinimumPhase),
+            (report.system_matrix_regular, Condition::SystemMatrixRegular),
+        ] {
             if !ok {
-                return Err(invalid(
-                    at.compensator,
-                    format!(
-                        "k {:?}, d_s {:?} (eigenvalues of sym(CB): {:?}, zeros: {:?})",
-                        h.k.transpose().as_slice(),
-                        h.d_s.transpose().as_slice(),
-                        report.cb_sym_eigenvalues,
-                        report.zeros
-                    ),
-                    reason,
-                ));
+                return Err(ConditionFailure {
+                    name: at.compensator.to_string(),
+                    condition,
+                    k: h.k.transpose().as_slice().to_vec(),
+                    d_s: h.d_s.transpose().as_slice().to_vec(),
+                    cb_sym_eigenvalues: report.cb_sym_eigenvalues.clone(),
+                    zeros: report.zeros.clone(),
+                }
+                .into());
             }
         }
         Ok(())
@@ -574,7 +622,349 @@ pub struct SacConfig {
     pub right: ArmParams,
 }
 
-// ---- The file's shape -------------------------------------------------------------------
+// ---- The parameters, declared once; the file's shape ---------------------------------
+
+declare! {
+    /// Coulomb friction compensation's gain per subsystem (0..2; 0.4 on the light wrist,
+    /// which swings at 0.8, DERIVATION.md 9.6).
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct FrictionGain in "friction_compensation.gain" {
+        /// Subsystem 1's (0: none, 1: the nominal Coulomb friction in full).
+        s1: f64 = 0.8, "", Range::closed(0.0, 2.0), online;
+        /// Subsystem 2's.
+        s2: f64 = 0.8, "", Range::closed(0.0, 2.0), online;
+        /// Subsystem 3's.
+        s3: f64 = 0.8, "", Range::closed(0.0, 2.0), online;
+        /// Subsystem 4's (the light wrist).
+        s4: f64 = 0.4, "", Range::closed(0.0, 2.0), online;
+    }
+}
+
+declare! {
+    /// Coulomb friction compensation (not in the paper): each twin cylinder gets
+    /// gain·F_s/(A·r)·tanh(φ̇/velocity) of its sprocket's wanted rate φ̇, and each output
+    /// joint of a 2-DOF actuator gain·F_o·tanh(θ̇/velocity) through R̃⁻¹, with F_s, F_o the
+    /// nominal Coulomb friction (`nominal_plant`, the seals' catalogue friction), added with
+    /// the torque feedforward, outside the adaptive law. The wanted rate is
+    /// θ̇_m + error_rate·(θ_m − θ): the target's rate plus the rate that removes the joint's
+    /// error, so that a joint held by its seals' static friction is pushed towards its target
+    /// before the integral has wound up (the stick-slip of DERIVATION.md 9.8). Over 20 noise
+    /// seeds each, with the plant's seals at Coulomb/breakaway 0.01/0.02, 0.02/0.03
+    /// (shipped) and 0.03/0.045 MPa, none drops the ball (9.8).
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct FrictionCompensation in "friction_compensation" {
+        /// The gain per subsystem.
+        gain: FrictionGain, section;
+        /// The compensation's sign is tanh(φ̇_m / this) of the wanted sprocket (and joint)
+        /// rate: smooth through zero, so a joint at rest gets none. With error_rate_per_s 5:
+        /// full compensation from an error of 6 mrad.
+        velocity_rad_per_s: f64 = 0.03, "rad/s", Range::open_closed(0.0, 10.0), online;
+        /// λ of the wanted rate θ̇_m + λ·(θ_m − θ) (0: the target's rate alone).
+        error_rate_per_s: f64 = 5.0, "1/s", Range::closed(0.0, 100.0), online;
+    }
+}
+
+declare! {
+    /// The reference model, eq. (18), on every channel: ẋ_r = a_r·x_r + b_r·u_r, y_r = x_r,
+    /// u_r = (−a_r·θ_m + θ̇_m)/b_r = 2θ_m + θ̇_m (the paper prints "−2.0θ + θ̇"; only
+    /// 2θ_m + θ̇_m tracks θ_m with A_r = −2). Read-only: u_r would step.
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct ReferenceModelParams in "reference_model" {
+        /// a_r: negative (a stable model), above −10/control_period_s.
+        a_r_per_s: f64 = -2.0, "1/s", Range::open(f64::NEG_INFINITY, 0.0), read_only;
+        /// b_r.
+        b_r: f64 = 1.0, "", Range::positive(), read_only;
+        /// first_order: u_r linear over the period (exact for a ramp θ_m, y_r = θ_m);
+        /// zero_order: held (y_r lags θ_m by about half a period times its rate).
+        hold: (Hold) = "first_order", "", Range::OneOf(&["first_order", "zero_order"]),
+            read_only;
+    }
+}
+
+declare! {
+    /// H(s) of eq. (16) of one subsystem: [[d1·s + k1, d2·s + k2], [d3·s + k3, d4·s + k4]]
+    /// (s1: [d1·s + k1]), the same for both arms, in the SAC's channel order. K_H is the
+    /// paper's. D_H (the lead) is ours: 60 ms, the pressure loops' measured small-signal lag
+    /// (54 ms charging, 74-78 ms venting; nodes/plant/examples/pressure_loop.rs), where the
+    /// paper has 1 ms on the shoulder and 10 ms elsewhere. With the joints' own damping c that
+    /// small (seals only), each channel m·τ·s³ + (m + c·τ)·s² + (c + d·G|K|)·s + G|K| is
+    /// stable only if d exceeds about τ − c/(G|K|) (DERIVATION.md 9.3): with the paper's
+    /// 10 ms the wrist (s4) starts swinging at the load take-over and 4 of 10 noise seeds drop
+    /// the ball on the physical plant; with 60 ms none of them do (DERIVATION.md 9.6).
+    /// --paper-structure restores the paper's D_H. The loader rejects an H that fails
+    /// Conditions 1, 2, 3 or 4(i).
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct CompensatorParams in "compensator.*" each [
+        "compensator.s1", "compensator.s2", "compensator.s3", "compensator.s4"
+    ] {
+        /// K_H row-major, [k1] or [k1, k2, k3, k4].
+        k: [f64] = each([1.0], [-1.0, 1.0, 1.0, 1.0], [-1.0, 1.0, 1.0, 1.0],
+            [-1.0, 1.0, 1.0, 1.0]), "", Range::finite(), online;
+        /// D_H row-major, [d1] or [d1, d2, d3, d4].
+        d_s: [f64] = each([0.06], [-0.06, 0.06, 0.06, 0.06], [-0.06, 0.06, 0.06, 0.06],
+            [-0.06, 0.06, 0.06, 0.06]), "s", Range::finite(), online;
+    }
+}
+
+declare! {
+    /// H(s) of each subsystem.
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Compensators in "compensator" {
+        /// Subsystem 1's.
+        s1: CompensatorParams, section 0;
+        /// Subsystem 2's.
+        s2: CompensatorParams, section 1;
+        /// Subsystem 3's.
+        s3: CompensatorParams, section 2;
+        /// Subsystem 4's.
+        s4: CompensatorParams, section 3;
+    }
+}
+
+declare! {
+    /// The nominal plant of one subsystem (eq. 14 without w), our joint order [θ_b, θ_r],
+    /// both arms alike (mirror images). Used to check the SAC conditions at load and, through
+    /// the torque per Pa, by the torque feedforward; the adaptive law itself does not use it.
+    /// Values from the shipped URDF and params/plant.yaml (a test recomputes them).
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct NominalParams in "nominal_plant.*" each [
+        "nominal_plant.s1", "nominal_plant.s2", "nominal_plant.s3", "nominal_plant.s4"
+    ] {
+        /// M̃ = m_ll(θ_0) + 2·I_s (I_s once at the shoulder, one sprocket), m_ll the diagonal
+        /// of the arm's M(θ) at the plant's initial pose, I_s = I_t + m_r·r². Off the initial
+        /// pose the diagonal varies widely (m_11 from 0.02 to 4.6 kg·m²); Condition 3 holds
+        /// for every positive M̃.
+        inertia_kg_m2: [f64] = each([2.4468], [2.6067, 0.49964], [0.48969, 0.015258],
+            [0.023356, 0.001716]), "kg·m²", Range::positive(), online;
+        /// V = c1 + c2 + c_out (c_out = 0 at the shoulder), c = 2·c_seal·r² per sprocket.
+        viscous_nm_s_per_rad: [f64] = each([0.32], [0.6915, 0.6915], [0.25, 0.25],
+            [0.114, 0.114]), "N·m·s/rad", Range::at_least(0.0), online;
+        /// A·r = 2·A1·r: sprocket torque per Pa of ΔPc (A1 = 2·A_cap − A_rod).
+        twin_cylinder_torque_per_pa_nm_per_pa: f64 = each(2.8903e-4, 3.7890e-4, 7.4770e-5,
+            2.3122e-5), "N·m/Pa", Range::positive(), online;
+        /// The Coulomb friction at each sprocket, as identified on the arm (here
+        /// params/plant.yaml's), for the compensation.
+        sprocket_coulomb_nm: f64 = each(3.142, 3.990, 0.804, 0.2513), "N·m",
+            Range::closed(0.0, 1.0e3), online;
+        /// The Coulomb friction at each output joint of a 2-DOF actuator (the differential's
+        /// mesh; 0 at the shoulder).
+        output_coulomb_nm: f64 = each(0.0, 0.5, 0.3, 0.1), "N·m", Range::closed(0.0, 1.0e3),
+            online;
+    }
+}
+
+declare! {
+    /// The nominal plant of each subsystem.
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct NominalPlants in "nominal_plant" {
+        /// Subsystem 1's.
+        s1: NominalParams, section 0;
+        /// Subsystem 2's.
+        s2: NominalParams, section 1;
+        /// Subsystem 3's.
+        s3: NominalParams, section 2;
+        /// Subsystem 4's.
+        s4: NominalParams, section 3;
+    }
+}
+
+declare! {
+    /// The paper's Section 5 b, per arm and subsystem (`left.s1` … `right.s4`), in the SAC's
+    /// channel order: every two-entry vector of s2..s4 is [roll, bend], copied as printed
+    /// (e.g. right arm s2: K(0) = diag(−6, −8) is −6 on roll, −8 on bend). Γ_P = 0.1·I
+    /// everywhere. With z = [e (rad), x_r (rad), u_r (rad/s)] and u = K·z. Only the node's
+    /// own arm's change online; the other arm's are read-only.
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct GainParams in "*.*" each [
+        "left.s1", "left.s2", "left.s3", "left.s4",
+        "right.s1", "right.s2", "right.s3", "right.s4"
+    ] {
+        /// σ of the σ-modification dK_I/dt = −e·zᵀ·Γ_I − σ·K_I.
+        sigma_per_s: f64 = each(0.01, 0.1, 0.2, 0.2, 0.01, 0.1, 0.2, 0.2), "1/s",
+            Range::closed(0.0, 100.0), online;
+        /// diag Γ_P over z (× s² on the u_r entries), 3 or 6 values.
+        gamma_p_kgf_per_cm2_per_rad3: [f64] = each(
+            [0.1, 0.1, 0.1], [0.1, 0.1, 0.1, 0.1, 0.1, 0.1], [0.1, 0.1, 0.1, 0.1, 0.1, 0.1],
+            [0.1, 0.1, 0.1, 0.1, 0.1, 0.1],
+            [0.1, 0.1, 0.1], [0.1, 0.1, 0.1, 0.1, 0.1, 0.1], [0.1, 0.1, 0.1, 0.1, 0.1, 0.1],
+            [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]
+        ), "kgf/cm²/rad³", Range::at_least(0.0), online;
+        /// diag Γ_I over z (× s² on the u_r entries), 3 or 6 values.
+        gamma_i_kgf_per_cm2_per_rad3_s: [f64] = each(
+            [1500.0, 0.1, 0.1], [1500.0, 1500.0, 0.1, 0.1, 0.1, 0.1],
+            [1500.0, 800.0, 0.1, 0.1, 0.1, 0.1], [1000.0, 800.0, 0.1, 0.1, 0.1, 0.1],
+            [1500.0, 0.1, 0.1], [1000.0, 1000.0, 0.1, 0.1, 0.1, 0.1],
+            [500.0, 300.0, 0.1, 0.1, 0.1, 0.1], [300.0, 300.0, 0.1, 0.1, 0.1, 0.1]
+        ), "kgf/cm²/(rad³·s)", Range::at_least(0.0), online;
+        /// i of D(s) = diag(i1/s, i2/s), 1 or 2 values.
+        integrator_gain_kgf_per_cm2_per_rad_s: [f64] = each(
+            [3.0], [5.0, 5.0], [4.0, 4.0], [2.0, 1.0],
+            [3.0], [5.0, 5.0], [2.0, 2.0], [2.0, 2.0]
+        ), "kgf/cm² per rad·s", Range::at_least(0.0), online;
+        /// K(0) = K_I(0), M × 3M row-major (per rad/s on the u_r columns), 3 or 12 values.
+        initial_gain_kgf_per_cm2_per_rad: [f64] = each(
+            [-8.0, 0.0, 0.0],
+            [-8.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -8.0, 0.0, 0.0, 0.0, 0.0],
+            [-5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -7.0, 0.0, 0.0, 0.0, 0.0],
+            [-3.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -3.0, 0.0, 0.0, 0.0, 0.0],
+            [-8.0, 0.0, 0.0],
+            [-6.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -8.0, 0.0, 0.0, 0.0, 0.0],
+            [-6.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -5.0, 0.0, 0.0, 0.0, 0.0],
+            [-5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -5.0, 0.0, 0.0, 0.0, 0.0]
+        ), "kgf/cm² per rad", Range::finite(), online;
+    }
+}
+
+declare! {
+    /// The left arm's gains.
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct LeftGains in "left" {
+        /// Subsystem 1's.
+        s1: GainParams, section 0;
+        /// Subsystem 2's.
+        s2: GainParams, section 1;
+        /// Subsystem 3's.
+        s3: GainParams, section 2;
+        /// Subsystem 4's.
+        s4: GainParams, section 3;
+    }
+}
+
+declare! {
+    /// The right arm's gains.
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct RightGains in "right" {
+        /// Subsystem 1's.
+        s1: GainParams, section 4;
+        /// Subsystem 2's.
+        s2: GainParams, section 5;
+        /// Subsystem 3's.
+        s3: GainParams, section 6;
+        /// Subsystem 4's.
+        s4: GainParams, section 7;
+    }
+}
+
+declare! {
+    /// Every parameter of the SAC core, declared once: ranges, descriptions and read-only
+    /// flags are those the node's `describe_parameters` gives and docs/PARAMETERS.md lists;
+    /// the defaults are those of `params/sac.yaml` (a test checks the two agree). Angles in
+    /// rad; the SAC's own signals (u_SAC = K·z, the integral of D(s), H's output) are
+    /// pressure commands in kgf/cm² (1 kgf/cm² = 98 066.5 Pa), the paper's unit; the core
+    /// outputs ΔPc per twin cylinder in Pa.
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct SacParams {
+        /// The paper's sampling time.
+        control_period_s: f64 = 0.01, "s", Range::open_closed(0.0, 0.1), read_only;
+        /// |ΔPc| per twin cylinder: P0 − atmosphere = 3.92e5 Pa (params/plant.yaml), so that
+        /// P1 = P0 − ΔPc never goes below the atmosphere (the supply leaves the same margin
+        /// above).
+        delta_p_max_pa: f64 = 392000.0, "Pa", Range::open_closed(0.0, 1.0e6), online;
+        /// H's derivative as a filtered backward difference s/(τ·s + 1). Half a period: the
+        /// filter's pole (200 rad/s) sits above H's lead zero (1/0.01 s = 100 rad/s), so the
+        /// lead acts up to the loop's crossover, while a one-sample jump of the command is
+        /// spread over about two samples.
+        derivative_filter_time_constant_s: f64 = 0.005, "s", Range::closed(0.0, 1.0), online;
+        /// Joint torque feedforward (not in the paper): the impedance controller sends
+        /// τ_ff = Jᵀ·(F* + load) with each impedance_state, the torque the arm must add to
+        /// push with F* (the grip) and carry an expected load (the ball's weight, from the
+        /// task); SAC adds gain·R̃⁻¹·τ_ff (the nominal plant) to its ΔPc, outside the
+        /// adaptive law. Without it the grip and the ball's weight are carried by D(s)'s
+        /// integral alone, which on this plant takes seconds to build and to unwind: at the
+        /// release the arms, still holding the squeeze, drift 4-5 cm and drag the ball off
+        /// its stand (DERIVATION.md 9.4). 0 = the paper's structure, 1 = the nominal R̃⁻¹ in
+        /// full.
+        joint_torque_feedforward_gain: f64 = 1.0, "", Range::closed(0.0, 2.0), online;
+        /// Coulomb friction compensation.
+        friction_compensation: FrictionCompensation, section;
+        /// The reference model.
+        reference_model: ReferenceModelParams, section;
+        /// What the σ-modification pulls K_I towards. zero: the paper's
+        /// dK_I/dt = −e·zᵀ·Γ_I − σ·K_I; initial_gain: … − σ·(K_I − K(0)).
+        sigma_leak_target: (LeakTarget) = "zero", "", Range::OneOf(&["zero", "initial_gain"]),
+            online;
+        /// H(s).
+        compensator: Compensators, section;
+        /// The nominal plant.
+        nominal_plant: NominalPlants, section;
+        /// The left arm's gains.
+        left: LeftGains, section;
+        /// The right arm's gains.
+        right: RightGains, section;
+    }
+}
+
+declare! {
+    /// The `sac_controller` node's own parameters (the node's, not the core's), declared as
+    /// the core's are. A missing one takes its declared default; `arm` has none and is given
+    /// per process (e.g. `-p arm:=left`).
+    #[derive(Debug, Clone, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    pub struct NodeParams {
+        /// left or right (required): which joints, cylinders and gains.
+        arm: String = "", "", Range::OneOf(&["left", "right"]), read_only;
+        /// The subsystems this process runs, each of 1..4 once; it commands only their
+        /// cylinders.
+        subsystems: [i64] = [1, 2, 3, 4], "", Range::integers(1, 4), read_only;
+        /// Real time: a joint state stamped older than this is stale and no step is made; an
+        /// impedance state older than this is held (the joints kept at its θ_m, at rest).
+        input_timeout_s: f64 = 0.05, "s", Range::open_closed(0.0, 10.0), online;
+        /// Warn once when an input has not come this long (wall time) after the start.
+        input_wait_warn_s: f64 = 3.0, "s", Range::positive(), online;
+    }
+}
+
+impl Default for NodeParams {
+    fn default() -> Self {
+        Self::declared_defaults()
+    }
+}
+
+impl NodeParams {
+    /// The top-level keys of the node's own parameters.
+    pub fn keys() -> Vec<&'static str> {
+        Self::PARAMS.iter().map(|p| p.name).collect()
+    }
+
+    /// The arm and the hosted subsystems (ascending, each of 1..=4 once), checked.
+    pub fn checked(&self) -> Result<(Side, Vec<usize>), CheckError> {
+        let arm = Side::from_name(&self.arm);
+        self.check_ranges()?;
+        let arm = arm.expect("a declared arm");
+        let mut subsystems: Vec<usize> = Vec::new();
+        for &j in &self.subsystems {
+            if subsystems.contains(&(j as usize)) {
+                return Err(CheckError::Inconsistent {
+                    name: "subsystems".to_string(),
+                    values: self.subsystems.iter().map(|&j| j as f64).collect(),
+                    rule: "each subsystem once",
+                });
+            }
+            subsystems.push(j as usize);
+        }
+        if subsystems.is_empty() {
+            return Err(CheckError::WrongCount {
+                name: "subsystems".to_string(),
+                count: 0,
+                min: 1,
+                max: 4,
+            });
+        }
+        subsystems.sort_unstable();
+        Ok((arm, subsystems))
+    }
+}
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -587,177 +977,116 @@ struct RawFile {
 #[serde(deny_unknown_fields)]
 struct RawNode {
     #[serde(rename = "ros__parameters")]
-    params: RawParams,
+    params: serde_norway::Mapping,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawParams {
-    // The node's own keys (nodes/sac_controller/src/bin): read there, allowed here so that
-    // params/sac.yaml lists every parameter of the node.
-    #[serde(default)]
-    #[allow(dead_code)]
-    subsystems: Option<Vec<i64>>,
-    #[serde(default)]
-    #[allow(dead_code)]
-    input_timeout_s: Option<f64>,
-    #[serde(default)]
-    #[allow(dead_code)]
-    input_wait_warn_s: Option<f64>,
-    control_period_s: f64,
-    delta_p_max_pa: f64,
-    derivative_filter_time_constant_s: f64,
-    joint_torque_feedforward_gain: f64,
-    friction_compensation: RawFriction,
-    reference_model: RawReference,
-    sigma_leak_target: LeakTarget,
-    compensator: PerSubsystem<RawCompensator>,
-    nominal_plant: PerSubsystem<RawNominal>,
-    left: PerSubsystem<RawGains>,
-    right: PerSubsystem<RawGains>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawReference {
-    a_r_per_s: f64,
-    b_r: f64,
-    hold: Hold,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct PerSubsystem<T> {
-    s1: T,
-    s2: T,
-    s3: T,
-    s4: T,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawCompensator {
-    k: Vec<f64>,
-    d_s: Vec<f64>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawNominal {
-    inertia_kg_m2: Vec<f64>,
-    viscous_nm_s_per_rad: Vec<f64>,
-    twin_cylinder_torque_per_pa_nm_per_pa: f64,
-    sprocket_coulomb_nm: f64,
-    output_coulomb_nm: f64,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawFriction {
-    gain: PerSubsystem<f64>,
-    velocity_rad_per_s: f64,
-    #[serde(default)]
-    error_rate_per_s: f64,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawGains {
-    sigma_per_s: f64,
-    gamma_p_kgf_per_cm2_per_rad3: Vec<f64>,
-    gamma_i_kgf_per_cm2_per_rad3_s: Vec<f64>,
-    integrator_gain_kgf_per_cm2_per_rad_s: Vec<f64>,
-    initial_gain_kgf_per_cm2_per_rad: Vec<f64>,
-}
-
-fn vector<const N: usize>(key: &str, v: &[f64]) -> Result<SVector<f64, N>, ParamError> {
+fn vector<const N: usize>(name: String, v: &[f64]) -> Result<SVector<f64, N>, CheckError> {
     if v.len() != N {
-        return Err(invalid(
-            key,
-            v,
-            format!("expected {N} values, got {}", v.len()),
-        ));
+        return Err(CheckError::WrongCount {
+            name,
+            count: v.len(),
+            min: N,
+            max: N,
+        });
     }
     Ok(SVector::from_column_slice(v))
 }
 
 fn matrix_row_major<const R: usize, const C: usize>(
-    key: &str,
+    name: String,
     v: &[f64],
-) -> Result<SMatrix<f64, R, C>, ParamError> {
+) -> Result<SMatrix<f64, R, C>, CheckError> {
     if v.len() != R * C {
-        return Err(invalid(
-            key,
-            v,
-            format!(
-                "expected {} values ({R}x{C}, row-major), got {}",
-                R * C,
-                v.len()
-            ),
-        ));
+        return Err(CheckError::WrongCount {
+            name,
+            count: v.len(),
+            min: R * C,
+            max: R * C,
+        });
     }
     Ok(SMatrix::from_row_slice(v))
 }
 
-struct Common {
-    leak_target: LeakTarget,
-    control_period_s: f64,
-    delta_p_max_pa: f64,
-    derivative_filter_time_constant_s: f64,
-    torque_feedforward_gain: f64,
-    friction_velocity_rad_per_s: f64,
-    friction_error_rate_per_s: f64,
-    reference: ReferenceModel,
-}
-
+/// Subsystem `j` (1..=4) of `arm` from the declared parameters.
 fn subsystem<const M: usize, const Z: usize>(
-    common: &Common,
-    friction_gain: f64,
-    comp: (&str, &RawCompensator),
-    nominal: (&str, &RawNominal),
-    gains: (&str, &RawGains),
+    p: &SacParams,
+    arm: Side,
+    j: usize,
     map: ChannelMap<M>,
 ) -> Result<SubsystemParams<M, Z>, ParamError> {
-    let (cp, c) = comp;
-    let (np, n) = nominal;
-    let (gp, g) = gains;
-    let p = SubsystemParams {
-        control_period_s: common.control_period_s,
-        delta_p_max_pa: common.delta_p_max_pa,
-        derivative_filter_time_constant_s: common.derivative_filter_time_constant_s,
-        torque_feedforward_gain: common.torque_feedforward_gain,
-        friction_compensation_gain: friction_gain,
-        friction_compensation_velocity_rad_per_s: common.friction_velocity_rad_per_s,
-        friction_compensation_error_rate_per_s: common.friction_error_rate_per_s,
-        reference: common.reference,
+    fn pick<T: Copy>(j: usize, all: [T; 4]) -> T {
+        all[j - 1]
+    }
+    let c: &CompensatorParams = pick(
+        j,
+        [
+            &p.compensator.s1,
+            &p.compensator.s2,
+            &p.compensator.s3,
+            &p.compensator.s4,
+        ],
+    );
+    let n: &NominalParams = pick(
+        j,
+        [
+            &p.nominal_plant.s1,
+            &p.nominal_plant.s2,
+            &p.nominal_plant.s3,
+            &p.nominal_plant.s4,
+        ],
+    );
+    let g: &GainParams = match arm {
+        Side::Left => pick(j, [&p.left.s1, &p.left.s2, &p.left.s3, &p.left.s4]),
+        Side::Right => pick(j, [&p.right.s1, &p.right.s2, &p.right.s3, &p.right.s4]),
+    };
+    let fg = &p.friction_compensation.gain;
+    let (cp, np, gp) = (
+        format!("compensator.s{j}"),
+        format!("nominal_plant.s{j}"),
+        format!("{}.s{j}", arm.name()),
+    );
+    let r = &p.reference_model;
+    let s = SubsystemParams {
+        control_period_s: p.control_period_s,
+        delta_p_max_pa: p.delta_p_max_pa,
+        derivative_filter_time_constant_s: p.derivative_filter_time_constant_s,
+        torque_feedforward_gain: p.joint_torque_feedforward_gain,
+        friction_compensation_gain: pick(j, [fg.s1, fg.s2, fg.s3, fg.s4]),
+        friction_compensation_velocity_rad_per_s: p.friction_compensation.velocity_rad_per_s,
+        friction_compensation_error_rate_per_s: p.friction_compensation.error_rate_per_s,
+        reference: ReferenceModel {
+            a_r_per_s: r.a_r_per_s,
+            b_r: r.b_r,
+            hold: r.hold,
+        },
         adaptation: Adaptation {
             sigma_per_s: g.sigma_per_s,
-            leak_target: common.leak_target,
+            leak_target: p.sigma_leak_target,
             gamma_p: vector(
-                &join(gp, "gamma_p_kgf_per_cm2_per_rad3"),
+                join(&gp, "gamma_p_kgf_per_cm2_per_rad3"),
                 &g.gamma_p_kgf_per_cm2_per_rad3,
             )?,
             gamma_i: vector(
-                &join(gp, "gamma_i_kgf_per_cm2_per_rad3_s"),
+                join(&gp, "gamma_i_kgf_per_cm2_per_rad3_s"),
                 &g.gamma_i_kgf_per_cm2_per_rad3_s,
             )?,
             integrator_gain: vector(
-                &join(gp, "integrator_gain_kgf_per_cm2_per_rad_s"),
+                join(&gp, "integrator_gain_kgf_per_cm2_per_rad_s"),
                 &g.integrator_gain_kgf_per_cm2_per_rad_s,
             )?,
         },
         initial_gain: matrix_row_major(
-            &join(gp, "initial_gain_kgf_per_cm2_per_rad"),
+            join(&gp, "initial_gain_kgf_per_cm2_per_rad"),
             &g.initial_gain_kgf_per_cm2_per_rad,
         )?,
         compensator: Compensator {
-            k: matrix_row_major(&join(cp, "k"), &c.k)?,
-            d_s: matrix_row_major(&join(cp, "d_s"), &c.d_s)?,
+            k: matrix_row_major(join(&cp, "k"), &c.k)?,
+            d_s: matrix_row_major(join(&cp, "d_s"), &c.d_s)?,
         },
         nominal: NominalPlant {
-            inertia_kg_m2: vector(&join(np, "inertia_kg_m2"), &n.inertia_kg_m2)?,
+            inertia_kg_m2: vector(join(&np, "inertia_kg_m2"), &n.inertia_kg_m2)?,
             viscous_nm_s_per_rad: vector(
-                &join(np, "viscous_nm_s_per_rad"),
+                join(&np, "viscous_nm_s_per_rad"),
                 &n.viscous_nm_s_per_rad,
             )?,
             twin_cylinder_torque_per_pa_nm_per_pa: n.twin_cylinder_torque_per_pa_nm_per_pa,
@@ -766,70 +1095,57 @@ fn subsystem<const M: usize, const Z: usize>(
         },
         map,
     };
-    p.validate_at(&KeyPaths {
+    s.validate_at(&KeyPaths {
         common: "",
-        gains: gp,
-        compensator: cp,
-        nominal: np,
+        gains: &gp,
+        compensator: &cp,
+        nominal: &np,
     })?;
-    Ok(p)
+    Ok(s)
+}
+
+impl SacParams {
+    /// The core's parameters of a whole ROS 2 parameter file (`/**: ros__parameters: …`);
+    /// the node's own keys ([`NodeParams`]) are skipped. Unknown keys, missing keys and wrong
+    /// types are errors that name the key; nothing is checked beyond that (see
+    /// [`SacConfig::from_params`]).
+    pub fn from_yaml(yaml: &str) -> Result<Self, ParamError> {
+        let file: RawFile = serde_norway::from_str(yaml)?;
+        let own = NodeParams::keys();
+        let mut m = file.all.params;
+        m.retain(|k, _| k.as_str().is_none_or(|k| !own.contains(&k)));
+        Ok(serde_path_to_error::deserialize(
+            serde_norway::Value::Mapping(m),
+        )?)
+    }
 }
 
 impl SacConfig {
-    /// The parameters of a whole ROS 2 parameter file (`/**: ros__parameters: …`). Unknown
-    /// keys, missing keys, wrong types, wrong lengths and out-of-range values are errors that
-    /// name the key.
+    /// The parameters of a whole ROS 2 parameter file (`/**: ros__parameters: …`): unknown
+    /// keys, missing keys and wrong types ([`SacParams::from_yaml`]), then
+    /// [`SacConfig::from_params`]'s checks; every refusal names the key.
     pub fn from_yaml(yaml: &str) -> Result<Self, ParamError> {
-        let file: RawFile = serde_norway::from_str(yaml)?;
-        let p = file.all.params;
-        let common = Common {
-            leak_target: p.sigma_leak_target,
-            control_period_s: p.control_period_s,
-            delta_p_max_pa: p.delta_p_max_pa,
-            derivative_filter_time_constant_s: p.derivative_filter_time_constant_s,
-            torque_feedforward_gain: p.joint_torque_feedforward_gain,
-            friction_velocity_rad_per_s: p.friction_compensation.velocity_rad_per_s,
-            friction_error_rate_per_s: p.friction_compensation.error_rate_per_s,
-            reference: ReferenceModel {
-                a_r_per_s: p.reference_model.a_r_per_s,
-                b_r: p.reference_model.b_r,
-                hold: p.reference_model.hold,
-            },
-        };
-        let arm = |arm: Side, g: &PerSubsystem<RawGains>| -> Result<ArmParams, ParamError> {
-            let a = arm.name();
-            let fg = &p.friction_compensation.gain;
-            let s1 = subsystem::<1, 3>(
-                &common,
-                fg.s1,
-                ("compensator.s1", &p.compensator.s1),
-                ("nominal_plant.s1", &p.nominal_plant.s1),
-                (&format!("{a}.s1"), &g.s1),
-                ChannelMap::identity(),
-            )?;
-            let pick = |j: usize| -> Result<SubsystemParams<2, 6>, ParamError> {
-                let (c, n, gg, f) = match j {
-                    2 => (&p.compensator.s2, &p.nominal_plant.s2, &g.s2, fg.s2),
-                    3 => (&p.compensator.s3, &p.nominal_plant.s3, &g.s3, fg.s3),
-                    _ => (&p.compensator.s4, &p.nominal_plant.s4, &g.s4, fg.s4),
-                };
-                subsystem::<2, 6>(
-                    &common,
-                    f,
-                    (&format!("compensator.s{j}"), c),
-                    (&format!("nominal_plant.s{j}"), n),
-                    (&format!("{a}.s{j}"), gg),
-                    ChannelMap::paper(),
-                )
-            };
+        Self::from_params(&SacParams::from_yaml(yaml)?)
+    }
+
+    /// Both arms' parameters from the declared ones: every value against its declared
+    /// range, then per subsystem the lengths of its vectors and matrices, the rules across
+    /// values and Conditions 1, 2, 3 and 4(i) of SAC on the compensated nominal plant.
+    pub fn from_params(p: &SacParams) -> Result<Self, ParamError> {
+        p.check_ranges()?;
+        let arm = |arm: Side| -> Result<ArmParams, ParamError> {
             Ok(ArmParams {
-                s1,
-                s2_to_s4: [pick(2)?, pick(3)?, pick(4)?],
+                s1: subsystem::<1, 3>(p, arm, 1, ChannelMap::identity())?,
+                s2_to_s4: [
+                    subsystem::<2, 6>(p, arm, 2, ChannelMap::paper())?,
+                    subsystem::<2, 6>(p, arm, 3, ChannelMap::paper())?,
+                    subsystem::<2, 6>(p, arm, 4, ChannelMap::paper())?,
+                ],
             })
         };
         Ok(SacConfig {
-            left: arm(Side::Left, &p.left)?,
-            right: arm(Side::Right, &p.right)?,
+            left: arm(Side::Left)?,
+            right: arm(Side::Right)?,
         })
     }
 

@@ -5,7 +5,8 @@ use nalgebra::{SMatrix, Vector2};
 use pneumarm_description::Side;
 use pneumarm_model::{ArmModel, JointVector};
 use pneumarm_sac::params::DEFAULT_YAML;
-use pneumarm_sac::{ArmSac, Hold, LeakTarget, SacConfig};
+use pneumarm_sac::params::{CheckError, Condition, NodeParams, ParamError};
+use pneumarm_sac::{ArmSac, Hold, LeakTarget, SacConfig, SacParams};
 
 const PLANT_YAML: &str = include_str!("../../../params/plant.yaml");
 
@@ -259,7 +260,8 @@ fn wrong_lengths_and_ranges_name_the_key() {
         1,
     ));
     assert!(
-        e.contains("right.s3.gamma_i_kgf_per_cm2_per_rad3_s") && e.contains("expected 6"),
+        e.contains("right.s3.gamma_i_kgf_per_cm2_per_rad3_s")
+            && e.contains("5 values: must have 6"),
         "{e}"
     );
     let e = err(&DEFAULT_YAML.replacen(
@@ -292,4 +294,110 @@ fn wrong_lengths_and_ranges_name_the_key() {
     let e = err(&DEFAULT_YAML.replace("delta_p_max_pa: 392000.0", "delta_p_max_pa: .nan"));
     assert!(e.contains("delta_p_max_pa"), "{e}");
     println!("{e}");
+}
+
+/// The declarations are the parameters: params/sac.yaml holds exactly the declared defaults
+/// (the core's and the node's own), each parameter is declared once, and the read-only ones
+/// are the declared ones.
+#[test]
+fn the_shipped_file_holds_the_declared_defaults() {
+    let declared = SacParams::declared_defaults();
+    assert_eq!(SacParams::from_yaml(DEFAULT_YAML).unwrap(), declared);
+    assert_eq!(
+        SacConfig::from_params(&declared).unwrap(),
+        SacConfig::shipped()
+    );
+    let node = pneumarm_node::NodeIdentity::new("sac_controller", "/left_arm").unwrap();
+    let mut file = pneumarm_node::Parameters::new(&node);
+    file.add_file_text("params/sac.yaml", DEFAULT_YAML).unwrap();
+    let own: NodeParams = file.typed_only(&NodeParams::keys()).unwrap();
+    assert_eq!(own, NodeParams::declared_defaults());
+    let params: Vec<_> = SacParams::tables()
+        .iter()
+        .chain([&NodeParams::PARAMS])
+        .flat_map(|t| t.iter())
+        .copied()
+        .collect();
+    let names: Vec<&str> = params.iter().map(|p| p.name).collect();
+    let mut unique = names.clone();
+    unique.sort_unstable();
+    unique.dedup();
+    assert_eq!(unique.len(), names.len(), "declared once: {names:?}");
+    // Every key of the shipped file has a declaration (per subsystem and arm through `*`).
+    let mut flat = pneumarm_node::param_service::flatten(&file);
+    flat.remove("use_sim_time");
+    for key in flat.keys() {
+        assert!(
+            pneumarm_param::find(&params, key).is_some(),
+            "{key} is not declared"
+        );
+    }
+    assert_eq!(flat.len(), 85, "{:?}", flat.keys());
+    let read_only: Vec<&str> = params
+        .iter()
+        .filter(|p| p.read_only)
+        .map(|p| p.name)
+        .collect();
+    assert_eq!(
+        read_only,
+        [
+            "control_period_s",
+            "reference_model.a_r_per_s",
+            "reference_model.b_r",
+            "reference_model.hold",
+            "arm",
+            "subsystems"
+        ]
+    );
+    assert!(params.iter().all(|p| !p.doc.trim().is_empty()));
+}
+
+/// A refusal holds the parameter's name and the values involved.
+#[test]
+fn refusals_hold_the_offending_values() {
+    let mut p = SacParams::declared_defaults();
+    p.right.s2.gamma_i_kgf_per_cm2_per_rad3_s[4] = -1.0;
+    let e = SacConfig::from_params(&p).unwrap_err();
+    assert!(
+        matches!(&e, ParamError::Invalid(CheckError::OutOfRange { name, value, .. })
+            if name == "right.s2.gamma_i_kgf_per_cm2_per_rad3_s[4]" && *value == -1.0),
+        "{e:?}"
+    );
+    let mut p = SacParams::declared_defaults();
+    p.compensator.s4.d_s = vec![0.06, -0.06, -0.06, -0.06];
+    match SacConfig::from_params(&p).unwrap_err() {
+        ParamError::Condition(c) => {
+            assert_eq!(c.name, "compensator.s4");
+            assert_eq!(c.condition, Condition::CbPositive);
+            assert_eq!(c.d_s, [0.06, -0.06, -0.06, -0.06]);
+            assert_eq!(c.k, [-1.0, 1.0, 1.0, 1.0]);
+            assert!(c.cb_sym_eigenvalues.iter().all(|&l| l < 0.0), "{c:?}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let mut p = SacParams::declared_defaults();
+    p.reference_model.a_r_per_s = -2000.0;
+    assert_eq!(
+        SacConfig::from_params(&p).unwrap_err().to_string(),
+        "sac parameter reference_model.a_r_per_s: [-2000.0, 0.01]: must be above \
+         -10/control_period_s"
+    );
+    let mut own = NodeParams::declared_defaults();
+    assert!(own.checked().is_err(), "no arm");
+    own.arm = "left".into();
+    assert_eq!(own.checked(), Ok((Side::Left, vec![1, 2, 3, 4])));
+    own.subsystems = vec![3, 1, 3];
+    assert_eq!(
+        own.checked().unwrap_err(),
+        CheckError::Inconsistent {
+            name: "subsystems".into(),
+            values: vec![3.0, 1.0, 3.0],
+            rule: "each subsystem once",
+        }
+    );
+    own.subsystems = vec![5];
+    assert_eq!(
+        own.checked().unwrap_err().to_string(),
+        "subsystems[0]: 5: must be in 1..=4"
+    );
 }

@@ -51,7 +51,7 @@ use pneumarm_node::diagnostics::{Diagnostics, Rejections};
 use pneumarm_node::runtime::{self, Context, Failure, Mode, Spec, Tick, Ticker};
 use pneumarm_node::sync::{clock_stamp, stamp_key, stamp_time, ExactTime};
 use pneumarm_node::time::secs_from_time;
-use pneumarm_node::{Clock, ParamRules, ParamServer, Shutdown, WaitSet};
+use pneumarm_node::{Clock, ParamServer, Shutdown, WaitSet};
 use pneumarm_sac::{ArmInput, ArmSac, SacInput};
 
 const SPEC: Spec = Spec {
@@ -92,10 +92,7 @@ fn run(
 ) -> Result<(), Failure> {
     let node = ctx.node;
     let io = Io::new(node, ctx.mode.lock_step())?;
-    let params = ctx.serve_parameters(
-        ParamRules::read_only(&config::read_only_keys(cfg.arm)),
-        config::load,
-    )?;
+    let params = ctx.serve_parameters(config::param_rules(cfg.arm), config::load)?;
     let (published, subscribed) = io.topics();
     log::info!(
         "{} on {}; {} arm, subsystems {:?}; {}",
