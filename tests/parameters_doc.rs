@@ -48,15 +48,40 @@ fn sections() -> Vec<(&'static str, &'static str, &'static [Param])> {
             "the node's (`pneumarm_recorder::RecorderParams`; no parameter file)",
             pneumarm_recorder::RecorderParams::PARAMS,
         ),
+        (
+            "plant",
+            "the simulated plant (`pneumarm_plant::PlantParams`, params/plant.yaml; \
+             `actuators.*` is each of `actuators.s1` … `actuators.s4`, with the default of each)",
+            one_table(pneumarm_plant::PlantParams::tables()),
+        ),
+        (
+            "plant",
+            "the node's own (`pneumarm_plant::params::NodeParams`)",
+            pneumarm_plant::params::NodeParams::PARAMS,
+        ),
+        (
+            "sac_controller",
+            "the SAC core (`pneumarm_sac::SacParams`, params/sac.yaml; `compensator.*` and \
+             `nominal_plant.*` are each of s1 … s4, `*.*` each of `left.s1` … `right.s4`, with \
+             the default of each; the other arm's gains are read-only too)",
+            one_table(pneumarm_sac::SacParams::tables()),
+        ),
+        (
+            "sac_controller",
+            "the node's own (`pneumarm_sac::params::NodeParams`; `arm` has no default)",
+            pneumarm_sac::params::NodeParams::PARAMS,
+        ),
     ]
 }
 
 /// The task core's declarations, its sections' included, in one table.
 fn task_params() -> &'static [Param] {
-    let all: Vec<Param> = pneumarm_task::TaskParams::TABLES
-        .iter()
-        .flat_map(|t| t.iter().copied())
-        .collect();
+    one_table(pneumarm_task::TaskParams::tables())
+}
+
+/// Declarations of several tables (a core's sections, at any depth) in one.
+fn one_table(tables: Vec<&'static [Param]>) -> &'static [Param] {
+    let all: Vec<Param> = tables.iter().flat_map(|t| t.iter().copied()).collect();
     Vec::leak(all)
 }
 
@@ -66,8 +91,9 @@ fn generated() -> String {
          Each parameter below is declared once, in its crate; its range check, the node's\n\
          `describe_parameters` answer (description, unit, `floating_point_range` or\n\
          `integer_range`, `read_only`) and this table follow from that declaration. A range\n\
-         `(a, b]` excludes a and includes b; a double must also be finite. The cores not yet\n\
-         listed are described by their parameter files in params/.\n"
+         `(a, b]` excludes a and includes b; a double must also be finite. `*` in a name stands\n\
+         for one name token: a shape declared once for several instances (the plant's\n\
+         actuators, the SAC's subsystems), the default given for each.\n"
     );
     for (node, what, params) in sections() {
         out.push_str(&format!("\n### {node}: {what}\n\n"));
