@@ -385,9 +385,41 @@ fn ros2_param_list_get_set_describe_through_a_cyclone_dds_peer() {
 
     // ros2 param describe
     let d = peer.call(json!({"op": "describe", "node": NODE,
-        "names": ["arm", "compensator.s1.k"]}));
+        "names": ["arm", "compensator.s1.k", "left.s1.sigma_per_s", "right.s1.sigma_per_s",
+            "subsystems"]}));
     let d = d["descriptors"].as_array().unwrap();
-    assert_eq!(d.len(), 2);
+    assert_eq!(d.len(), 5);
+    // From the declarations (pneumarm_sac::SacParams): description, unit, range; the other
+    // arm's gains read-only.
+    for (i, read_only) in [(2, false), (3, true)] {
+        let text = d[i]["description"].as_str().unwrap();
+        assert!(
+            text.starts_with("σ of the σ-modification") && text.contains("[1/s]"),
+            "{:?}",
+            d[i]
+        );
+        assert_eq!(
+            d[i]["floating_point_range"],
+            json!([[0.0, 100.0]]),
+            "{:?}",
+            d[i]
+        );
+        assert_eq!(d[i]["read_only"], json!(read_only), "{:?}", d[i]);
+    }
+    assert_eq!(
+        d[4]["integer_range"],
+        json!([]),
+        "an array has none: {:?}",
+        d[4]
+    );
+    assert!(
+        d[1]["description"]
+            .as_str()
+            .unwrap()
+            .starts_with("K_H row-major"),
+        "{:?}",
+        d[1]
+    );
     assert_eq!(
         (&d[0]["name"], &d[0]["type"], &d[0]["read_only"]),
         (&json!("arm"), &json!("string"), &json!(true))

@@ -349,7 +349,9 @@ def describe_text(d: ParameterDescriptor) -> str:
 def descriptor_json(d: ParameterDescriptor):
     return {"name": d.name, "type": TYPE_NAMES.get(d.type, str(d.type)),
             "description": d.description, "additional_constraints": d.additional_constraints,
-            "read_only": d.read_only, "dynamic_typing": d.dynamic_typing}
+            "read_only": d.read_only, "dynamic_typing": d.dynamic_typing,
+            "floating_point_range": [[r.from_value, r.to_value] for r in d.floating_point_range],
+            "integer_range": [[r.from_value, r.to_value] for r in d.integer_range]}
 
 
 def serve(peer: Peer) -> int:
