@@ -89,7 +89,13 @@ pub enum ParamError {
     Invalid(#[from] CheckError),
     /// A compensator H(s) under which the compensated nominal plant breaks a condition of SAC.
     #[error("sac parameter {0}")]
-    Condition(#[from] ConditionFailure),
+    Condition(Box<ConditionFailure>),
+}
+
+impl From<ConditionFailure> for ParamError {
+    fn from(c: ConditionFailure) -> Self {
+        ParamError::Condition(Box::new(c))
+    }
 }
 
 impl ParamError {
@@ -750,7 +756,8 @@ declare! {
             2.3122e-5), "N·m/Pa", Range::positive(), online;
         /// The Coulomb friction at each sprocket, as identified on the arm (here
         /// params/plant.yaml's), for the compensation.
-        sprocket_coulomb_nm: f64 = each(3.142, 3.990, 0.804, 0.2513), "N·m",
+        // 3.142 N·m (written so that it is not taken for π).
+        sprocket_coulomb_nm: f64 = each(3142.0e-3, 3.990, 0.804, 0.2513), "N·m",
             Range::closed(0.0, 1.0e3), online;
         /// The Coulomb friction at each output joint of a 2-DOF actuator (the differential's
         /// mesh; 0 at the shoulder).
