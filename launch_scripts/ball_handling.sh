@@ -22,7 +22,6 @@ cd "$(dirname "$0")/.."
 target="${CARGO_TARGET_DIR:-target}"
 echo "building the nodes (release) ..." >&2
 cargo build --release --locked --quiet \
-  -p pneumarm_plant -p pneumarm_task -p pneumarm_impedance -p pneumarm_sac \
-  -p pneumarm_bridge -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch -p pneumarm_foxglove --bins
+  -p pneumarm_ros -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch -p pneumarm_foxglove --bins
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 exec "$target/release/pneumarm_launch" "$@"

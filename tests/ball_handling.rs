@@ -8,8 +8,7 @@
 //! ball too (its errors, which depend on the scheduling, are printed).
 //!
 //! The node binaries must be built in release first (tests/run.sh does it):
-//! `cargo build --release --locked --bins -p pneumarm_plant -p pneumarm_task -p pneumarm_impedance
-//! -p pneumarm_sac -p pneumarm_bridge -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch`.
+//! `cargo build --release --locked --bins -p pneumarm_ros -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -73,8 +72,7 @@ fn launch_with_faults(
     assert!(
         exe.is_file(),
         "{} is missing: build the nodes first (tests/run.sh does: cargo build --release --locked \
-         --bins -p pneumarm_plant -p pneumarm_task -p pneumarm_impedance -p pneumarm_sac \
-         -p pneumarm_bridge -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch)",
+         --bins -p pneumarm_ros -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch)",
         exe.display()
     );
     let scratch = scratch_dir!(tag);

@@ -1,8 +1,8 @@
 //! The cores build without DDS: the libraries of the plant, the impedance and SAC controllers,
-//! the pressure bridge and the ball task without their `node` feature (which only their node
-//! binaries need), and the in-process stack as it depends on them, list neither ros2-client
-//! nor rustdds among their normal dependencies (`cargo tree -e normal`); and the ball task
-//! takes the ball from the plant's parameter file, not from the plant crate.
+//! the pressure bridge and the ball task, and the in-process stack, list neither ros2-client
+//! nor rustdds among their normal dependencies (`cargo tree -e normal -p CORE`, the default
+//! features); their node binaries live in pneumarm_ros. And the ball task takes the ball from
+//! the plant's parameter file, not from the plant crate.
 
 use std::process::Command;
 
@@ -46,28 +46,27 @@ fn the_cores_and_the_stack_build_no_dds() {
         "pneumarm_bridge",
         "pneumarm_task",
     ] {
-        let tree = normal_dependencies(core, &["--no-default-features"]);
+        let tree = normal_dependencies(core, &[]);
         assert!(tree.contains(core), "{core} not in its own tree:\n{tree}");
         assert_eq!(has_dds(&tree), Vec::<&str>::new(), "{core}");
     }
     let stack = normal_dependencies("pneumarm_stack", &[]);
     assert!(stack.contains("pneumarm_plant"), "{stack}");
     assert_eq!(has_dds(&stack), Vec::<&str>::new(), "pneumarm_stack");
-    // The check can fail: a node binary's package with its default features has DDS.
-    let plant = normal_dependencies("pneumarm_plant", &[]);
-    assert!(!has_dds(&plant).is_empty(), "{plant}");
+    // The check can fail: the package of the node binaries has DDS.
+    let nodes = normal_dependencies("pneumarm_ros", &[]);
+    assert!(nodes.contains("pneumarm_plant"), "{nodes}");
+    assert!(!has_dds(&nodes).is_empty(), "{nodes}");
 }
 
 #[test]
 fn the_task_does_not_depend_on_the_plant() {
-    for extra in [&["--no-default-features"][..], &[]] {
-        let tree = normal_dependencies("pneumarm_task", extra);
-        assert!(tree.contains("pneumarm_task "), "{tree}");
-        assert!(
-            !tree.lines().any(|l| l.starts_with("pneumarm_plant ")),
-            "pneumarm_task {extra:?} depends on pneumarm_plant:\n{tree}"
-        );
-    }
+    let tree = normal_dependencies("pneumarm_task", &[]);
+    assert!(tree.contains("pneumarm_task "), "{tree}");
+    assert!(
+        !tree.lines().any(|l| l.starts_with("pneumarm_plant ")),
+        "pneumarm_task depends on pneumarm_plant:\n{tree}"
+    );
     // The check can fail: the in-process stack does depend on the plant.
     let stack = normal_dependencies("pneumarm_stack", &[]);
     assert!(

@@ -13,7 +13,7 @@
 //! the same run with SUBNET does (so the capture is shown able to see a leak).
 //!
 //! The node binaries must be built in release first (tests/run.sh does it):
-//! `cargo build --release --locked --bins -p pneumarm_plant -p pneumarm_bridge` (and, for the
+//! `cargo build --release --locked --bins -p pneumarm_ros` (and, for the
 //! whole launch, the bins of every node package, as tests/run.sh builds them).
 
 use std::collections::{BTreeMap, HashMap};

@@ -8,7 +8,7 @@
 //! (refused), describe.
 //!
 //! The node binaries must be built in release first (tests/run.sh does it):
-//! `cargo build --release --locked --bins -p pneumarm_sac`.
+//! `cargo build --release --locked --bins -p pneumarm_ros`.
 
 use std::io::{BufRead, BufReader, Write};
 use std::process::{ChildStdin, ChildStdout, Command, Stdio};

@@ -10,7 +10,6 @@ cargo clippy --workspace --all-targets --locked -- -D warnings
 # The end-to-end tests (tests/ball_handling.rs) run the node binaries as separate processes,
 # built in release as the README's main command builds them.
 cargo build --release --locked --bins \
-  -p pneumarm_plant -p pneumarm_task -p pneumarm_impedance -p pneumarm_sac \
-  -p pneumarm_bridge -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch -p pneumarm_foxglove
+  -p pneumarm_ros -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch -p pneumarm_foxglove
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 cargo test --workspace --locked

@@ -5,7 +5,7 @@
 //! Exit statuses are checked too. Every wait is bounded.
 //!
 //! The plant must be built in release first (tests/run.sh does it):
-//! `cargo build --release --bins -p pneumarm_plant`.
+//! `cargo build --release --bins -p pneumarm_ros`.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};

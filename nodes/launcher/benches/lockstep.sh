@@ -11,8 +11,7 @@ shift || true
 [ "${1:-}" = "--" ] && shift
 target="${CARGO_TARGET_DIR:-target}"
 cargo build --release --locked --quiet \
-  -p pneumarm_plant -p pneumarm_task -p pneumarm_impedance -p pneumarm_sac \
-  -p pneumarm_bridge -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch --bins
+  -p pneumarm_ros -p pneumarm_recorder -p pneumarm_report -p pneumarm_launch --bins
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT

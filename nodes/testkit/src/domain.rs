@@ -24,11 +24,11 @@
 //! | 1..=6 | pneumarm_node: tests/dds_roundtrip.rs | claimed |
 //! | 7 | pneumarm: tests/ros2_interop.rs, loopback capture | fixed, in a network namespace of its own |
 //! | 8..=13 | pneumarm_node: tests/param_service.rs | claimed |
-//! | 14..=19 | pneumarm_plant: tests/plant_node.rs | claimed |
-//! | 20..=25 | pneumarm_impedance: tests/impedance_node.rs | claimed |
-//! | 26..=31 | pneumarm_sac: tests/sac_node.rs | claimed |
-//! | 32..=37 | pneumarm_bridge: tests/bridge_node.rs | claimed |
-//! | 38..=43 | pneumarm_task: tests/ball_task_node.rs | claimed |
+//! | 14..=19 | pneumarm_ros: tests/plant_node.rs | claimed |
+//! | 20..=25 | pneumarm_ros: tests/impedance_node.rs | claimed |
+//! | 26..=31 | pneumarm_ros: tests/sac_node.rs | claimed |
+//! | 32..=37 | pneumarm_ros: tests/bridge_node.rs | claimed |
+//! | 38..=43 | pneumarm_ros: tests/ball_task_node.rs | claimed |
 //! | 44..=49 | pneumarm_recorder: tests/node.rs | claimed |
 //! | 50..=55 | pneumarm_cli: tests/cli_node.rs | claimed |
 //! | 56..=61 | pneumarm_cli: tests/bag_play.rs | claimed |
@@ -38,7 +38,8 @@
 //! | 87..=90 | pneumarm: tests/two_hosts.rs | fixed |
 //! | 91..=93 | pneumarm: tests/foxglove.rs | fixed |
 //! | 94..=96 | pneumarm_node: examples/dds_pingpong.rs | claimed |
-//! | 97..=232 | free | |
+//! | 97..=99 | pneumarm_ros: tests/replay.rs | claimed |
+//! | 100..=232 | free | |
 //!
 //! Domain 0, the default, is left to the user's own runs.
 
@@ -110,16 +111,16 @@ pub const ROS2_INTEROP_NETNS: Domains = Domains {
 };
 /// pneumarm_node: tests/param_service.rs.
 pub const PARAM_SERVICE: Domains = claimed("pneumarm_node: tests/param_service.rs", 8, 13);
-/// pneumarm_plant: tests/plant_node.rs.
-pub const PLANT_NODE: Domains = claimed("pneumarm_plant: tests/plant_node.rs", 14, 19);
-/// pneumarm_impedance: tests/impedance_node.rs.
-pub const IMPEDANCE_NODE: Domains = claimed("pneumarm_impedance: tests/impedance_node.rs", 20, 25);
-/// pneumarm_sac: tests/sac_node.rs.
-pub const SAC_NODE: Domains = claimed("pneumarm_sac: tests/sac_node.rs", 26, 31);
-/// pneumarm_bridge: tests/bridge_node.rs.
-pub const BRIDGE_NODE: Domains = claimed("pneumarm_bridge: tests/bridge_node.rs", 32, 37);
-/// pneumarm_task: tests/ball_task_node.rs.
-pub const BALL_TASK_NODE: Domains = claimed("pneumarm_task: tests/ball_task_node.rs", 38, 43);
+/// pneumarm_ros: tests/plant_node.rs.
+pub const PLANT_NODE: Domains = claimed("pneumarm_ros: tests/plant_node.rs", 14, 19);
+/// pneumarm_ros: tests/impedance_node.rs.
+pub const IMPEDANCE_NODE: Domains = claimed("pneumarm_ros: tests/impedance_node.rs", 20, 25);
+/// pneumarm_ros: tests/sac_node.rs.
+pub const SAC_NODE: Domains = claimed("pneumarm_ros: tests/sac_node.rs", 26, 31);
+/// pneumarm_ros: tests/bridge_node.rs.
+pub const BRIDGE_NODE: Domains = claimed("pneumarm_ros: tests/bridge_node.rs", 32, 37);
+/// pneumarm_ros: tests/ball_task_node.rs.
+pub const BALL_TASK_NODE: Domains = claimed("pneumarm_ros: tests/ball_task_node.rs", 38, 43);
 /// pneumarm_recorder: tests/node.rs.
 pub const RECORDER_NODE: Domains = claimed("pneumarm_recorder: tests/node.rs", 44, 49);
 /// pneumarm_cli: tests/cli_node.rs.
@@ -138,6 +139,8 @@ pub const TWO_HOSTS: Domains = fixed("pneumarm: tests/two_hosts.rs", 87, 90);
 pub const FOXGLOVE: Domains = fixed("pneumarm: tests/foxglove.rs", 91, 93);
 /// pneumarm_node: examples/dds_pingpong.rs (a measurement, not a test; claimed all the same).
 pub const DDS_PINGPONG: Domains = claimed("pneumarm_node: examples/dds_pingpong.rs", 94, 96);
+/// pneumarm_ros: tests/replay.rs (the run it records).
+pub const REPLAY: Domains = claimed("pneumarm_ros: tests/replay.rs", 97, 99);
 
 /// Every range, in the order of the domains.
 pub const TABLE: &[Domains] = &[
@@ -158,6 +161,7 @@ pub const TABLE: &[Domains] = &[
     TWO_HOSTS,
     FOXGLOVE,
     DDS_PINGPONG,
+    REPLAY,
 ];
 
 /// A domain held by this test until dropped: no other test on this machine (in this network

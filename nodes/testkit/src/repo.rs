@@ -45,7 +45,7 @@ pub fn release_bin(name: &str) -> PathBuf {
     assert!(
         exe.is_file(),
         "{} is missing: build the nodes first (tests/run.sh does: cargo build --release --locked \
-         --bins -p pneumarm_plant -p pneumarm_bridge -p pneumarm_sac … as listed there)",
+         --bins -p pneumarm_ros … as listed there)",
         exe.display()
     );
     exe
