@@ -5,3 +5,4 @@
 //! inputs instead and compare what it returns with the bag's outputs.
 
 pub mod impedance;
+pub mod sac;

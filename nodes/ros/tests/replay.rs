@@ -56,15 +56,6 @@ fn parameters(name: &str, ns: &str, defaults: &str, extra: &[&str]) -> Parameter
     Parameters::load_with_defaults(&node, &args, "built-in", defaults).expect("parameters")
 }
 
-/// The messages of `topic` decoded, in the order recorded.
-fn decoded<T: RosMessage>(bag: &Bag, topic: &str) -> Vec<T> {
-    bag.decode::<T>(topic)
-        .unwrap_or_else(|e| panic!("{topic}: {e}"))
-        .into_iter()
-        .map(|d| d.message)
-        .collect()
-}
-
 /// The recorded CDR bytes of `topic`.
 fn recorded_bytes(bag: &Bag, topic: &str) -> Vec<Vec<u8>> {
     bag.topic_messages(topic).map(|m| m.data.clone()).collect()
@@ -102,11 +93,53 @@ fn assert_replayed<T: RosMessage>(topic: &str, ours: &[T]) {
     );
 }
 
+/// The messages of `topic`, decoded, with their log times, each made an input by `f`.
+fn inputs_of<T: RosMessage, I>(bag: &Bag, topic: &str, f: impl Fn(T) -> I) -> Vec<(u64, I)> {
+    bag.decode::<T>(topic)
+        .unwrap_or_else(|e| panic!("{topic}: {e}"))
+        .into_iter()
+        .map(|d| (d.log_time_ns, f(d.message)))
+        .collect()
+}
+
+#[test]
+fn the_sac_controllers_replay_their_bag_bit_for_bit() {
+    use pneumarm_ros::sac::{config, Input, Loop};
+
+    let bag = recorded();
+    for (ns, arm) in [("/left_arm", "arm:=left"), ("/right_arm", "arm:=right")] {
+        let p = parameters(
+            "sac_controller",
+            ns,
+            pneumarm_sac::params::DEFAULT_YAML,
+            &[arm],
+        );
+        let mut lp = Loop::new(config::load(&p).expect("config")).expect("loop");
+        // The inputs in the order they were recorded, as the node takes them.
+        let mut inputs = inputs_of(bag, "/chamber_pressures", Input::Pressures);
+        inputs.extend(inputs_of(bag, "/joint_states", Input::Joints));
+        inputs.extend(inputs_of(
+            bag,
+            &format!("{ns}/impedance_state"),
+            Input::Impedance,
+        ));
+        inputs.sort_by_key(|(t, _)| *t);
+        let (mut commands, mut states) = (Vec::new(), Vec::new());
+        for (_, m) in &inputs {
+            lp.buffer(m, None);
+            for (c, s) in lp.take_complete() {
+                commands.push(c);
+                states.push(s);
+            }
+        }
+        assert_eq!(lp.counts().reference_holds, 0, "{ns}: holds in the replay");
+        assert_replayed(&format!("{ns}/pressure_command"), &commands);
+        assert_replayed(&format!("{ns}/sac_state"), &states);
+    }
+}
+
 #[test]
 fn the_impedance_controllers_replay_their_bag_bit_for_bit() {
-    use pneumarm_interfaces::geometry_msgs::WrenchStamped;
-    use pneumarm_interfaces::pneumarm_msgs::ImpedanceReference;
-    use pneumarm_interfaces::sensor_msgs::JointState;
     use pneumarm_ros::impedance::{config, Input, Loop};
 
     let bag = recorded();
@@ -118,26 +151,14 @@ fn the_impedance_controllers_replay_their_bag_bit_for_bit() {
             &[],
         );
         let mut lp = Loop::new(config::load(&p).expect("config")).expect("loop");
-        // The inputs in the order they were recorded, each one as the node takes it.
-        let joints = decoded::<JointState>(bag, "/joint_states");
-        let wrench = decoded::<WrenchStamped>(bag, &format!("{ns}/wrench"));
-        let reference = decoded::<ImpedanceReference>(bag, &format!("{ns}/impedance_reference"));
-        let mut inputs: Vec<(u64, Input)> = Vec::new();
-        let log_times = |topic: &str| -> Vec<u64> {
-            bag.topic_messages(topic).map(|m| m.log_time_ns).collect()
-        };
-        for (t, m) in log_times("/joint_states").into_iter().zip(joints) {
-            inputs.push((t, Input::Joints(m)));
-        }
-        for (t, m) in log_times(&format!("{ns}/wrench")).into_iter().zip(wrench) {
-            inputs.push((t, Input::Wrench(m)));
-        }
-        for (t, m) in log_times(&format!("{ns}/impedance_reference"))
-            .into_iter()
-            .zip(reference)
-        {
-            inputs.push((t, Input::Reference(m)));
-        }
+        // The inputs in the order they were recorded, as the node takes them.
+        let mut inputs = inputs_of(bag, "/joint_states", Input::Joints);
+        inputs.extend(inputs_of(bag, &format!("{ns}/wrench"), Input::Wrench));
+        inputs.extend(inputs_of(
+            bag,
+            &format!("{ns}/impedance_reference"),
+            Input::Reference,
+        ));
         inputs.sort_by_key(|(t, _)| *t);
         let mut out = Vec::new();
         for (_, m) in &inputs {
