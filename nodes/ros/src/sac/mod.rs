@@ -47,7 +47,8 @@ const MAX_PENDING: usize = 200;
 /// A stamp more than this after the node's clock is refused as from the future, s.
 const MAX_AHEAD_S: f64 = 1.0;
 
-/// One input message.
+/// One input message, as taken (unboxed: each is made once and looked at once).
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Input {
     /// `/joint_states`.
