@@ -4,5 +4,6 @@
 //! wait or the ticker that feeds its loop; the replay tests feed a loop a recorded bag's
 //! inputs instead and compare what it returns with the bag's outputs.
 
+pub mod bridge;
 pub mod impedance;
 pub mod sac;

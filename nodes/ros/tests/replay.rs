@@ -139,6 +139,31 @@ fn the_sac_controllers_replay_their_bag_bit_for_bit() {
 }
 
 #[test]
+fn the_pressure_bridge_replays_its_bag_bit_for_bit() {
+    use pneumarm_ros::bridge::{config, Input, Loop, MessageBackend};
+
+    let bag = recorded();
+    let p = parameters("pressure_bridge", "/", pneumarm_bridge::DEFAULT_YAML, &[]);
+    let mut lp = Loop::new(config::load(&p).expect("config"), MessageBackend::default());
+    let mut inputs = inputs_of(bag, "/chamber_pressures", Input::Pressures);
+    for (arm, topic) in ["/left_arm/pressure_command", "/right_arm/pressure_command"]
+        .into_iter()
+        .enumerate()
+    {
+        inputs.extend(inputs_of(bag, topic, |m| Input::Command(arm, m)));
+    }
+    inputs.sort_by_key(|(t, _)| *t);
+    let mut states = Vec::new();
+    for (_, m) in &inputs {
+        lp.buffer(m, None);
+        states.extend(lp.take_complete());
+    }
+    assert_eq!(lp.core_counts().holds, 0, "holds in the replay");
+    assert_replayed("/pressure_setpoints", &lp.backend().sent);
+    assert_replayed("/pressure_bridge/state", &states);
+}
+
+#[test]
 fn the_impedance_controllers_replay_their_bag_bit_for_bit() {
     use pneumarm_ros::impedance::{config, Input, Loop};
 
