@@ -77,6 +77,12 @@ pub struct CylinderMap {
     index: HashMap<String, usize>,
 }
 
+impl Default for CylinderMap {
+    fn default() -> CylinderMap {
+        CylinderMap::new()
+    }
+}
+
 impl CylinderMap {
     /// For [`pneumarm_description::cylinder_names`].
     pub fn new() -> CylinderMap {

@@ -114,6 +114,9 @@ pub struct Counts {
 /// Lock-step: the parts of one stamp merged so far, by cylinder.
 type Slot = [Option<f64>; CYLINDERS];
 
+/// A command's parts, checked: its arm, its stamp, (cylinder index, ΔPc) each.
+type Parts = (usize, Stamp, Vec<(usize, f64)>);
+
 /// Real time: what the loop remembers between polls.
 #[derive(Debug)]
 struct RealTime {
@@ -215,7 +218,7 @@ impl<B: Backend> Loop<B> {
 
     /// An emergency stop or chamber pressures (the start, or the restart after a release),
     /// at once; a command's parts, checked (their stamp is the caller's to judge).
-    fn take(&mut self, msg: &Input) -> Option<(usize, Stamp, Vec<(usize, f64)>)> {
+    fn take(&mut self, msg: &Input) -> Option<Parts> {
         match msg {
             Input::EmergencyStop(stop) => self.emergency_stop(*stop),
             Input::Pressures(m) => self.start(m),
