@@ -98,3 +98,35 @@ pub fn load(p: &Parameters) -> Result<Config, ParamError> {
         sac,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_read_only_parameters_are_the_declared_ones_and_the_other_arms_gains() {
+        let rules = param_rules(Side::Left);
+        for name in [
+            "arm",
+            "subsystems",
+            "control_period_s",
+            "reference_model.hold",
+            "right.s2.sigma_per_s",
+            "use_sim_time",
+        ] {
+            assert!(rules.is_read_only(name), "{name}");
+        }
+        for name in [
+            "left.s2.sigma_per_s",
+            "compensator.s1.k",
+            "nominal_plant.s4.inertia_kg_m2",
+            "friction_compensation.gain.s4",
+            "sigma_leak_target",
+            "input_timeout_s",
+        ] {
+            assert!(!rules.is_read_only(name), "{name}");
+            assert!(rules.declaration(name).is_some(), "{name}");
+        }
+        assert!(param_rules(Side::Right).is_read_only("left.s1.sigma_per_s"));
+    }
+}

@@ -118,6 +118,27 @@ pub fn load(p: &Parameters) -> Result<Config, ParamError> {
 mod tests {
     use super::*;
 
+    #[test]
+    fn the_parameter_service_describes_the_declared_parameters() {
+        let rules = param_rules();
+        for name in [
+            "actuators.s3.bore_m",
+            "pneumatics.board.kp_per_kpa",
+            "publish_period_s",
+        ] {
+            let d = rules.declaration(name).unwrap_or_else(|| panic!("{name}"));
+            assert!(d.read_only && !d.description().is_empty(), "{name}");
+        }
+        assert_eq!(
+            rules
+                .declaration("actuators.s3.bore_m")
+                .unwrap()
+                .float_range(),
+            Some((0.0, 0.2))
+        );
+        assert!(rules.is_read_only("use_sim_time"));
+    }
+
     fn own(s: &str) -> Result<OwnArgs, String> {
         OwnArgs::parse(&s.split_whitespace().map(String::from).collect::<Vec<_>>())
     }
