@@ -7,3 +7,4 @@
 pub mod bridge;
 pub mod impedance;
 pub mod sac;
+pub mod task;

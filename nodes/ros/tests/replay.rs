@@ -1,4 +1,4 @@
-//! Replay: a recorded lock-step run's inputs, fed through a controller node's loop outside any
+//! Replay: a recorded lock-step run's inputs, fed through a node's loop outside any
 //! process (the library's loop, the same code the node binary runs between its DDS endpoints),
 //! give the run's recorded outputs bit for bit: the same messages, in the same order, with the
 //! same CDR bytes.
@@ -136,6 +136,52 @@ fn the_sac_controllers_replay_their_bag_bit_for_bit() {
         assert_replayed(&format!("{ns}/pressure_command"), &commands);
         assert_replayed(&format!("{ns}/sac_state"), &states);
     }
+}
+
+#[test]
+fn the_ball_task_replays_its_bag_bit_for_bit() {
+    use pneumarm_interfaces::pneumarm_msgs::ImpedanceState;
+    use pneumarm_ros::task::{config, Loop, Watched};
+
+    /// One input of the task node.
+    enum In {
+        Joints(pneumarm_interfaces::sensor_msgs::JointState),
+        Watched(Watched),
+    }
+    let bag = recorded();
+    let p = parameters("ball_task", "/", pneumarm_task::params::DEFAULT_YAML, &[]);
+    let mut lp = Loop::new(config::load(&p).expect("config")).expect("loop");
+    let mut inputs = inputs_of(bag, "/joint_states", In::Joints);
+    inputs.extend(inputs_of(bag, "/pressure_bridge/state", |m| {
+        In::Watched(Watched::Bridge(m))
+    }));
+    for (arm, topic) in ["/left_arm/impedance_state", "/right_arm/impedance_state"]
+        .into_iter()
+        .enumerate()
+    {
+        inputs.extend(inputs_of(bag, topic, |m: ImpedanceState| {
+            In::Watched(Watched::Impedance(arm, m.header.stamp))
+        }));
+    }
+    inputs.sort_by_key(|(t, _)| *t);
+    let (mut left, mut right, mut phases) = (Vec::new(), Vec::new(), Vec::new());
+    for (_, m) in inputs {
+        match m {
+            In::Watched(w) => lp.watch(&w),
+            In::Joints(js) => {
+                if let Some(out) = lp.lock_step(&js, None) {
+                    let [l, r] = out.references;
+                    left.push(l);
+                    right.push(r);
+                    phases.push(out.phase);
+                }
+            }
+        }
+    }
+    assert_eq!(lp.counts().3, 0, "the task waited in the replay");
+    assert_replayed("/left_arm/impedance_reference", &left);
+    assert_replayed("/right_arm/impedance_reference", &right);
+    assert_replayed("/task_phase", &phases);
 }
 
 #[test]
