@@ -78,6 +78,12 @@ pub struct JointPicker {
     names: [String; JOINTS],
 }
 
+impl Default for JointPicker {
+    fn default() -> JointPicker {
+        JointPicker::new()
+    }
+}
+
 impl JointPicker {
     /// For both arms' joints.
     pub fn new() -> JointPicker {
