@@ -6,5 +6,6 @@
 
 pub mod bridge;
 pub mod impedance;
+pub mod plant;
 pub mod sac;
 pub mod task;

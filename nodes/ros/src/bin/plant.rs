@@ -14,8 +14,6 @@
 mod config;
 #[path = "plant/io.rs"]
 mod io;
-#[path = "plant/setpoints.rs"]
-mod setpoints;
 
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -26,7 +24,7 @@ use pneumarm_node::runtime::{self, Context, Failure, Mode, Spec};
 use pneumarm_node::{Node, Parameters, Shutdown, WaitSet};
 use pneumarm_plant::tf_tree::TfTree;
 use pneumarm_plant::{Plant, CHAMBERS};
-use setpoints::{check_age, Delays, SetpointMap};
+use pneumarm_ros::plant::setpoints::{self, check_age, Delays, SetpointMap};
 
 const SPEC: Spec = Spec {
     name: "plant",
