@@ -2,13 +2,10 @@
 //!
 //! Publishes `left_arm/impedance_reference`, `right_arm/impedance_reference`
 //! (pneumarm_msgs/ImpedanceReference, base_link) and `task_phase` (pneumarm_msgs/TaskPhase);
-//! subscribes `joint_states`. The task starts at the first joint-state message, from the
-//! hands' poses there (forward kinematics of the measured joints).
-//!
-//! Real time (default): every `control_period_s` of the node's clock (the system clock, or
-//! `/clock` under `use_sim_time`), stamped with that clock. `--lock-step`: on each
-//! joint-state message stamped t_k, the references and the phase for t_k, stamped t_k.
-//! Exits 0 once DONE has been published for `done_hold_s`, or on SIGINT/SIGTERM.
+//! subscribes `joint_states`, and watches `pressure_bridge/state` and both impedance states.
+//! What it does with them is its loop's: [`pneumarm_ros::task`]. Real time (default): every
+//! `control_period_s` of the node's clock; `--lock-step`: on each joint state. Exits 0 once
+//! DONE has been published for `done_hold_s`, or on SIGINT/SIGTERM.
 
 #[path = "ball_task/io.rs"]
 mod io;

@@ -6,25 +6,9 @@
 //! Subscribes `/joint_states` (this arm's seven joints picked by name), `wrench` (the wrist
 //! sensor's reading in `{side}_ft_sensor`) and `impedance_reference`; publishes
 //! `impedance_state` (base_link). Keep last 10, reliable; the inputs best effort in real time
-//! (docs/TOPICS.md).
-//!
-//! `--lock-step`: the inputs are buffered by `header.stamp`; once joint states, wrench and
-//! reference stamped t_k (exactly) are all there, one step of `control_period_s` and
-//! `impedance_state` stamped t_k; buffered inputs up to t_k are then dropped. An input
-//! stamped before the last t_k processed is ignored and counted. A complete set stamped
-//! with the last t_k again (the plant's start-up heartbeat, re-answered by ball_task) gets the
-//! same state again, without a second step. If an input for t_k was rejected (NaN, joints
-//! missing, wrong frame), the node does not step for t_k but, so that the lock-step chain
-//! does not stall on one bad message, publishes the last state again stamped t_k with
-//! θ̇_m = 0 (a "hold"; nothing before the first step).
-//!
-//! Real time (default): every `control_period_s` of the node's clock (the system clock, or
-//! `/clock` under `use_sim_time`), one step with the newest good inputs, stamped with the
-//! clock's now. If an input is missing or stale (stamped more than `input_timeout_s` from
-//! now), the controller does not step and **publishes nothing** for that period (a hold,
-//! counted): `impedance_state` has no validity flag, and the consumers (sac_controller) see
-//! its stamps go stale and hold themselves, as they must when this node dies. When the inputs
-//! come back the controller steps on from where it stopped.
+//! (docs/TOPICS.md). What it does with them, in lock-step (`--lock-step`) and in real time,
+//! is its loop's: [`pneumarm_ros::impedance`]. This binary is the loop's endpoints, its wait
+//! (lock-step) or its ticker (real time), its parameter services and `/diagnostics`.
 //!
 //! Exits 0 on SIGINT/SIGTERM with a one-line report of counts; 2 on a bad configuration
 //! (naming the file, node and key); 1 on a failure at run time.

@@ -1,39 +1,15 @@
 //! `pressure_bridge`: both arms' pressure commands to chamber set points, as a ROS 2 node.
 //!
 //! Subscribes `/left_arm/pressure_command` and `/right_arm/pressure_command`
-//! (pneumarm_msgs/PressureCommand by cylinder name `{side}_c{n}`; a command may come in parts
-//! from several SAC processes, merged by cylinder name) and `/chamber_pressures`
-//! (pneumarm_msgs/ChamberPressures: the first good one gives the initial set points, a
-//! bumpless start; nothing is published before it). Publishes the set points through the
-//! backend chosen by the parameter `backend` (`dds`: `/pressure_setpoints`,
-//! pneumarm_msgs/ChamberPressures, chambers `{side}_s{j}_p{k}` in plant order, absolute Pa)
-//! and its state on `pressure_bridge/state` (pneumarm_msgs/BridgeState) every update. The DDS
-//! topics, with the default namespace: `rt/left_arm/pressure_command`,
-//! `rt/right_arm/pressure_command`, `rt/chamber_pressures`, `rt/pressure_setpoints`,
-//! `rt/pressure_bridge/state`; all QoS "default" of docs/TOPICS.md (reliable, volatile, keep
-//! last 10).
-//!
-//! `--lock-step`: once commands for all 14 cylinders stamped t_k have arrived, the core takes
-//! them, updates at t_k and the set points and state go out stamped t_k; stale, future and
-//! incomplete stamps are refused and counted by the rule of `pneumarm_node::sync` (a command
-//! refused for its content is counted by that first). Real time (default): as soon as every
-//! cylinder's command for one new stamp has come, the core takes it and updates at once (the
-//! loop's delay is then the transport's, not up to a period of this node's own tick); 1.5
-//! control_period_s of the node's clock without that (then every period), the newest command (every cylinder
-//! heard from within the core's hold_timeout_s) goes to the core if a part of it is new, and
-//! the core updates; when commands stop, its watchdog holds, then vents to P0. In real time
-//! the watchdog runs on the wall clock, whatever `/clock` does (a frozen plant stops both
-//! `/clock` and the commands); the rate limit runs on the set points' stamps (the plant's
-//! seconds). Bad commands (names and
-//! values of different lengths, unknown cylinders, NaN, out of range) are refused and counted.
-//!
-//! Emergency stop: `/emergency_stop` (std_msgs/Bool, reliable) true latches the core's stop
-//! (set points ramp to P0 as when venting, state STOPPED, commands ignored); false releases it
-//! with the next good `/chamber_pressures` as the new start, as at start-up (bumpless). A stop
-//! that comes before the bridge has started is applied as soon as it starts. In lock-step the
-//! bridge keeps publishing the ramp's set points for every complete stamp, so the plant goes
-//! on advancing and a stopped run still finishes.
-//! Exits on SIGINT/SIGTERM with a one-line report.
+//! (pneumarm_msgs/PressureCommand by cylinder name `{side}_c{n}`), `/chamber_pressures`
+//! (pneumarm_msgs/ChamberPressures) and `/emergency_stop` (std_msgs/Bool, reliable).
+//! Publishes the set points through the backend chosen by the parameter `backend` (`dds`:
+//! `/pressure_setpoints`, pneumarm_msgs/ChamberPressures, chambers `{side}_s{j}_p{k}` in plant
+//! order, absolute Pa) and its state on `pressure_bridge/state` (pneumarm_msgs/BridgeState)
+//! every update; all QoS "default" of docs/TOPICS.md. What it does with them (the start, the
+//! lock-step merge, the real-time forward and tick, the watchdog, the emergency stop) is its
+//! loop's: [`pneumarm_ros::bridge`]. This binary is the loop's endpoints, its DDS backend,
+//! its waits and `/diagnostics`. Exits on SIGINT/SIGTERM with a one-line report.
 
 #[path = "pressure_bridge/io.rs"]
 mod io;

@@ -6,31 +6,12 @@
 //! Subscribes `/joint_states` (sensor_msgs/JointState, the arm's seven joints picked by
 //! name), `impedance_state` (pneumarm_msgs/ImpedanceState: θ_m, θ̇_m by joint name) and
 //! `/chamber_pressures` (pneumarm_msgs/ChamberPressures: the first good one presets each
-//! subsystem's output to the measured ΔPc = (P2 − P1)/2, a bumpless take-over; no step before
-//! it). Publishes `pressure_command` (pneumarm_msgs/PressureCommand, cylinders `{side}_c{n}`)
-//! and `sac_state` (pneumarm_msgs/SacState, one entry per hosted subsystem). With the default
-//! namespaces these are the DDS topics `rt/joint_states`, `rt/left_arm/impedance_state`,
-//! `rt/chamber_pressures`, `rt/left_arm/pressure_command`, `rt/left_arm/sac_state`; all QoS
-//! "default" of docs/TOPICS.md.
-//!
-//! `--lock-step`: one step (dt = control_period_s) per stamp t_k for which both a joint state
-//! and an impedance state have arrived, published stamped t_k; stamps not newer than the last
-//! processed are ignored and counted. When joint states come on without impedance states
-//! (the plant runs in real time and the impedance controller is frozen, killed or
-//! restarting: joint states for ten periods after the last impedance state), the
-//! oldest waiting joint state with a newer one behind it is stepped with the last
-//! impedance state held as below; in a lock-step experiment this never happens (the plant
-//! waits for the set points). Real time (default): every control_period_s of the
-//! node's clock (sim time under use_sim_time), with the newest inputs, stamped with the clock;
-//! a missing or stale joint state (older than input_timeout_s) skips the period: nothing is
-//! published (the bridge's watchdog then holds) and it is counted. A stale impedance state
-//! once one has come (the impedance controller is frozen, killed or restarting) is not a
-//! reason to let go of the arm: the joints are held at its last θ_m, θ̇_m = 0, with its last
-//! τ_ff, in closed loop (chamber pressures held open loop would let the arm drift under its
-//! load), until impedance states come again; the periods are counted as reference holds and
-//! each hold is logged. Bad messages (missing
-//! names, NaN, wrong lengths) are rejected and counted. Exits on SIGINT/SIGTERM with a
-//! one-line report.
+//! subsystem's output). Publishes `pressure_command` (pneumarm_msgs/PressureCommand,
+//! cylinders `{side}_c{n}`) and `sac_state` (pneumarm_msgs/SacState, one entry per hosted
+//! subsystem); all QoS "default" of docs/TOPICS.md. What it does with them, in lock-step
+//! (`--lock-step`) and in real time, is its loop's: [`pneumarm_ros::sac`]. This binary is the
+//! loop's endpoints, its wait or its ticker, its parameter services and `/diagnostics`.
+//! Exits on SIGINT/SIGTERM with a one-line report.
 
 #[path = "sac_controller/io.rs"]
 mod io;
