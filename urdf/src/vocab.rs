@@ -310,6 +310,25 @@ impl PickError {
         }
     }
 
+    /// The refusal of a `JointState` message, as the nodes that pick joints from one log it.
+    pub fn joint_states_detail(&self) -> String {
+        match self {
+            PickError::WrongLength {
+                column,
+                names,
+                values,
+            } => format!("{names} names but {values} {column}"),
+            PickError::Missing(n) => format!("no joint {n}"),
+            PickError::Duplicate(n) => format!("joint {n} twice"),
+            PickError::NotFinite {
+                name,
+                column: "velocities",
+                value,
+            } => format!("joint {name} moving at {value}"),
+            PickError::NotFinite { name, value, .. } => format!("joint {name} at {value}"),
+        }
+    }
+
     /// The kind, as nodes count refused input: `wrong length`, `missing name`,
     /// `duplicate name`, `not finite`.
     pub fn kind(&self) -> &'static str {

@@ -616,6 +616,21 @@ pub struct ArmInput {
     pub torque_feedforward: [f64; 7],
 }
 
+impl ArmInput {
+    /// The input of the subsystem whose joints are `joints` (chain indices, in the
+    /// subsystem's order).
+    pub fn pick<const M: usize>(&self, joints: [usize; M]) -> SacInput<M> {
+        let pick = |v: &[f64; 7]| SVector::<f64, M>::from_fn(|i, _| v[joints[i]]);
+        SacInput {
+            theta: pick(&self.theta),
+            theta_dot: pick(&self.theta_dot),
+            theta_m: pick(&self.theta_m),
+            theta_m_dot: pick(&self.theta_m_dot),
+            torque_feedforward: pick(&self.torque_feedforward),
+        }
+    }
+}
+
 /// An arm's commands and each subsystem's report.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ArmOutput {
@@ -651,33 +666,13 @@ impl ArmSac {
 
     /// One control period of all four subsystems.
     pub fn step(&mut self, input: &ArmInput, dt: f64) -> ArmOutput {
-        let pick1 = |v: &[f64; 7]| SVector::<f64, 1>::new(v[0]);
-        let s1 = self.s1.step(
-            &SacInput {
-                theta: pick1(&input.theta),
-                theta_dot: pick1(&input.theta_dot),
-                theta_m: pick1(&input.theta_m),
-                theta_m_dot: pick1(&input.theta_m_dot),
-                torque_feedforward: pick1(&input.torque_feedforward),
-            },
-            dt,
-        );
+        let s1 = self.s1.step(&input.pick([0]), dt);
         let mut delta_p_pa = [0.0; 7];
         delta_p_pa[0] = s1.delta_p_pa[0];
         let actuators = std::array::from_fn(|k| {
             // Joints (θ_b, θ_r) and cylinders (c1, c2) of actuator k share indices 1+2k, 2+2k.
             let (first, second) = (1 + 2 * k, 2 + 2 * k);
-            let pick = |v: &[f64; 7]| SVector::<f64, 2>::new(v[first], v[second]);
-            let o = self.actuators[k].step(
-                &SacInput {
-                    theta: pick(&input.theta),
-                    theta_dot: pick(&input.theta_dot),
-                    theta_m: pick(&input.theta_m),
-                    theta_m_dot: pick(&input.theta_m_dot),
-                    torque_feedforward: pick(&input.torque_feedforward),
-                },
-                dt,
-            );
+            let o = self.actuators[k].step(&input.pick([first, second]), dt);
             delta_p_pa[first] = o.delta_p_pa[0];
             delta_p_pa[second] = o.delta_p_pa[1];
             o

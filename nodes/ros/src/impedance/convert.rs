@@ -2,7 +2,7 @@
 //! with the checks that keep bad input away from the core.
 
 use nalgebra::{Quaternion as NaQuaternion, Translation3, UnitQuaternion, Vector3};
-use pneumarm_description::{pick_by_name, Column, PickError};
+use pneumarm_description::{pick_by_name, Column};
 use pneumarm_impedance::{ImpedanceOutput, Reference, SensorWrench, TaskVector};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::geometry_msgs::WrenchStamped;
@@ -56,24 +56,7 @@ impl JointPicker {
                 Column::optional("velocities", &msg.velocity),
             ],
         )
-        .map_err(|e| {
-            let detail = match &e {
-                PickError::WrongLength {
-                    column,
-                    names,
-                    values,
-                } => format!("{names} names but {values} {column}"),
-                PickError::Missing(n) => format!("no joint {n}"),
-                PickError::Duplicate(n) => format!("joint {n} twice"),
-                PickError::NotFinite {
-                    name,
-                    column: "velocities",
-                    value,
-                } => format!("joint {name} moving at {value}"),
-                PickError::NotFinite { name, value, .. } => format!("joint {name} at {value}"),
-            };
-            (e.kind(), detail)
-        })?;
+        .map_err(|e| (e.kind(), e.joint_states_detail()))?;
         self.limits
             .joint_angles(&q)
             .map_err(|e| ("implausible", e))?;

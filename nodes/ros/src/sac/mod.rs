@@ -28,7 +28,6 @@ pub mod convert;
 use std::time::Instant;
 
 use config::Config;
-use nalgebra::SVector;
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::{
     ChamberPressures, ImpedanceState, PressureCommand, SacState,
@@ -39,7 +38,7 @@ use pneumarm_model::ArmModel;
 use pneumarm_node::diagnostics::Rejections;
 use pneumarm_node::sync::{stamp_key, stamp_time, ExactTime, Stamp};
 use pneumarm_node::time::secs_from_time;
-use pneumarm_sac::{ArmInput, ArmSac, SacInput};
+use pneumarm_sac::{ArmInput, ArmSac};
 
 /// Lock-step: at most this many stamps wait for their partner; older ones are dropped.
 const MAX_PENDING: usize = 200;
@@ -492,33 +491,12 @@ impl Loop {
         for &j in &self.cfg.subsystems {
             let idx: Vec<usize> = pneumarm_description::subsystem_indices(j).collect();
             let (dp, entry): (Vec<f64>, _) = if j == 1 {
-                let pick = |v: &[f64; 7]| SVector::<f64, 1>::new(v[0]);
-                let o = self.sac.s1.step(
-                    &SacInput {
-                        theta: pick(&input.theta),
-                        theta_dot: pick(&input.theta_dot),
-                        theta_m: pick(&input.theta_m),
-                        theta_m_dot: pick(&input.theta_m_dot),
-                        torque_feedforward: pick(&input.torque_feedforward),
-                    },
-                    dt,
-                );
+                let o = self.sac.s1.step(&input.pick([0]), dt);
                 let e = convert::subsystem_state(1, &self.joint_names, &self.sac.s1, &o);
                 (o.delta_p_pa.iter().copied().collect(), e)
             } else {
-                let (a, b) = (idx[0], idx[1]);
-                let pick = |v: &[f64; 7]| SVector::<f64, 2>::new(v[a], v[b]);
                 let s = &mut self.sac.actuators[j - 2];
-                let o = s.step(
-                    &SacInput {
-                        theta: pick(&input.theta),
-                        theta_dot: pick(&input.theta_dot),
-                        theta_m: pick(&input.theta_m),
-                        theta_m_dot: pick(&input.theta_m_dot),
-                        torque_feedforward: pick(&input.torque_feedforward),
-                    },
-                    dt,
-                );
+                let o = s.step(&input.pick([idx[0], idx[1]]), dt);
                 let e = convert::subsystem_state(j, &self.joint_names, s, &o);
                 (o.delta_p_pa.iter().copied().collect(), e)
             };

@@ -1,7 +1,7 @@
 //! The ball_task node's checks of the joint states and the messages it builds from the core.
 
 use nalgebra::UnitQuaternion;
-use pneumarm_description::{pick_by_name, Column, PickError, ARM_JOINTS, JOINTS};
+use pneumarm_description::{pick_by_name, Column, ARM_JOINTS, JOINTS};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::geometry_msgs::{Point, Pose, Quaternion, Twist, Vector3, Wrench};
 use pneumarm_interfaces::pneumarm_msgs::{ImpedanceReference, TaskPhase};
@@ -100,16 +100,7 @@ impl JointPicker {
             &msg.name,
             [Column::required("positions", &msg.position)],
         )
-        .map_err(|e| match e {
-            PickError::WrongLength {
-                column,
-                names,
-                values,
-            } => format!("{names} names but {values} {column}"),
-            PickError::Missing(n) => format!("no joint {n}"),
-            PickError::Duplicate(n) => format!("joint {n} twice"),
-            PickError::NotFinite { name, value, .. } => format!("joint {name} at {value}"),
-        })?;
+        .map_err(|e| e.joint_states_detail())?;
         Ok(Side::BOTH.map(|s| {
             let base = s.index() * ARM_JOINTS;
             JointVector::from_column_slice(&q[base..base + ARM_JOINTS])
