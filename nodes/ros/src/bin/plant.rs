@@ -14,8 +14,6 @@
 mod config;
 #[path = "plant/io.rs"]
 mod io;
-#[path = "plant/setpoints.rs"]
-mod setpoints;
 
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -26,7 +24,7 @@ use pneumarm_node::runtime::{self, Context, Failure, Mode, Spec};
 use pneumarm_node::{Node, Parameters, Shutdown, WaitSet};
 use pneumarm_plant::tf_tree::TfTree;
 use pneumarm_plant::{Plant, CHAMBERS};
-use setpoints::{check_age, Delays, SetpointMap};
+use pneumarm_ros::plant::setpoints::{self, check_age, Delays, SetpointMap};
 
 const SPEC: Spec = Spec {
     name: "plant",
@@ -76,7 +74,7 @@ fn run(
 ) -> Result<(), Failure> {
     let node = ctx.node;
     let io = Io::new(node, cfg.shell.publish_clock, tree.clone())?;
-    let _params = ctx.serve_read_only_parameters(pneumarm_node::ParamRules::all_read_only())?;
+    let _params = ctx.serve_read_only_parameters(config::param_rules())?;
     if again {
         log::info!(
             "{} on {} again, with a new DDS participant",
