@@ -178,7 +178,7 @@ fn the_ball_task_replays_its_bag_bit_for_bit() {
             }
         }
     }
-    assert_eq!(lp.counts().3, 0, "the task waited in the replay");
+    assert_eq!(lp.counts().waits, 0, "the task waited in the replay");
     assert_replayed("/left_arm/impedance_reference", &left);
     assert_replayed("/right_arm/impedance_reference", &right);
     assert_replayed("/task_phase", &phases);

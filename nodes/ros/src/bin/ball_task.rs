@@ -74,15 +74,19 @@ fn run(ctx: Context<'_, ()>, lp: Loop) -> Result<(), Failure> {
         Mode::LockStep => shell.run_lock_step(ctx.shutdown, ctx.clock),
         Mode::RealTime => shell.run_real_time(ctx.shutdown, ctx.clock),
     };
-    let (published, rejected, sync, waits, paused_s) = shell.lp.counts();
+    let c = shell.lp.counts();
     log::info!(
-        "stopping: references published {published}, joint states rejected {rejected}, stale \
-         {}, future {}, undecodable {}, unpublished {}; waited for the valves {waits} times, \
-         {paused_s:.3} s in all; missed periods {}",
-        sync.stale,
-        sync.future,
+        "stopping: references published {}, joint states rejected {}, stale {}, future {}, \
+         undecodable {}, unpublished {}; waited for the valves {} times, {:.3} s in all; \
+         missed periods {}",
+        c.published,
+        c.rejected,
+        c.sync.stale,
+        c.sync.future,
         shell.io.joint_states.decode_errors(),
         shell.io.publish_failures(),
+        c.waits,
+        c.paused_s,
         shell.missed,
     );
     result.map_err(Failure::run)

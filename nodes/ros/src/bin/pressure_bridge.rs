@@ -143,13 +143,9 @@ impl Shell<'_> {
         while !shutdown.requested() {
             self.publish_diagnostics(clock);
             let clock_now = clock_stamp(clock);
-            // The commands' arrival: after they were all taken, as one moment.
-            let mut taken = Vec::new();
-            self.take(|_, m| taken.push(m.clone()));
+            // The commands' arrival: this wake-up, as one moment.
             let now = wall0.elapsed().as_secs_f64();
-            for m in &taken {
-                self.lp.keep_newest(m, clock_now, now);
-            }
+            self.take(|lp, m| lp.keep_newest(m, clock_now, now));
             let running = !(clock.is_sim() && clock.now_secs() == 0.0);
             if let Some(state) = self.lp.poll(now, running, &clock.now()) {
                 self.io.publish_state(state);

@@ -60,6 +60,21 @@ pub struct Output {
     pub phase: TaskPhase,
 }
 
+/// What the loop counts, for the report at exit.
+#[derive(Debug, Clone, Copy)]
+pub struct Counts {
+    /// Answers published.
+    pub published: u64,
+    /// Joint states rejected.
+    pub rejected: u64,
+    /// Lock-step: the joint states refused for their stamps.
+    pub sync: SyncCounts,
+    /// Times the task began to wait for the valves.
+    pub waits: u64,
+    /// The time it waited in all, s.
+    pub paused_s: f64,
+}
+
 /// The task, once started, with its start time on the node's clock.
 struct Started {
     task: BallTask,
@@ -185,16 +200,15 @@ impl Loop {
         &self.cfg
     }
 
-    /// Answers published, joint states rejected, the lock-step refusals by stamp, times the
-    /// task waited and the time it waited, s.
-    pub fn counts(&self) -> (u64, u64, SyncCounts, u64, f64) {
-        (
-            self.published,
-            self.rejected,
-            self.sync.counts(),
-            self.waiting.count,
-            self.task.as_ref().map_or(0.0, |t| t.paused_s),
-        )
+    /// The counts so far.
+    pub fn counts(&self) -> Counts {
+        Counts {
+            published: self.published,
+            rejected: self.rejected,
+            sync: self.sync.counts(),
+            waits: self.waiting.count,
+            paused_s: self.task.as_ref().map_or(0.0, |t| t.paused_s),
+        }
     }
 
     /// When the task started on the node's clock, s, once it has.
