@@ -392,8 +392,9 @@ fn two_hosts_two_percent_loss_holds_the_ball() {
 /// more, beyond their margin for delay (the arms begin to oscillate, and knocked the ball off
 /// in most runs before the link was supervised). The bridge's supervision stops it: more than
 /// 15 % of the updates within 1 s without a new command, LINK_LOST, venting to P0, commands
-/// ignored. Asserted: the bridge stopped so once, within the first seconds of the run, before
-/// the ball left its stand; the launcher ended the run with `RESULT: FAILED: safe stop`
+/// ignored. Asserted: the bridge stopped so once, within 5 s of the first command it accepted
+/// (discovery over the lossy link can take seconds before that), before the ball left its
+/// stand; the launcher ended the run with `RESULT: FAILED: safe stop`
 /// (exit 3) and says so in faults.json; every node ran to the end and stopped cleanly (none
 /// exited, none respawned); nothing non-finite reached the plant; the task waited from the
 /// stop on (it never completed).
@@ -404,14 +405,31 @@ fn two_hosts_ten_percent_loss_stops_safely() {
     let bridge = r.log("pressure_bridge");
     let stops: Vec<&str> = bridge.lines().filter(|l| l.contains("LINK LOST")).collect();
     assert_eq!(stops.len(), 1, "one latched stop for the link:\n{bridge}");
-    let at = stops[0]
-        .split("t = ")
-        .nth(1)
-        .and_then(|s| s.split(' ').next())
-        .and_then(|s| s.parse::<f64>().ok())
-        .unwrap_or_else(|| panic!("no time in {}", stops[0]));
-    println!("10 % loss: LINK LOST at t = {at:.2} s");
-    assert!(at < 10.0, "the stop came late, at {at} s");
+    let stamp_of = |line: &str| {
+        line.split("t = ")
+            .nth(1)
+            .and_then(|s| s.split(' ').next())
+            .and_then(|s| s.parse::<f64>().ok())
+            .unwrap_or_else(|| panic!("no time in {line}"))
+    };
+    let at = stamp_of(stops[0]);
+    let first = bridge
+        .lines()
+        .find(|l| l.contains("first command accepted"))
+        .map(stamp_of)
+        .unwrap_or_else(|| panic!("the bridge never accepted a command:\n{bridge}"));
+    println!(
+        "10 % loss: first command at t = {first:.2} s, LINK LOST at t = {at:.2} s ({:.2} s later)",
+        at - first
+    );
+    // Discovery over the lossy link may take seconds before any command arrives (the bridge
+    // holds meanwhile and its supervision waits for commands); from the first command on, the
+    // supervision's 1 s window fills and trips.
+    assert!(
+        at > first && at - first <= 5.0,
+        "the stop came {:.2} s after the first command (at most 5 s)",
+        at - first
+    );
     assert!(stops[0].contains("venting to P0"), "{}", stops[0]);
     assert_eq!(r.code, Some(3), "{}", r.stdout);
     assert!(

@@ -454,11 +454,17 @@ impl<B: Backend> Loop<B> {
     ) -> Option<BridgeState> {
         let bridge = self.bridge.as_mut()?;
         if let Some((c, heard_s)) = command {
+            let first = bridge.counters().accepted == 0;
             if let Err(e) = bridge.command(c, heard_s.min(t_s)) {
                 let ignored = matches!(e, CommandError::Stopped | CommandError::LinkLost);
                 if bridge.counters().rejected == 1 && !ignored {
                     log::warn!("refused a command: {e} (further ones are counted)");
                 }
+            } else if first {
+                log::info!(
+                    "t = {:.3} s: first command accepted, following the commands",
+                    secs_from_time(stamp)
+                );
             }
         }
         self.backend.stamp_next(stamp);
