@@ -1339,8 +1339,15 @@ fn experiment(
     let lock = Some("--lock-step".to_string());
     let bridge_mode = (!o.real_time).then(|| "--lock-step".to_string());
     let sim = ["-p".to_string(), "use_sim_time:=true".to_string()];
+    // In a lock-step experiment the plant waits for the chain, so no input can run ahead of
+    // a node: the chain's nodes keep no clock (`--no-clock`, no `/clock` reader each) and
+    // judge future stamps by the newest they have taken. Not in real time, where the plant
+    // runs on while a node is stopped.
     let with = |mode: &Option<String>, ros: &[&str]| -> Vec<String> {
         let mut v: Vec<String> = mode.iter().cloned().collect();
+        if mode.is_some() && !o.real_time {
+            v.push(pneumarm_node::runtime::NO_CLOCK.into());
+        }
         v.push("--ros-args".into());
         v.extend(sim.iter().cloned());
         v.extend(ros.iter().map(|s| s.to_string()));

@@ -119,6 +119,13 @@ pub struct Spec {
 /// The flag of the lock-step chain's nodes.
 pub const LOCK_STEP: Option<&str> = Some("--lock-step");
 
+/// With the lock-step flag, for a node that follows `/clock`: keep no clock, so no `/clock`
+/// reader. The node's time is then its inputs' stamps: a stamp is judged from the future
+/// against the newest one it has taken ([`crate::sync::ExactTime`]). For a chain whose plant
+/// waits for it (a lock-step experiment), where no input can run ahead of the node; not with
+/// a plant in real time, which runs on while a node is stopped.
+pub const NO_CLOCK: &str = "--no-clock";
+
 /// The node's own arguments past `--help` and `--lock-step`: none.
 pub fn no_args(args: &[String]) -> Result<(), String> {
     match args.first() {
@@ -127,26 +134,35 @@ pub fn no_args(args: &[String]) -> Result<(), String> {
     }
 }
 
-/// The node's own arguments (before `--ros-args`): `Ok(None)` for `--help`, else the mode
-/// and what `rest` makes of the others.
+/// The node's own arguments (before `--ros-args`): `Ok(None)` for `--help`, else the mode,
+/// whether [`NO_CLOCK`] was given, and what `rest` makes of the others.
 pub fn parse_own<O>(
     spec: &Spec,
     args: &[String],
     rest: impl FnOnce(&[String]) -> Result<O, String>,
-) -> Result<Option<(Mode, O)>, String> {
+) -> Result<Option<(Mode, bool, O)>, String> {
     if args.iter().any(|a| a == "-h" || a == "--help") {
         return Ok(None);
     }
     let mut mode = Mode::RealTime;
+    let mut no_clock = false;
     let mut others = Vec::new();
     for a in args {
         if spec.lock_step == Some(a.as_str()) {
             mode = Mode::LockStep;
+        } else if a == NO_CLOCK && spec.lock_step.is_some() && spec.follows_clock {
+            no_clock = true;
         } else {
             others.push(a.clone());
         }
     }
-    Ok(Some((mode, rest(&others)?)))
+    if no_clock && !mode.lock_step() {
+        return Err(format!(
+            "{NO_CLOCK} goes only with {}",
+            spec.lock_step.unwrap_or_default()
+        ));
+    }
+    Ok(Some((mode, no_clock, rest(&others)?)))
 }
 
 /// A node started: its parameters loaded, not yet on DDS.
@@ -159,7 +175,7 @@ pub struct Start<O> {
     pub own: O,
     /// The node, its parameters merged, to join DDS.
     pub pending: PendingNode,
-    /// [`Spec::follows_clock`].
+    /// [`Spec::follows_clock`], unless [`NO_CLOCK`] was given.
     pub follows_clock: bool,
 }
 
@@ -278,6 +294,9 @@ impl<O: Clone> Start<O> {
         let node = self.pending.clone().join()?;
         let clock = if self.follows_clock {
             Clock::for_node(&node)?
+        } else if self.mode.lock_step() && node.use_sim_time() {
+            // --no-clock: the inputs' stamps are the node's time.
+            Clock::none()
         } else {
             Clock::wall()
         };
@@ -304,7 +323,7 @@ pub fn main<O>(
     let result = (|| {
         let args = RosArgs::from_env().map_err(Failure::config)?;
         let name = args.node_name(spec.name).to_string();
-        let Some((mode, own)) =
+        let Some((mode, no_clock, own)) =
             parse_own(spec, &args.node_args, own_args).map_err(Failure::config)?
         else {
             print!("{}", spec.usage);
@@ -322,7 +341,7 @@ pub fn main<O>(
             mode,
             own,
             pending,
-            follows_clock: spec.follows_clock,
+            follows_clock: spec.follows_clock && !no_clock,
         })
     })();
     match result {
@@ -447,15 +466,23 @@ mod tests {
         follows_clock: true,
     };
 
-    fn own(s: &str) -> Result<Option<(Mode, ())>, String> {
+    fn own(s: &str) -> Result<Option<(Mode, bool, ())>, String> {
         let args: Vec<String> = s.split_whitespace().map(String::from).collect();
         parse_own(&SPEC, &args, no_args)
     }
 
     #[test]
     fn own_arguments() {
-        assert_eq!(own("").unwrap(), Some((Mode::RealTime, ())));
-        assert_eq!(own("--lock-step").unwrap(), Some((Mode::LockStep, ())));
+        assert_eq!(own("").unwrap(), Some((Mode::RealTime, false, ())));
+        assert_eq!(
+            own("--lock-step").unwrap(),
+            Some((Mode::LockStep, false, ()))
+        );
+        assert_eq!(
+            own("--lock-step --no-clock").unwrap(),
+            Some((Mode::LockStep, true, ()))
+        );
+        assert!(own("--no-clock").is_err(), "only with --lock-step");
         assert_eq!(own("--help").unwrap(), None);
         assert_eq!(own("-h").unwrap(), None);
         assert!(own("--fast").is_err());
@@ -473,8 +500,15 @@ mod tests {
         let args = vec!["--stepped".to_string()];
         assert_eq!(
             parse_own(&plant, &args, no_args).unwrap(),
-            Some((Mode::LockStep, ()))
+            Some((Mode::LockStep, false, ()))
         );
+        // The plant makes the clock: it has none to give up.
+        let plant_args = vec!["--stepped".to_string(), "--no-clock".to_string()];
+        let plant = Spec {
+            follows_clock: false,
+            ..plant
+        };
+        assert!(parse_own(&plant, &plant_args, no_args).is_err());
     }
 
     #[test]

@@ -8,7 +8,9 @@
 //!   or a second writer replaying old stamps);
 //! - a stamp more than `max_ahead_s` after the node's clock now is from the **future**:
 //!   refused and counted, so that one message stamped 1000 s ahead cannot make every real one
-//!   stale afterwards (before the first `/clock` under sim time, nothing is judged future);
+//!   stale afterwards; a node without a time (no clock: a lock-step node with `--no-clock`,
+//!   or before the first `/clock` under sim time) judges by the newest stamp it has taken
+//!   (the very first is taken as it comes);
 //! - when a newer stamp becomes complete, the older ones still waiting will never be, and are
 //!   dropped as **incomplete** and counted;
 //! - at most `capacity` stamps wait; beyond it the oldest are dropped as **overflow**.
@@ -120,6 +122,8 @@ impl SyncCounts {
 pub struct ExactTime<S> {
     slots: BTreeMap<Stamp, (S, Instant)>,
     last: Option<Stamp>,
+    /// The newest stamp taken into a slot: the time judged by without a clock.
+    newest: Option<Stamp>,
     capacity: usize,
     max_ahead_s: f64,
     repeats: bool,
@@ -133,6 +137,7 @@ impl<S: Default> ExactTime<S> {
         ExactTime {
             slots: BTreeMap::new(),
             last: None,
+            newest: None,
             capacity: capacity.max(1),
             max_ahead_s,
             repeats: false,
@@ -161,7 +166,7 @@ impl<S: Default> ExactTime<S> {
         {
             return Some(Refused::Stale);
         }
-        if is_future(t, now, self.max_ahead_s) {
+        if is_future(t, now.or(self.newest), self.max_ahead_s) {
             return Some(Refused::Future);
         }
         None
@@ -181,6 +186,7 @@ impl<S: Default> ExactTime<S> {
             }
             None => {}
         }
+        self.newest = self.newest.max(Some(t));
         if !self.slots.contains_key(&t) {
             while self.slots.len() >= self.capacity {
                 self.slots.pop_first();
@@ -247,6 +253,7 @@ impl<S: Default> ExactTime<S> {
     pub fn restart(&mut self) {
         self.slots.clear();
         self.last = None;
+        self.newest = None;
     }
 
     /// The counts so far.
@@ -319,10 +326,32 @@ mod tests {
         // 1000 s ahead of the clock: refused, and the real stamps after it still pass.
         assert_eq!(x.slot((1010, 0), NOW).unwrap_err(), Refused::Future);
         assert!(x.slot((10, 500_000_000), NOW).is_ok());
-        // Before the node has a time, nothing is judged future.
-        assert!(x.slot((1010, 0), None).is_ok());
+        // Without a time, the newest stamp taken (10.5 s) is what the future is judged by.
+        assert_eq!(x.slot((1010, 0), None).unwrap_err(), Refused::Future);
+        assert!(x.slot((11, 400_000_000), None).is_ok());
         let c = x.counts();
-        assert_eq!((c.stale, c.future), (2, 1));
+        assert_eq!((c.stale, c.future), (2, 2));
+    }
+
+    #[test]
+    fn without_a_clock_the_newest_stamp_taken_is_the_time() {
+        let mut x: ExactTime<Two> = ExactTime::new(10, 1.0);
+        // The first is taken as it comes; each period after it is within the margin.
+        for k in 0..300u32 {
+            let t = ((k / 100) as i32, (k % 100) * 10_000_000);
+            x.slot(t, None).unwrap().a = Some(1);
+            x.slot(t, None).unwrap().b = Some(1);
+            assert_eq!(x.take_complete(full).map(|c| c.0), Some(t));
+        }
+        // A second writer's stamp 1000 s ahead: refused, and the chain goes on.
+        assert_eq!(x.slot((1002, 0), None).unwrap_err(), Refused::Future);
+        assert!(x.slot((3, 0), None).is_ok());
+        // A clock, when there is one, is what counts.
+        assert!(x.slot((1002, 0), Some((1001, 500_000_000))).is_ok());
+        // A restart forgets the newest too.
+        x.restart();
+        assert!(x.slot((0, 10_000_000), None).is_ok());
+        assert_eq!(x.counts().future, 1);
     }
 
     #[test]

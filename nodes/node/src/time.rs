@@ -77,6 +77,8 @@ pub struct Clock<'n> {
     sim: Option<(Subscription<'n, ClockMsg>, RefCell<Time>)>,
     /// The newest time shown so far, s.
     high: std::cell::Cell<f64>,
+    /// [`Clock::none`].
+    none: bool,
 }
 
 impl<'n> Clock<'n> {
@@ -85,6 +87,18 @@ impl<'n> Clock<'n> {
         Clock {
             sim: None,
             high: Default::default(),
+            none: false,
+        }
+    }
+
+    /// No clock to judge stamps by (a lock-step node under `use_sim_time` started with
+    /// `--no-clock`: its inputs' stamps are its time, and it has no `/clock` reader).
+    /// [`Clock::high_water_secs`] is None; [`Clock::now`], for what the node stamps itself
+    /// (`/diagnostics`), is the system time.
+    pub fn none() -> Clock<'static> {
+        Clock {
+            none: true,
+            ..Clock::wall()
         }
     }
 
@@ -96,6 +110,7 @@ impl<'n> Clock<'n> {
         Ok(Clock {
             sim: Some((sub, RefCell::new(Time::default()))),
             high: Default::default(),
+            none: false,
         })
     }
 
@@ -136,6 +151,9 @@ impl<'n> Clock<'n> {
     /// goes back cannot make the real stamps look like the future (one that goes ahead only
     /// makes the check more lenient).
     pub fn high_water_secs(&self) -> Option<f64> {
+        if self.none {
+            return None;
+        }
         let now = self.now_secs();
         let high = self.high.get().max(now);
         self.high.set(high);

@@ -447,3 +447,74 @@ fn sigterm_stops_it_cleanly_while_it_runs() {
     assert!(log.contains("stopping: references published"), "{log}");
     assert_no_own_errors(&log);
 }
+
+/// `--lock-step --no-clock` under sim time, as the launcher's lock-step experiment runs the
+/// chain: no `/clock` reader (none is published here either), the stamps are the node's
+/// time: each joint state answered stamped alike, and one stamped 1000 s after the newest
+/// taken refused as from the future (it would jump the task to DONE).
+#[test]
+fn lock_step_without_a_clock_judges_the_future_by_the_newest_stamp() {
+    let domain = BALL_TASK_NODE.claim();
+    let namespace = format!("/ball_task_noclock_test_{}", std::process::id());
+    let mut child = task_node(
+        &domain,
+        &namespace,
+        &["--lock-step", "--no-clock"],
+        &["-p", "use_sim_time:=true"],
+    );
+    let node = fake_plant(domain.id(), &namespace);
+    let mut graph = pneumarm_node::graph::GraphWatcher::new(&node).unwrap();
+    let joints = node
+        .publisher::<JointState>("joint_states", qos::ros_default())
+        .unwrap();
+    let left = node
+        .subscription::<ImpedanceReference>("left_arm/impedance_reference", qos::ros_default())
+        .unwrap();
+    let task = expected_task(TaskParams::shipped());
+    // Until the first answer (discovery).
+    let t0 = time_from_secs(0.0);
+    let start = Instant::now();
+    while stamped(&left, &t0, |m| &m.header.stamp, Instant::now()).is_none() {
+        assert!(
+            start.elapsed() < WAIT && child.exited().is_none(),
+            "no answer to the first joint state:\n{}",
+            child.log_text()
+        );
+        joints.publish(joint_state(t0.clone())).unwrap();
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    for k in 1..=20u32 {
+        let t = k as f64 * 0.1;
+        if k == 5 {
+            joints
+                .publish(joint_state(time_from_secs(t + 1000.0)))
+                .unwrap();
+        }
+        let stamp = time_from_secs(t);
+        joints.publish(joint_state(stamp.clone())).unwrap();
+        let deadline = Instant::now() + Duration::from_secs(5);
+        let l = stamped(&left, &stamp, |m| &m.header.stamp, deadline)
+            .unwrap_or_else(|| panic!("no answer at {t} s:\n{}", child.log_text()));
+        check_reference(&l, &task, t, Side::Left);
+    }
+    // The graph as the task's participant announced it: its joint state reader, no /clock one.
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while Instant::now() < deadline {
+        graph.update();
+        if graph.node_names().iter().any(|n| n.ends_with("/ball_task")) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let readers = |topic: &str| graph.topic(topic).map_or(0, |t| t.subscriptions.len());
+    assert!(
+        readers(&format!("{namespace}/joint_states")) >= 1,
+        "{:?}",
+        graph.topics()
+    );
+    assert_eq!(readers("/clock"), 0, "{:?}", graph.topics());
+    let (status, log) = child.terminate();
+    assert!(status.success(), "ball_task exited with {status}:\n{log}");
+    assert!(log.contains(", future 1,"), "{log}");
+    assert_no_own_errors(&log);
+}

@@ -6,7 +6,7 @@ use pneumarm_node::{ParamError, ParamRules, Parameters};
 
 /// The usage text for `--help`.
 pub const USAGE: &str = "\
-usage: pressure_bridge [--lock-step] [--ros-args ...]
+usage: pressure_bridge [--lock-step [--no-clock]] [--ros-args ...]
 
 The pressure-driver bridge: both arms' pressure commands dPc per twin cylinder to chamber
 set points P1 = P0 - dPc, P2 = P0 + dPc (eq. 13), within the valves' range and rate, with a
@@ -17,6 +17,10 @@ watchdog that holds, then vents to P0, when commands stop.
                        published stamped t_k (default: real time, on a timer of
                        control_period_s of the node's clock, /clock under use_sim_time,
                        with the newest commands)
+  --no-clock           with --lock-step: no /clock reader; the inputs' stamps are the
+                       node's time (a stamp more than 1 s after the newest taken is
+                       refused as from the future): for a chain whose plant waits for
+                       it, as the launcher's lock-step experiment
   --ros-args ...       -r __node:=, -r __ns:=, -r FROM:=TO, -p NAME:=VALUE,
                        --params-file FILE (e.g. params/pressure_bridge.yaml),
                        --log-level LEVEL

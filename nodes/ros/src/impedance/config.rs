@@ -6,7 +6,7 @@ use pneumarm_node::{ParamError, ParamRules, Parameters};
 
 /// The usage text for `--help`.
 pub const USAGE: &str = "\
-usage: impedance_controller [--lock-step] [--ros-args ...]
+usage: impedance_controller [--lock-step [--no-clock]] [--ros-args ...]
 
 Position-based impedance control of one hand (eq. 2 of the paper): one instance per arm,
 chosen by the namespace, e.g. `--ros-args -r __ns:=/left_arm` loads the
@@ -19,6 +19,10 @@ Subscribes /joint_states, wrench, impedance_reference; publishes impedance_state
                        stamped t_k have all arrived; the state is stamped t_k
                        (default: real time, every control_period_s of the node's clock,
                        /clock under use_sim_time, with the newest inputs)
+  --no-clock           with --lock-step: no /clock reader; the inputs' stamps are the
+                       node's time (a stamp more than 1 s after the newest taken is
+                       refused as from the future): for a chain whose plant waits for
+                       it, as the launcher's lock-step experiment
   --ros-args ...       -r __node:=, -r __ns:=, -r FROM:=TO, -p NAME:=VALUE,
                        --params-file FILE (e.g. params/impedance.yaml), --log-level LEVEL
 

@@ -6,7 +6,7 @@ use pneumarm_sac::{ArmParams, SacConfig, SacParams, Side};
 
 /// The usage text for `--help`.
 pub const USAGE: &str = "\
-usage: sac_controller [--lock-step] [--ros-args ...]
+usage: sac_controller [--lock-step [--no-clock]] [--ros-args ...]
 
 Simple adaptive control (SAC) of one arm's joint subsystems: joint states and the
 impedance loop's targets in, a pressure command per twin cylinder out.
@@ -15,6 +15,10 @@ impedance loop's targets in, a pressure command per twin cylinder out.
                        impedance_state have arrived, published stamped t_k
                        (default: real time, on a timer of control_period_s of the node's
                        clock, /clock under use_sim_time, with the newest inputs)
+  --no-clock           with --lock-step: no /clock reader; the inputs' stamps are the
+                       node's time (a stamp more than 1 s after the newest taken is
+                       refused as from the future): for a chain whose plant waits for
+                       it, as the launcher's lock-step experiment
   --ros-args ...       -r __node:=, -r __ns:=, -r FROM:=TO, -p NAME:=VALUE,
                        --params-file FILE (e.g. params/sac.yaml), --log-level LEVEL
 

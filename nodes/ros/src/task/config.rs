@@ -7,7 +7,7 @@ use pneumarm_task::{Ball, BallOnStand, TaskParams};
 
 /// The usage text for `--help`.
 pub const USAGE: &str = "\
-usage: ball_task [--lock-step] [--ros-args ...]
+usage: ball_task [--lock-step [--no-clock]] [--ros-args ...]
 
 The ball-handling task of the paper: publishes both hands' impedance references and the
 task phase until the task is done, then exits.
@@ -15,6 +15,10 @@ task phase until the task is done, then exits.
   --lock-step          one reference per message on /joint_states, stamped as it
                        (default: real time, on a timer of control_period_s of the node's
                        clock, /clock under use_sim_time)
+  --no-clock           with --lock-step: no /clock reader; the inputs' stamps are the
+                       node's time (a stamp more than 1 s after the newest taken is
+                       refused as from the future): for a chain whose plant waits for
+                       it, as the launcher's lock-step experiment
   --ros-args ...       -r __node:=, -r __ns:=, -r FROM:=TO, -p NAME:=VALUE,
                        --params-file FILE (e.g. params/ball_task.yaml), --log-level LEVEL
 
