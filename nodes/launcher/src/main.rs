@@ -737,21 +737,23 @@ impl Drop for Launch {
 
 /// What the launcher watches, without subscribing to the chain's own topics (each reader
 /// there would cost every period a datagram and its acknowledgement): `/clock` for the
-/// progress, and the recorder's `/diagnostics`, which hold the newest stamp it received on
+/// progress (in real time; in lock-step the phase's stamps are the simulated time, one reader
+/// fewer), and the recorder's `/diagnostics`, which hold the newest stamp it received on
 /// each topic of the lock-step chain.
 struct Monitor<'n> {
-    clock: Subscription<'n, Clock>,
+    clock: Option<Subscription<'n, Clock>>,
     diagnostics: Subscription<'n, DiagnosticArray>,
     /// For the progress line: best effort, newest only (`/clock`'s QoS: no acknowledgements
     /// to send).
     phase: Subscription<'n, TaskPhase>,
     ball: Subscription<'n, PoseStamped>,
-    /// The bridge's mode, for its stop on a lost link.
+    /// The bridge's mode, for its stop on a lost link: best effort too (the stop is latched
+    /// and its state sent every period).
     bridge: Subscription<'n, BridgeState>,
     /// When the bridge stopped for a lost link (its state's stamp), s.
     link_lost_s: Option<f64>,
     status: progress::Status,
-    /// The newest `/clock`, ns.
+    /// The newest `/clock` (lock-step: the newest phase stamp), ns.
     clock_ns: Option<i128>,
     /// Per chain key, the newest stamp the recorder reported, ns.
     latest: HashMap<&'static str, i128>,
@@ -812,13 +814,17 @@ fn parse_stamp(s: &str) -> Option<i128> {
 }
 
 impl<'n> Monitor<'n> {
-    fn new(node: &'n Node) -> Result<Monitor<'n>, NodeError> {
+    fn new(node: &'n Node, real_time: bool) -> Result<Monitor<'n>, NodeError> {
         Ok(Monitor {
-            clock: node.subscription(topics::CLOCK.name(), qos::clock())?,
+            clock: if real_time {
+                Some(node.subscription(topics::CLOCK.name(), qos::clock())?)
+            } else {
+                None
+            },
             diagnostics: node.subscription(topics::DIAGNOSTICS.name(), qos::reliable(10))?,
             phase: node.subscription(topics::TASK_PHASE.name(), qos::clock())?,
             ball: node.subscription(topics::BALL_POSE.name(), qos::clock())?,
-            bridge: node.subscription(topics::BRIDGE_STATE.name(), qos::ros_default())?,
+            bridge: node.subscription(topics::BRIDGE_STATE.name(), qos::clock())?,
             link_lost_s: None,
             status: progress::Status::default(),
             clock_ns: None,
@@ -827,15 +833,20 @@ impl<'n> Monitor<'n> {
     }
 
     fn drain(&mut self) {
-        for m in self.clock.take_all() {
-            let t = ns(&m.clock);
-            self.clock_ns = Some(self.clock_ns.map_or(t, |c| c.max(t)));
+        let mut newest = |t: i128| self.clock_ns = Some(self.clock_ns.map_or(t, |c| c.max(t)));
+        if let Some(clock) = &self.clock {
+            for m in clock.take_all() {
+                newest(ns(&m.clock));
+            }
+        }
+        if let Some(m) = self.phase.take_all().pop() {
+            if self.clock.is_none() {
+                newest(ns(&m.header.stamp));
+            }
+            self.status.phase = Some(m.label);
         }
         if let Some(t) = self.clock_ns {
             self.status.sim_s = t as f64 * 1e-9;
-        }
-        if let Some(m) = self.phase.take_all().pop() {
-            self.status.phase = Some(m.label);
         }
         for m in self.ball.take_all() {
             let t = ns(&m.header.stamp) as f64 * 1e-9;
@@ -858,6 +869,10 @@ impl<'n> Monitor<'n> {
                     if let Some(t) = parse_stamp(&kv.value) {
                         let e = self.latest.entry(k).or_insert(t);
                         *e = (*e).max(t);
+                        // Lock-step: the plant's time also when the task never answers.
+                        if self.clock.is_none() && *k == "joint_states" {
+                            self.clock_ns = Some(self.clock_ns.map_or(t, |c| c.max(t)));
+                        }
                     }
                 }
             }
@@ -1436,7 +1451,7 @@ fn experiment(
         .dds(dds)
         .build()
         .map_err(|e| e.to_string())?;
-    let mut monitor = Monitor::new(&node).map_err(|e| e.to_string())?;
+    let mut monitor = Monitor::new(&node, o.real_time).map_err(|e| e.to_string())?;
     await_graph(&node, shutdown, launch)?;
 
     let mut plant = Vec::new();
