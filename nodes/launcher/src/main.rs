@@ -832,16 +832,21 @@ impl<'n> Monitor<'n> {
         })
     }
 
+    /// The simulated time seen reaches `t`, ns.
+    fn reached(&mut self, t: i128) {
+        self.clock_ns = self.clock_ns.max(Some(t));
+    }
+
     fn drain(&mut self) {
-        let mut newest = |t: i128| self.clock_ns = Some(self.clock_ns.map_or(t, |c| c.max(t)));
         if let Some(clock) = &self.clock {
-            for m in clock.take_all() {
-                newest(ns(&m.clock));
+            let newest = clock.take_all().iter().map(|m| ns(&m.clock)).max();
+            if let Some(t) = newest {
+                self.reached(t);
             }
         }
         if let Some(m) = self.phase.take_all().pop() {
             if self.clock.is_none() {
-                newest(ns(&m.header.stamp));
+                self.reached(ns(&m.header.stamp));
             }
             self.status.phase = Some(m.label);
         }
@@ -871,7 +876,7 @@ impl<'n> Monitor<'n> {
                         *e = (*e).max(t);
                         // Lock-step: the plant's time also when the task never answers.
                         if self.clock.is_none() && *k == "joint_states" {
-                            self.clock_ns = Some(self.clock_ns.map_or(t, |c| c.max(t)));
+                            self.reached(t);
                         }
                     }
                 }

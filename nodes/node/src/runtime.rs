@@ -175,8 +175,10 @@ pub struct Start<O> {
     pub own: O,
     /// The node, its parameters merged, to join DDS.
     pub pending: PendingNode,
-    /// [`Spec::follows_clock`], unless [`NO_CLOCK`] was given.
+    /// [`Spec::follows_clock`].
     pub follows_clock: bool,
+    /// [`NO_CLOCK`] was given (only ever with lock-step, for a node that follows `/clock`).
+    pub no_clock: bool,
 }
 
 /// A node running: what its loop needs besides its own state.
@@ -292,11 +294,11 @@ impl<O: Clone> Start<O> {
         body: impl FnOnce(Context<'_, O>) -> Result<(), Failure>,
     ) -> Result<(), Failure> {
         let node = self.pending.clone().join()?;
-        let clock = if self.follows_clock {
-            Clock::for_node(&node)?
-        } else if self.mode.lock_step() && node.use_sim_time() {
-            // --no-clock: the inputs' stamps are the node's time.
+        let clock = if self.no_clock {
+            // The inputs' stamps are the node's time.
             Clock::none()
+        } else if self.follows_clock {
+            Clock::for_node(&node)?
         } else {
             Clock::wall()
         };
@@ -341,7 +343,8 @@ pub fn main<O>(
             mode,
             own,
             pending,
-            follows_clock: spec.follows_clock && !no_clock,
+            follows_clock: spec.follows_clock,
+            no_clock,
         })
     })();
     match result {

@@ -91,8 +91,8 @@ impl<'n> Clock<'n> {
         }
     }
 
-    /// No clock to judge stamps by (a lock-step node under `use_sim_time` started with
-    /// `--no-clock`: its inputs' stamps are its time, and it has no `/clock` reader).
+    /// No clock to judge stamps by (a lock-step node started with `--no-clock`: its inputs'
+    /// stamps are its time, and it has no `/clock` reader).
     /// [`Clock::high_water_secs`] is None; [`Clock::now`], for what the node stamps itself
     /// (`/diagnostics`), is the system time.
     pub fn none() -> Clock<'static> {
