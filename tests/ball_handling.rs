@@ -17,7 +17,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use pneumarm_recorder::Bag;
-use pneumarm_testkit::domain::BALL_HANDLING;
+use pneumarm_testkit::domain::{BALL_HANDLING, BALL_HANDLING_MORE};
 use pneumarm_testkit::{repo, scratch_dir, Domain, NodeProcess};
 use serde_json::Value;
 
@@ -1512,4 +1512,168 @@ fn a_foreign_clock_jump_fails_the_run() {
         "{}",
         r.stdout
     );
+}
+
+/// The recorder short of CPU at the end of a lock-step run: from t = 85 s of the 93 s on,
+/// its threads at nice 19 against three busy threads, until 0.3 s after the task has
+/// finished (about 1 to 2 s of wall time). The writers' last messages reach it only by their
+/// repairs, so the nodes must still be there: the task stays (`--linger`) and the launcher
+/// stops nothing before the recorder has every topic up to the task's last stamp. The bag then
+/// ends where the run ended, on every reliable topic, with nothing lost in gaps. Without the
+/// wait, a starvation like it left 429 of 9302 messages per topic out of the bag, and the run
+/// passed all the same (a CI machine once lost 74 that way).
+#[test]
+fn a_recorder_short_of_cpu_at_the_end_still_records_the_whole_run() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
+    let domain = BALL_HANDLING_MORE.claim_fixed(101);
+    let exe = bin_dir().join("pneumarm_launch");
+    assert!(
+        exe.is_file(),
+        "{} is missing: build the nodes first",
+        exe.display()
+    );
+    let scratch = scratch_dir!("starved_recorder");
+    let dir = scratch.join("run");
+    let _ = std::fs::remove_dir_all(&dir);
+    let (out_path, err_path) = (scratch.join("stdout.txt"), scratch.join("stderr.txt"));
+    let mut child = NodeProcess::command(&exe)
+        .arg("--run-dir")
+        .arg(&dir)
+        .args(["--domain", &domain.to_string(), "--no-report"])
+        .args(["--progress-every", "0.05"])
+        .current_dir(repo::repo_root())
+        .stdout_at(&out_path)
+        .log_at(&err_path)
+        .spawn();
+    let stop = Arc::new(AtomicBool::new(false));
+    let mut hogs = Vec::new();
+    let mut plant_started: Option<Instant> = None;
+    let mut finished_seen: Option<Instant> = None;
+    let mut starved_tids = 0;
+    let mut starved_at: Option<Instant> = None;
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.exited() {
+            break status;
+        }
+        assert!(start.elapsed() < STOP_WITHIN, "the run did not end");
+        std::thread::sleep(Duration::from_millis(10));
+        let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
+        let pids = started_pids(&stderr);
+        if plant_started.is_none() && pids.iter().any(|(n, _)| n == "plant") {
+            plant_started = Some(Instant::now());
+        }
+        if plant_started.is_none() {
+            continue;
+        }
+        // The progress lines: `t = 85.3 s  lower  9.6x real time  …`.
+        let sim_s = std::fs::read_to_string(&out_path)
+            .unwrap_or_default()
+            .lines()
+            .filter_map(|l| {
+                l.strip_prefix("t = ")?
+                    .split(' ')
+                    .next()?
+                    .parse::<f64>()
+                    .ok()
+            })
+            .fold(0.0, f64::max);
+        if hogs.is_empty() && sim_s >= 85.0 {
+            let (_, pid) = pids
+                .iter()
+                .find(|(n, _)| n == "recorder")
+                .expect("recorder pid");
+            let tids: Vec<String> = std::fs::read_dir(format!("/proc/{pid}/task"))
+                .expect("the recorder's threads")
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect();
+            let ok = Command::new("renice")
+                .args(["-n", "19", "-p"])
+                .args(&tids)
+                .stdout(std::process::Stdio::null())
+                .status()
+                .expect("renice");
+            assert!(ok.success(), "renice of the recorder's threads");
+            starved_tids = tids.len();
+            starved_at = Some(Instant::now());
+            for _ in 0..3 {
+                let stop = Arc::clone(&stop);
+                hogs.push(std::thread::spawn(move || {
+                    while !stop.load(Ordering::Relaxed) {
+                        std::hint::spin_loop();
+                    }
+                }));
+            }
+        }
+        if finished_seen.is_none() && stderr.contains("ball_task finished at t = ") {
+            finished_seen = Some(Instant::now());
+        }
+        if finished_seen.is_some_and(|f| f.elapsed() > Duration::from_millis(300)) {
+            stop.store(true, Ordering::Relaxed);
+        }
+    };
+    stop.store(true, Ordering::Relaxed);
+    for h in hogs {
+        h.join().unwrap();
+    }
+    let stdout = std::fs::read_to_string(&out_path).unwrap_or_default();
+    let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
+    println!("{stdout}");
+    assert!(
+        starved_tids > 0,
+        "the recorder was never starved:\n{stderr}"
+    );
+    assert!(finished_seen.is_some(), "no finished task in:\n{stderr}");
+    assert_eq!(status.code(), Some(0), "{stdout}\n{stderr}");
+    let end: f64 = stderr
+        .lines()
+        .find_map(|l| l.split("ball_task finished at t = ").nth(1))
+        .and_then(|r| r.trim_end_matches(" s").parse().ok())
+        .expect("the task's end");
+    let bag = Bag::open(dir.join("bag")).unwrap();
+    let mut checked = 0;
+    for info in pneumarm_interfaces::topics::all() {
+        use pneumarm_interfaces::topics::{QosDurability, QosReliability};
+        // Reliable, volatile and stamped first (TFMessage is a list of stamped transforms).
+        if info.qos.reliability != QosReliability::Reliable
+            || info.qos.durability != QosDurability::Volatile
+            || info.name == "/tf"
+        {
+            continue;
+        }
+        let stamps = header_stamps(&bag, info.name);
+        let Some(&last) = stamps.last() else { continue };
+        assert!(
+            last >= end - 1e-6,
+            "{}: the bag ends at {last:.3} s, the run at {end:.3} s ({} messages)",
+            info.name,
+            stamps.len()
+        );
+        checked += 1;
+    }
+    assert!(checked >= 15, "only {checked} topics checked");
+    let report: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("bag/recorder_report.json")).unwrap(),
+    )
+    .unwrap();
+    for t in report["topics"].as_array().unwrap() {
+        if t["reliable"] == true {
+            assert_eq!(t["lost_in_gaps"], 0, "{t}");
+        }
+    }
+    let caught_up = stderr
+        .lines()
+        .find(|l| l.contains("the recorder has every topic up to"))
+        .unwrap_or_else(|| panic!("the launcher did not see the recorder catch up:\n{stderr}"));
+    let starved_s = match (starved_at, finished_seen) {
+        (Some(a), Some(f)) => (f - a).as_secs_f64() + 0.3,
+        _ => f64::NAN,
+    };
+    println!(
+        "{starved_tids} recorder threads starved for {starved_s:.1} s of wall time; {caught_up}"
+    );
+
+    println!("{checked} reliable topics recorded to the run's end at t = {end:.2} s, none lost");
 }

@@ -77,6 +77,8 @@ Runs the paper's ball-handling experiment on the simulated plant, every node a p
   --domain N           ROS_DOMAIN_ID for the run (default: $ROS_DOMAIN_ID or 0)
   --bin-dir DIR        where the node binaries are (default: beside this one)
   --stall-timeout S    lock-step: fail when simulated time stands still this long (default 10)
+  --progress-every S   when the output is not a terminal, a progress line every S seconds of
+                       wall time (default 10; on a terminal the line updates in place)
   --two-hosts          the plant and the pressure bridge in one network namespace (host
                        A, the robot), the task, the controllers, the recorder and this
                        launcher's participant in another (host B, the control computer),
@@ -202,6 +204,8 @@ struct Options {
     domain: Option<u16>,
     bin_dir: Option<PathBuf>,
     stall_timeout: Duration,
+    /// `--progress-every`: the plain progress line's period.
+    progress_every: Duration,
     respawn: u32,
     report: bool,
     verbose: bool,
@@ -227,6 +231,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
         domain: None,
         bin_dir: None,
         stall_timeout: Duration::from_secs(10),
+        progress_every: progress::PLAIN_PERIOD,
         respawn: 3,
         report: true,
         verbose: false,
@@ -269,6 +274,15 @@ fn parse(args: &[String]) -> Result<Options, String> {
                     .filter(|d| d.is_finite() && *d > 0.0)
                     .ok_or(format!("--stall-timeout {v:?}: expected seconds > 0"))?;
                 o.stall_timeout = Duration::from_secs_f64(s);
+            }
+            "--progress-every" => {
+                let v = value("seconds")?;
+                let s = v
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|d| d.is_finite() && *d > 0.0)
+                    .ok_or(format!("--progress-every {v:?}: expected seconds > 0"))?;
+                o.progress_every = Duration::from_secs_f64(s);
             }
             "--respawn" => {
                 let v = value("a count")?;
@@ -757,6 +771,13 @@ struct Monitor<'n> {
     clock_ns: Option<i128>,
     /// Per chain key, the newest stamp the recorder reported, ns.
     latest: HashMap<&'static str, i128>,
+    /// Per recorded topic (as the recorder names it), the newest stamp it reported, ns.
+    recorded: HashMap<String, i128>,
+    /// The newest phase stamp received: the task's own time, ns.
+    phase_ns: Option<i128>,
+    /// A node that ends the run (`--linger`) said it has finished: its name as the launcher
+    /// knows it and its last stamp, ns.
+    finished: Option<(&'static str, i128)>,
 }
 
 /// The chain in order: the launcher's key, the topic as the recorder names it in `/diagnostics`,
@@ -829,6 +850,9 @@ impl<'n> Monitor<'n> {
             status: progress::Status::default(),
             clock_ns: None,
             latest: HashMap::new(),
+            recorded: HashMap::new(),
+            phase_ns: None,
+            finished: None,
         })
     }
 
@@ -845,8 +869,10 @@ impl<'n> Monitor<'n> {
             }
         }
         if let Some(m) = self.phase.take_all().pop() {
+            let t = ns(&m.header.stamp);
+            self.phase_ns = self.phase_ns.max(Some(t));
             if self.clock.is_none() {
-                self.reached(ns(&m.header.stamp));
+                self.reached(t);
             }
             self.status.phase = Some(m.label);
         }
@@ -863,25 +889,53 @@ impl<'n> Monitor<'n> {
             }
         }
         for m in self.diagnostics.take_all() {
+            for status in &m.status {
+                let Some(who) = ["ball_task", "plant"]
+                    .into_iter()
+                    .find(|n| status.name.strip_prefix('/') == Some(*n))
+                else {
+                    continue;
+                };
+                let at = status
+                    .values
+                    .iter()
+                    .find(|kv| kv.key == pneumarm_node::runtime::FINISHED_AT)
+                    .and_then(|kv| parse_stamp(&kv.value));
+                if let (Some(t), None) = (at, self.finished) {
+                    self.finished = Some((who, t));
+                }
+            }
             for status in m.status.iter().filter(|s| s.name.ends_with("recorder")) {
                 for kv in &status.values {
                     let Some(topic) = kv.key.strip_suffix(" newest_stamp") else {
                         continue;
                     };
+                    let Some(t) = parse_stamp(&kv.value) else {
+                        continue;
+                    };
+                    let e = self.recorded.entry(topic.to_string()).or_insert(t);
+                    *e = (*e).max(t);
                     let Some((k, _, _)) = CHAIN_TOPICS.iter().find(|(_, t, _)| *t == topic) else {
                         continue;
                     };
-                    if let Some(t) = parse_stamp(&kv.value) {
-                        let e = self.latest.entry(k).or_insert(t);
-                        *e = (*e).max(t);
-                        // Lock-step: the plant's time also when the task never answers.
-                        if self.clock.is_none() && *k == "joint_states" {
-                            self.reached(t);
-                        }
+                    let e = self.latest.entry(k).or_insert(t);
+                    *e = (*e).max(t);
+                    // Lock-step: the plant's time also when the task never answers.
+                    if self.clock.is_none() && *k == "joint_states" {
+                        self.reached(t);
                     }
                 }
             }
         }
+    }
+
+    /// The recorded topics that the recorder has not yet received up to `t`, ns, with the
+    /// newest stamp it has of each. Only the table's reliable, volatile topics count: every
+    /// one of them is published at least once per period up to the task's last stamp, while
+    /// a latched topic's only sample is older and a best-effort one (`/clock`) may lose its
+    /// last by design.
+    fn recorder_behind(&self, t: i128) -> Vec<(&str, i128)> {
+        behind(&self.recorded, t)
     }
 
     /// The first link of the chain that has not answered the newest state: its topic and the
@@ -893,6 +947,82 @@ impl<'n> Monitor<'n> {
             let seen = self.latest.get(k).copied().unwrap_or(i128::MIN);
             (seen < t).then_some((topic, node, t as f64 * 1e-9))
         })
+    }
+}
+
+/// Of the recorder's newest stamps per topic, the topics not yet received up to `t`, ns,
+/// sorted: [`Monitor::recorder_behind`].
+fn behind(recorded: &HashMap<String, i128>, t: i128) -> Vec<(&str, i128)> {
+    let mut behind: Vec<(&str, i128)> = recorded
+        .iter()
+        .filter(|(name, &newest)| {
+            newest < t
+                && topics::find(name).is_some_and(|info| {
+                    info.qos.reliability == topics::QosReliability::Reliable
+                        && info.qos.durability == topics::QosDurability::Volatile
+                })
+        })
+        .map(|(name, &newest)| (name.as_str(), newest))
+        .collect();
+    behind.sort();
+    behind
+}
+
+/// How long a run that ended normally waits for the recorder to receive everything.
+const RECORDER_CATCH_UP: Duration = Duration::from_secs(10);
+
+/// At a normal end, before any node is stopped: waits until the recorder has received every
+/// recorded topic up to `target`, the finished node's last stamp, ns
+/// ([`Monitor::recorder_behind`]), at most [`RECORDER_CATCH_UP`]. The node that ended the
+/// run is still there ([`pneumarm_node::runtime::LINGER`]).
+///
+/// A node stopped while the recorder is behind takes with it what it sent and the recorder has
+/// not yet received: its reliable writer is gone and can repair nothing, and the bag ends
+/// early without a gap to show for it. The recorder falls behind when it is short of CPU;
+/// starved for 1.5 s at the end of a lock-step run, it had 429 of 9302 messages per topic still
+/// to come when the nodes were stopped (and, once, 74 on a loaded CI machine).
+fn await_recorder(monitor: &mut Monitor, launch: &mut Launch, shutdown: &Shutdown, target: i128) {
+    let start = Instant::now();
+    loop {
+        monitor.drain();
+        let behind = monitor.recorder_behind(target);
+        if behind.is_empty() && !monitor.recorded.is_empty() {
+            log::info!(
+                "the recorder has every topic up to t = {:.2} s ({:.2} s after the end)",
+                target as f64 * 1e-9,
+                start.elapsed().as_secs_f64()
+            );
+            return;
+        }
+        let recorder_gone = launch
+            .procs
+            .iter_mut()
+            .find(|p| p.name == "recorder")
+            .is_none_or(|p| p.poll().is_some());
+        if recorder_gone || shutdown.requested() {
+            return;
+        }
+        if start.elapsed() > RECORDER_CATCH_UP {
+            let list: Vec<String> = behind
+                .iter()
+                .map(|(topic, t)| format!("{topic} up to {:.2} s", *t as f64 * 1e-9))
+                .collect();
+            let why = format!(
+                "the recorder had not received everything {:.0} s after the end at t = {:.2} s \
+                 ({}); the bag ends early",
+                RECORDER_CATCH_UP.as_secs_f64(),
+                target as f64 * 1e-9,
+                if list.is_empty() {
+                    "no report from it".to_string()
+                } else {
+                    list.join(", ")
+                }
+            );
+            log::warn!("{why}");
+            println!("warning: {why}");
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(10));
     }
 }
 
@@ -1378,6 +1508,9 @@ fn experiment(
     rec.extend(with(&None, &[]));
     launch.spawn("recorder", "recorder", &rec)?;
     let mut task = with(&lock, &[]);
+    // Done, it stays on DDS until stopped, and is stopped once the recorder has everything
+    // (`await_recorder`).
+    task.insert(0, pneumarm_node::runtime::LINGER.into());
     if let Some(f) = &o.task_params {
         task.push("--params-file".into());
         task.push(f.display().to_string());
@@ -1469,12 +1602,13 @@ fn experiment(
     if let Some(d) = o.duration_s {
         plant.push("--duration".into());
         plant.push(d.to_string());
+        plant.push(pneumarm_node::runtime::LINGER.into());
     }
     plant.push("--ros-args".into());
     plant.extend(config.ros_args("plant"));
     let start = Instant::now();
     launch.spawn("plant", "plant", &plant)?;
-    let mut progress = progress::Progress::new(o.duration_s);
+    let mut progress = progress::Progress::new(o.duration_s, o.progress_every);
 
     let mut last_t = i128::MIN;
     let mut last_progress = Instant::now();
@@ -1521,6 +1655,21 @@ fn experiment(
         } else {
             last_t as f64 * 1e-9
         };
+        if let Some((who, t_end)) = monitor.finished {
+            // The task done (or the plant's duration up), the node stays until stopped.
+            progress.finish();
+            let t_s = t_end as f64 * 1e-9;
+            log::info!("{who} finished at t = {t_s:.2} s");
+            let wall_s = start.elapsed().as_secs_f64();
+            await_recorder(&mut monitor, launch, shutdown, t_end);
+            return Ok(Outcome {
+                wall_s,
+                sim_s: sim_s.max(t_s),
+                node_failure: None,
+                safe_stop: None,
+                respawned,
+            });
+        }
         if shutdown.requested() {
             if !shutdown.stop_requested() && shutdown.take_continued() {
                 return Err(format!(
@@ -1554,8 +1703,12 @@ fn experiment(
             if normal {
                 progress.finish();
                 log::info!("{name} finished at t = {sim_s:.2} s");
+                let wall_s = start.elapsed().as_secs_f64();
+                if let Some(t) = monitor.phase_ns {
+                    await_recorder(&mut monitor, launch, shutdown, t);
+                }
                 return Ok(Outcome {
-                    wall_s: start.elapsed().as_secs_f64(),
+                    wall_s,
                     sim_s,
                     node_failure: None,
                     safe_stop: None,
@@ -1615,6 +1768,37 @@ fn experiment(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// At the end the launcher waits for the reliable, volatile topics only: a latched
+    /// topic's one sample is from the start, and `/clock` (best effort) may lose its last.
+    #[test]
+    fn the_recorder_is_behind_on_the_reliable_topics_it_has_not_received_to_the_end() {
+        let end = 93_000_000_000;
+        let mut recorded: HashMap<String, i128> = [
+            ("/joint_states", end),
+            ("/task_phase", end - 10_000_000),
+            ("/left_arm/pressure_command", end + 10_000_000),
+            ("/tf_static", 0),
+            ("/robot_description", 0),
+            ("/clock", end - 500_000_000),
+            ("/not_in_the_table", 0),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
+        assert_eq!(
+            behind(&recorded, end),
+            vec![("/task_phase", end - 10_000_000)]
+        );
+        recorded.insert("/task_phase".into(), end);
+        assert_eq!(behind(&recorded, end), vec![]);
+        recorded.insert("/air_supply".into(), 1);
+        recorded.insert("/ball/pose".into(), 2);
+        assert_eq!(
+            behind(&recorded, end),
+            vec![("/air_supply", 1), ("/ball/pose", 2)]
+        );
+    }
 
     /// A node counts as joined once its log names its domain; a log with only the DDS
     /// layer's start-up warnings, or none, does not.

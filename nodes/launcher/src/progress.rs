@@ -1,14 +1,14 @@
 //! The run's progress on the console: on a terminal one line that updates in place
 //! (simulated time, phase, real-time factor, the ball so far); otherwise (CI logs, a pipe)
-//! a plain line every `PLAIN_PERIOD` of wall time.
+//! a plain line every `PLAIN_PERIOD` of wall time, or as often as `--progress-every` says.
 
 use std::io::{IsTerminal, Write};
 use std::time::{Duration, Instant};
 
 /// How often the in-place line is redrawn.
 const TERMINAL_PERIOD: Duration = Duration::from_millis(250);
-/// How often a plain line is printed when the output is not a terminal.
-const PLAIN_PERIOD: Duration = Duration::from_secs(10);
+/// How often a plain line is printed when the output is not a terminal, by default.
+pub const PLAIN_PERIOD: Duration = Duration::from_secs(10);
 /// The ball counts as dropped once its centre is this far below its first height (the
 /// report's `drop_margin_m`, criterion (b)).
 pub const DROP_MARGIN_M: f64 = 0.05;
@@ -64,17 +64,21 @@ pub struct Progress {
     last: Option<Instant>,
     drawn: bool,
     total_s: Option<f64>,
+    /// The plain line's period.
+    plain: Duration,
 }
 
 impl Progress {
-    /// On stdout; `total_s` the simulated length of the run if known.
-    pub fn new(total_s: Option<f64>) -> Progress {
+    /// On stdout; `total_s` the simulated length of the run if known; a plain line every
+    /// `plain` when stdout is not a terminal.
+    pub fn new(total_s: Option<f64>, plain: Duration) -> Progress {
         Progress {
             terminal: std::io::stdout().is_terminal(),
             start: Instant::now(),
             last: None,
             drawn: false,
             total_s,
+            plain,
         }
     }
 
@@ -83,7 +87,7 @@ impl Progress {
         let period = if self.terminal {
             TERMINAL_PERIOD
         } else {
-            PLAIN_PERIOD
+            self.plain
         };
         if self.last.is_some_and(|l| l.elapsed() < period) {
             return;

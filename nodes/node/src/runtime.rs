@@ -24,7 +24,10 @@ use std::time::Duration;
 
 use pneumarm_interfaces::builtin_interfaces::Time;
 
-use crate::node::{Node, NodeError, PendingNode};
+use pneumarm_interfaces::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
+use pneumarm_interfaces::std_msgs::Header;
+
+use crate::node::{Node, NodeError, PendingNode, Publisher};
 use crate::param_service::{ParamRules, ParamServer};
 use crate::params::{ParamError, Parameters};
 use crate::shutdown::{Shutdown, DDS_LOST, EXIT_DDS_LOST};
@@ -114,6 +117,9 @@ pub struct Spec {
     /// clock; the recorder records it and keeps its own time), the context's clock is the
     /// system clock, and the node has no `/clock` reader of the runtime's.
     pub follows_clock: bool,
+    /// Whether the node can end a run by itself (the task, the plant), so that [`LINGER`]
+    /// means something for it; the others refuse the flag.
+    pub ends_runs: bool,
 }
 
 /// The flag of the lock-step chain's nodes.
@@ -126,6 +132,27 @@ pub const LOCK_STEP: Option<&str> = Some("--lock-step");
 /// a plant in real time, which runs on while a node is stopped.
 pub const NO_CLOCK: &str = "--no-clock";
 
+/// For a node that can end a run by itself (the task after DONE, the plant after its
+/// `--duration`): at that end, say so on `/diagnostics` and stay on DDS, every endpoint
+/// alive, until SIGINT/SIGTERM ([`Context::finished`]).
+///
+/// A reliable writer can repair what a reader has not yet received only while it exists. A
+/// node that left DDS the moment it was done took with it its last messages that a recorder
+/// short of CPU had still to receive, and the bag ended early with no gap to show for it.
+/// The launcher stops a lingering node once the recorder has everything.
+pub const LINGER: &str = "--linger";
+
+/// The runtime's own flags of a node's command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Flags {
+    /// Real time, or lock-step (the spec's flag).
+    pub mode: Mode,
+    /// [`NO_CLOCK`].
+    pub no_clock: bool,
+    /// [`LINGER`].
+    pub linger: bool,
+}
+
 /// The node's own arguments past `--help` and `--lock-step`: none.
 pub fn no_args(args: &[String]) -> Result<(), String> {
     match args.first() {
@@ -134,35 +161,40 @@ pub fn no_args(args: &[String]) -> Result<(), String> {
     }
 }
 
-/// The node's own arguments (before `--ros-args`): `Ok(None)` for `--help`, else the mode,
-/// whether [`NO_CLOCK`] was given, and what `rest` makes of the others.
+/// The node's own arguments (before `--ros-args`): `Ok(None)` for `--help`, else the
+/// runtime's [`Flags`] and what `rest` makes of the others.
 pub fn parse_own<O>(
     spec: &Spec,
     args: &[String],
     rest: impl FnOnce(&[String]) -> Result<O, String>,
-) -> Result<Option<(Mode, bool, O)>, String> {
+) -> Result<Option<(Flags, O)>, String> {
     if args.iter().any(|a| a == "-h" || a == "--help") {
         return Ok(None);
     }
-    let mut mode = Mode::RealTime;
-    let mut no_clock = false;
+    let mut flags = Flags {
+        mode: Mode::RealTime,
+        no_clock: false,
+        linger: false,
+    };
     let mut others = Vec::new();
     for a in args {
         if spec.lock_step == Some(a.as_str()) {
-            mode = Mode::LockStep;
+            flags.mode = Mode::LockStep;
         } else if a == NO_CLOCK && spec.lock_step.is_some() && spec.follows_clock {
-            no_clock = true;
+            flags.no_clock = true;
+        } else if a == LINGER && spec.ends_runs {
+            flags.linger = true;
         } else {
             others.push(a.clone());
         }
     }
-    if no_clock && !mode.lock_step() {
+    if flags.no_clock && !flags.mode.lock_step() {
         return Err(format!(
             "{NO_CLOCK} goes only with {}",
             spec.lock_step.unwrap_or_default()
         ));
     }
-    Ok(Some((mode, no_clock, rest(&others)?)))
+    Ok(Some((flags, rest(&others)?)))
 }
 
 /// A node started: its parameters loaded, not yet on DDS.
@@ -179,6 +211,8 @@ pub struct Start<O> {
     pub follows_clock: bool,
     /// [`NO_CLOCK`] was given (only ever with lock-step, for a node that follows `/clock`).
     pub no_clock: bool,
+    /// [`LINGER`] was given.
+    pub linger: bool,
 }
 
 /// A node running: what its loop needs besides its own state.
@@ -193,9 +227,64 @@ pub struct Context<'n, O> {
     pub mode: Mode,
     /// The node's own arguments.
     pub own: O,
+    /// With [`LINGER`]: the publisher of the end's announcement, made at the start so that
+    /// it is matched by then.
+    ending: Option<Publisher<'n, DiagnosticArray>>,
 }
 
+/// How often a lingering node repeats that it has finished.
+const FINISHED_REPEAT: Duration = Duration::from_secs(1);
+
+/// The `/diagnostics` key of a finished node's status: the last stamp it handled, s.
+pub const FINISHED_AT: &str = "finished_at";
+
 impl<O> Context<'_, O> {
+    /// The loop ended by itself (the task's DONE held, the plant's duration up) after the
+    /// stamp `last`. With [`LINGER`] the node says so on `/diagnostics` (a status named
+    /// after it, message `finished`, key [`FINISHED_AT`]: `last` as `SEC.NANOSEC`, s),
+    /// repeated every second,
+    /// and waits for SIGINT/SIGTERM with its endpoints alive; otherwise, or when a stop was
+    /// asked for already, it returns at once.
+    pub fn finished(&self, last: &Time) {
+        let Some(publisher) = &self.ending else {
+            return;
+        };
+        if self.shutdown.requested() {
+            return;
+        }
+        log::info!(
+            "finished at t = {:.3} s; staying on DDS until stopped ({LINGER}), so that a slow \
+             reader still gets everything",
+            crate::time::secs_from_time(last)
+        );
+        let name = self.node.fully_qualified_name();
+        let status = DiagnosticArray {
+            header: Header {
+                stamp: crate::time::wall_now(),
+                frame_id: String::new(),
+            },
+            status: vec![DiagnosticStatus {
+                level: DiagnosticStatus::OK,
+                name,
+                message: "finished".to_string(),
+                hardware_id: String::new(),
+                values: vec![KeyValue {
+                    key: FINISHED_AT.to_string(),
+                    value: format!("{}.{:09}", last.sec, last.nanosec),
+                }],
+            }],
+        };
+        let mut last = None::<std::time::Instant>;
+        while !self.shutdown.requested() {
+            if last.is_none_or(|l| l.elapsed() >= FINISHED_REPEAT) {
+                last = Some(std::time::Instant::now());
+                // A failure is the publisher's to count; the next repeat tries again.
+                let _ = publisher.publish(status.clone());
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
     /// Whether the loop ended because the process was stopped and continued (its DDS
     /// context is gone; see [`Start::run_rejoining`]).
     pub fn continued(&self) -> bool {
@@ -294,6 +383,14 @@ impl<O: Clone> Start<O> {
         body: impl FnOnce(Context<'_, O>) -> Result<(), Failure>,
     ) -> Result<(), Failure> {
         let node = self.pending.clone().join()?;
+        let ending = if self.linger {
+            Some(node.publisher::<DiagnosticArray>(
+                pneumarm_interfaces::topics::DIAGNOSTICS.name(),
+                crate::qos::profile(pneumarm_interfaces::topics::DIAGNOSTICS.qos()),
+            )?)
+        } else {
+            None
+        };
         let clock = if self.no_clock {
             // The inputs' stamps are the node's time.
             Clock::none()
@@ -308,6 +405,7 @@ impl<O: Clone> Start<O> {
             shutdown: &self.shutdown,
             mode: self.mode,
             own,
+            ending,
         });
         drop(clock);
         drop(node);
@@ -325,7 +423,7 @@ pub fn main<O>(
     let result = (|| {
         let args = RosArgs::from_env().map_err(Failure::config)?;
         let name = args.node_name(spec.name).to_string();
-        let Some((mode, no_clock, own)) =
+        let Some((flags, own)) =
             parse_own(spec, &args.node_args, own_args).map_err(Failure::config)?
         else {
             print!("{}", spec.usage);
@@ -340,11 +438,12 @@ pub fn main<O>(
         let pending = builder.load().map_err(Failure::config)?;
         run(Start {
             shutdown,
-            mode,
+            mode: flags.mode,
             own,
             pending,
             follows_clock: spec.follows_clock,
-            no_clock,
+            no_clock: flags.no_clock,
+            linger: flags.linger,
         })
     })();
     match result {
@@ -467,11 +566,17 @@ mod tests {
         defaults: None,
         lock_step: LOCK_STEP,
         follows_clock: true,
+        ends_runs: true,
     };
 
     fn own(s: &str) -> Result<Option<(Mode, bool, ())>, String> {
         let args: Vec<String> = s.split_whitespace().map(String::from).collect();
-        parse_own(&SPEC, &args, no_args)
+        Ok(parse_own(&SPEC, &args, no_args)?.map(|(f, o)| (f.mode, f.no_clock, o)))
+    }
+
+    fn lingers(s: &str) -> bool {
+        let args: Vec<String> = s.split_whitespace().map(String::from).collect();
+        parse_own(&SPEC, &args, no_args).unwrap().unwrap().0.linger
     }
 
     #[test]
@@ -484,6 +589,22 @@ mod tests {
         assert_eq!(
             own("--lock-step --no-clock").unwrap(),
             Some((Mode::LockStep, true, ()))
+        );
+        assert!(!lingers("--lock-step"));
+        assert!(lingers("--lock-step --linger"));
+        assert!(lingers("--linger"), "in real time too");
+        assert_eq!(
+            own("--linger --lock-step").unwrap(),
+            Some((Mode::LockStep, false, ()))
+        );
+        let controller = Spec {
+            ends_runs: false,
+            ..SPEC
+        };
+        let args = vec!["--linger".to_string()];
+        assert!(
+            parse_own(&controller, &args, no_args).is_err(),
+            "a node that never ends a run by itself has nothing to linger after"
         );
         assert!(own("--no-clock").is_err(), "only with --lock-step");
         assert_eq!(own("--help").unwrap(), None);
@@ -502,8 +623,10 @@ mod tests {
         assert!(parse_own(&plant, &args, no_args).is_err());
         let args = vec!["--stepped".to_string()];
         assert_eq!(
-            parse_own(&plant, &args, no_args).unwrap(),
-            Some((Mode::LockStep, false, ()))
+            parse_own(&plant, &args, no_args)
+                .unwrap()
+                .map(|(f, _)| f.mode),
+            Some(Mode::LockStep)
         );
         // The plant makes the clock: it has none to give up.
         let plant_args = vec!["--stepped".to_string(), "--no-clock".to_string()];

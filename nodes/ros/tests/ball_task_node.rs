@@ -518,3 +518,119 @@ fn lock_step_without_a_clock_judges_the_future_by_the_newest_stamp() {
     assert!(log.contains(", future 1,"), "{log}");
     assert_no_own_errors(&log);
 }
+
+/// `--lock-step --linger`, as the launcher runs the task: once DONE has been held, the node
+/// does not exit but says so on `/diagnostics` (its status, message `finished`, key
+/// `finished_at`: the last stamp it answered) and stays, until SIGINT ends it cleanly.
+#[test]
+fn lingering_it_announces_its_end_and_stays_until_interrupted() {
+    use pneumarm_interfaces::diagnostic_msgs::DiagnosticArray;
+    let domain = BALL_TASK_NODE.claim();
+    let namespace = format!("/ball_task_linger_test_{}", std::process::id());
+    let short = short_params_file(&std::env::temp_dir());
+    let params = TaskParams::from_yaml(&std::fs::read_to_string(&short).unwrap()).unwrap();
+    let task = expected_task(params);
+    let mut child = task_node(
+        &domain,
+        &namespace,
+        &["--lock-step", "--linger"],
+        &[
+            "--params-file",
+            short.to_str().unwrap(),
+            "-p",
+            "done_hold_s:=0.2",
+        ],
+    );
+    let node = fake_plant(domain.id(), &namespace);
+    let joints = node
+        .publisher::<JointState>("joint_states", qos::ros_default())
+        .unwrap();
+    let phase = node
+        .subscription::<TaskPhase>("task_phase", qos::ros_default())
+        .unwrap();
+    // /diagnostics is absolute: the node's status is named after it, namespace and all.
+    let diagnostics = node
+        .subscription::<DiagnosticArray>("/diagnostics", qos::reliable(10))
+        .unwrap();
+    let ours = format!("{namespace}/ball_task");
+
+    // Joint states until one goes unanswered: the first sent again until it is (discovery).
+    let dt = 0.1;
+    let mut k = 0u32;
+    let mut last_answered = None;
+    let start = Instant::now();
+    loop {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "{}",
+            child.log_text()
+        );
+        let stamp = time_from_secs(f64::from(k) * dt);
+        joints.publish(joint_state(stamp.clone())).unwrap();
+        let wait = if last_answered.is_none() { 300 } else { 3000 };
+        let deadline = Instant::now() + Duration::from_millis(wait);
+        match stamped(&phase, &stamp, |m| &m.header.stamp, deadline) {
+            Some(_) => {
+                last_answered = Some(stamp);
+                k += 1;
+            }
+            None if last_answered.is_none() => continue,
+            None => break,
+        }
+        assert!(
+            f64::from(k) * dt < task.duration_s() + 5.0,
+            "still answering at {} s:\n{}",
+            f64::from(k) * dt,
+            child.log_text()
+        );
+    }
+    let last = last_answered.unwrap();
+    assert!(
+        secs_from_time(&last) > task.duration_s(),
+        "unanswered at {} s, before the task's end at {} s:\n{}",
+        f64::from(k) * dt,
+        task.duration_s(),
+        child.log_text()
+    );
+
+    // Announced, and still there a second later.
+    let deadline = Instant::now() + Duration::from_secs(5);
+    let finished = loop {
+        let found = diagnostics.take_all().into_iter().find_map(|m| {
+            m.status
+                .into_iter()
+                .find(|s| s.name == ours && s.message == "finished")
+        });
+        if let Some(s) = found {
+            break s;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "no finished status:\n{}",
+            child.log_text()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let at: Vec<_> = finished
+        .values
+        .iter()
+        .filter(|kv| kv.key == pneumarm_node::runtime::FINISHED_AT)
+        .collect();
+    assert_eq!(at.len(), 1, "{finished:?}");
+    assert_eq!(
+        at[0].value,
+        format!("{}.{:09}", last.sec, last.nanosec),
+        "the last stamp answered"
+    );
+    std::thread::sleep(Duration::from_secs(1));
+    assert!(
+        child.exited().is_none(),
+        "it left instead of lingering:\n{}",
+        child.log_text()
+    );
+    let (status, log) = child.interrupt();
+    assert!(status.success(), "exited with {status}:\n{log}");
+    assert!(log.contains("finished at t = "), "{log}");
+    assert!(log.contains("stopping: references published"), "{log}");
+    assert_no_own_errors(&log);
+}

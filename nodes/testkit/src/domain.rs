@@ -39,7 +39,8 @@
 //! | 91..=93 | pneumarm: tests/foxglove.rs | fixed |
 //! | 94..=96 | pneumarm_node: examples/dds_pingpong.rs | claimed |
 //! | 97..=99 | pneumarm_ros: tests/replay.rs | claimed |
-//! | 100..=232 | free | |
+//! | 100..=101 | pneumarm: tests/ball_handling.rs, more | fixed |
+//! | 102..=232 | free | |
 //!
 //! Domain 0, the default, is left to the user's own runs.
 
@@ -141,6 +142,8 @@ pub const FOXGLOVE: Domains = fixed("pneumarm: tests/foxglove.rs", 91, 93);
 pub const DDS_PINGPONG: Domains = claimed("pneumarm_node: examples/dds_pingpong.rs", 94, 96);
 /// pneumarm_ros: tests/replay.rs (the run it records).
 pub const REPLAY: Domains = claimed("pneumarm_ros: tests/replay.rs", 97, 99);
+/// pneumarm: tests/ball_handling.rs, its tests past the first range's.
+pub const BALL_HANDLING_MORE: Domains = fixed("pneumarm: tests/ball_handling.rs, more", 100, 101);
 
 /// Every range, in the order of the domains.
 pub const TABLE: &[Domains] = &[
@@ -162,6 +165,7 @@ pub const TABLE: &[Domains] = &[
     FOXGLOVE,
     DDS_PINGPONG,
     REPLAY,
+    BALL_HANDLING_MORE,
 ];
 
 /// A domain held by this test until dropped: no other test on this machine (in this network

@@ -34,8 +34,9 @@ const REPORT_FILE: &str = "recorder_report.json";
 
 /// The recorder's status on `/diagnostics` (not recorded), this often in wall time: per
 /// topic the messages recorded and the newest stamp received, which is how the launcher
-/// sees how far each node of a lock-step run has come without subscribing to their topics.
-const DIAGNOSTICS_PERIOD: Duration = Duration::from_secs(1);
+/// sees how far each node of a lock-step run has come without subscribing to their topics,
+/// and, at the end of a run, that the recorder has received everything before a node stops.
+const DIAGNOSTICS_PERIOD: Duration = Duration::from_millis(200);
 
 /// The `/diagnostics` message for the topics so far: one status named after the node, level
 /// OK (WARN once a message is known lost), with `<topic> messages` and `<topic> newest_stamp`
@@ -84,6 +85,7 @@ const SPEC: Spec = Spec {
     lock_step: None,
     // /clock is recorded, and followed, by the recorder itself (TimeSource).
     follows_clock: false,
+    ends_runs: false,
 };
 
 fn main() -> ExitCode {

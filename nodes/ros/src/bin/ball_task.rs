@@ -5,7 +5,8 @@
 //! subscribes `joint_states`, and watches `pressure_bridge/state` and both impedance states.
 //! What it does with them is its loop's: [`pneumarm_ros::task`]. Real time (default): every
 //! `control_period_s` of the node's clock; `--lock-step`: on each joint state. Exits 0 once
-//! DONE has been published for `done_hold_s`, or on SIGINT/SIGTERM.
+//! DONE has been published for `done_hold_s` (with `--linger`, once stopped after that:
+//! [`pneumarm_node::runtime::LINGER`]), or on SIGINT/SIGTERM.
 
 #[path = "ball_task/io.rs"]
 mod io;
@@ -29,6 +30,7 @@ const SPEC: Spec = Spec {
     )),
     lock_step: runtime::LOCK_STEP,
     follows_clock: true,
+    ends_runs: true,
 };
 
 fn main() -> ExitCode {
@@ -69,11 +71,19 @@ fn run(ctx: Context<'_, ()>, lp: Loop) -> Result<(), Failure> {
         },
         cfg.task.load_feedforward.share,
     );
-    let mut shell = Shell { lp, io, missed: 0 };
+    let mut shell = Shell {
+        lp,
+        io,
+        missed: 0,
+        last_answered: None,
+    };
     let result = match ctx.mode {
         Mode::LockStep => shell.run_lock_step(ctx.shutdown, ctx.clock),
         Mode::RealTime => shell.run_real_time(ctx.shutdown, ctx.clock),
     };
+    if let (Ok(()), Some(last)) = (&result, &shell.last_answered) {
+        ctx.finished(last);
+    }
     let c = shell.lp.counts();
     log::info!(
         "stopping: references published {}, joint states rejected {}, stale {}, future {}, \
@@ -97,6 +107,8 @@ struct Shell<'n> {
     io: Io<'n>,
     /// Real time: the periods missed.
     missed: u64,
+    /// The last stamp answered (the end's, once the task is over).
+    last_answered: Option<pneumarm_interfaces::builtin_interfaces::Time>,
 }
 
 impl Shell<'_> {
@@ -131,6 +143,7 @@ impl Shell<'_> {
                 self.watch();
                 if let Some(out) = self.lp.lock_step(&js, clock_stamp(clock)) {
                     self.io.publish(out);
+                    self.last_answered = Some(js.header.stamp.clone());
                     if self.lp.over_at(secs_from_time(&js.header.stamp)) {
                         return Ok(());
                     }
@@ -183,7 +196,9 @@ impl Shell<'_> {
             while self.io.joint_states.take().is_some() {}
             if let Tick::Due(stamp) = ticker.poll(clock) {
                 self.missed = ticker.missed();
-                if self.answer(secs_from_time(&stamp), &stamp) {
+                let over = self.answer(secs_from_time(&stamp), &stamp);
+                self.last_answered = Some(stamp);
+                if over {
                     return Ok(());
                 }
             }

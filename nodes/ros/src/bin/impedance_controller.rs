@@ -36,6 +36,7 @@ const SPEC: Spec = Spec {
     )),
     lock_step: runtime::LOCK_STEP,
     follows_clock: true,
+    ends_runs: false,
 };
 
 /// In lock-step, waiting this long (wall time) for the inputs of one stamp is worth a

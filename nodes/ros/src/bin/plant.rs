@@ -36,6 +36,7 @@ const SPEC: Spec = Spec {
     lock_step: Some("--stepped"),
     // The plant makes the simulated time.
     follows_clock: false,
+    ends_runs: true,
 };
 
 /// In stepped mode, the state is re-published this often until the first set point comes,
@@ -114,6 +115,11 @@ fn run(
             ctx.own.await_subscribers.filter(|_| !again),
         ),
     };
+    if result.is_ok() {
+        // The duration is up (the call returns at once after a stop): stay with every
+        // endpoint alive until stopped, with --linger.
+        ctx.finished(&pneumarm_node::time::time_from_secs(shell.k.plant.time_s()));
+    }
     // Stopped and continued (SIGSTOP, a debugger): RustDDS's threads have ended on EINTR
     // (pneumarm_node::shutdown). The simulation is this process's state: it goes on, on a
     // new participant, from where it was.

@@ -36,6 +36,7 @@ const SPEC: Spec = Spec {
     )),
     lock_step: runtime::LOCK_STEP,
     follows_clock: true,
+    ends_runs: false,
 };
 
 fn main() -> ExitCode {

@@ -7,7 +7,7 @@ use pneumarm_task::{Ball, BallOnStand, TaskParams};
 
 /// The usage text for `--help`.
 pub const USAGE: &str = "\
-usage: ball_task [--lock-step [--no-clock]] [--ros-args ...]
+usage: ball_task [--lock-step [--no-clock]] [--linger] [--ros-args ...]
 
 The ball-handling task of the paper: publishes both hands' impedance references and the
 task phase until the task is done, then exits.
@@ -19,6 +19,11 @@ task phase until the task is done, then exits.
                        node's time (a stamp more than 1 s after the newest taken is
                        refused as from the future): for a chain whose plant waits for
                        it, as the launcher's lock-step experiment
+  --linger             when the task is done, say so on /diagnostics (status
+                       /ball_task, key finished_at: the last stamp answered) and stay
+                       on DDS until SIGINT/SIGTERM instead of exiting, so that a slow
+                       reader (a recorder) still gets the last messages; the launcher
+                       stops it once the recorder has everything
   --ros-args ...       -r __node:=, -r __ns:=, -r FROM:=TO, -p NAME:=VALUE,
                        --params-file FILE (e.g. params/ball_task.yaml), --log-level LEVEL
 

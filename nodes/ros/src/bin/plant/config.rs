@@ -6,7 +6,7 @@ use pneumarm_plant::PlantParams;
 
 /// The usage text for `--help`.
 pub const USAGE: &str = "\
-usage: plant [--stepped] [--duration SECONDS] [--ros-args ...]
+usage: plant [--stepped] [--duration SECONDS [--linger]] [--ros-args ...]
 
 The simulated pneumarm robot as a ROS 2 node.
 
@@ -17,6 +17,10 @@ The simulated pneumarm robot as a ROS 2 node.
                        with --stepped: publish the first state only once N readers of
                        joint_states and a writer of pressure_setpoints are discovered
   --duration SECONDS   stop after this much simulated time (default: run until stopped)
+  --linger             when the duration is up, say so on /diagnostics (status /plant,
+                       key finished_at) and stay on DDS until SIGINT/SIGTERM, so that a
+                       slow reader (a recorder) still gets the last states; the launcher
+                       stops it once the recorder has everything
   --ros-args ...       -r __node:=, -r __ns:=, -r FROM:=TO, -p NAME:=VALUE,
                        --params-file FILE (e.g. params/plant.yaml), --log-level LEVEL
 
