@@ -354,9 +354,33 @@ fn lock_step_experiment_over_dds_handles_the_ball_records_readably_and_repeats_e
     // message, or the lock-step would stall), and a message stamped 0 is logged at the newest
     // `/clock` the recorder has seen, which depends on arrival order: the two bags are
     // compared from their first common message, with at most three messages before it in
-    // either (the fewest skipped first).
+    // either (the fewest skipped first). Every recorded topic is reliable but `/clock`.
     for (topic, x) in &ours {
         let y = &theirs[topic];
+        let best_effort = pneumarm_interfaces::topics::find(topic).is_some_and(|t| {
+            t.qos.reliability == pneumarm_interfaces::topics::QosReliability::BestEffort
+        });
+        if best_effort {
+            // `/clock` is best effort by design (rclcpp's ClockQoS): a recorder short of CPU
+            // for a moment loses some, and nothing repairs them. What each bag has must be the
+            // same series: the shorter one's messages, in order, among the longer one's.
+            let (short, long) = if x.len() <= y.len() { (x, y) } else { (y, x) };
+            let mut it = long.iter();
+            let missing = short.iter().position(|m| !it.any(|l| l.1 == m.1));
+            assert!(
+                missing.is_none(),
+                "{topic}: message {} of the shorter bag is not in the other",
+                missing.unwrap_or_default()
+            );
+            if x.len() != y.len() {
+                println!(
+                    "{topic} (best effort): {} vs {} messages, the same series",
+                    x.len(),
+                    y.len()
+                );
+            }
+            continue;
+        }
         let mut offsets: Vec<(usize, usize)> =
             (0..=3).flat_map(|i| (0..=3).map(move |j| (i, j))).collect();
         offsets.sort_by_key(|&(i, j)| (i + j, i));

@@ -54,6 +54,25 @@ use crate::time::wall_now;
 /// second.
 pub const SILENT_TARGETS: &[&str] = &["ros2_client::distributions", "rustdds::rtps::writer"];
 
+/// Records of the DDS layer that come again with every message and say nothing new after the
+/// first: (target, the message's start). The first of each is logged, saying that its repeats
+/// are not, unless the user named a level for its target (`RUST_LOG`, `--log-level`). RustDDS
+/// warns of every datagram over 1500 bytes, which the SAC states and the plant's TF are: 9300
+/// lines per node and run, each a write to its log.
+pub const ONCE: &[(&str, &str)] = &[
+    (
+        "rustdds::network::udp_sender",
+        "send_to_locator: Message size",
+    ),
+    (
+        "rustdds::network::udp_sender",
+        "try_send_to_locator: Message size",
+    ),
+];
+
+/// Which of [`ONCE`] have been logged.
+static LOGGED_ONCE: [AtomicBool; ONCE.len()] = [const { AtomicBool::new(false) }; ONCE.len()];
+
 /// The binaries of the workspace whose names do not start with `pneumarm` (a binary's log
 /// target is its name). A unit test keeps this list in step with the manifests.
 pub const OUR_BINARIES: &[&str] = &[
@@ -260,6 +279,11 @@ impl Filter {
             || self.program.as_deref() == Some(top)
     }
 
+    /// Whether the user named a level for `target` (or a target above it).
+    pub fn user_named(&self, target: &str) -> bool {
+        self.rule(target).is_some_and(|r| r.user)
+    }
+
     /// The level records of `target` log at.
     pub fn level_for(&self, target: &str) -> LevelFilter {
         match self.rule(target) {
@@ -439,7 +463,17 @@ impl log::Log for Logger {
         if !(route.terminal || route.file) {
             return;
         }
-        let line = self.line(record);
+        let mut line = self.line(record);
+        match once_of(record.target(), &line) {
+            Some(i) if !self.filter.user_named(record.target()) => {
+                if LOGGED_ONCE[i].swap(true, Ordering::AcqRel) {
+                    return;
+                }
+                line.pop();
+                line.push_str(" (logged once; its repeats are not)\n");
+            }
+            _ => {}
+        }
         if route.terminal {
             // One write per line, so lines of several threads do not interleave.
             let _ = std::io::stderr().lock().write_all(line.as_bytes());
@@ -453,6 +487,16 @@ impl log::Log for Logger {
     }
 
     fn flush(&self) {}
+}
+
+/// Which of [`ONCE`] a record of `target` whose formatted line is `line` is, if any.
+fn once_of(target: &str, line: &str) -> Option<usize> {
+    ONCE.iter().position(|(t, start)| {
+        *t == target
+            && line
+                .split_once("]: ")
+                .is_some_and(|(_, message)| message.starts_with(start))
+    })
 }
 
 /// The running binary's name (its records' target), from its path.
@@ -514,6 +558,47 @@ mod tests {
         terminal: true,
         file: true,
     };
+
+    /// RustDDS's warning of each datagram over 1500 bytes is one of [`ONCE`]; its other
+    /// warnings (a failed send) and ours are not; naming the target brings every repeat back.
+    #[test]
+    fn the_datagram_size_warning_is_logged_once_unless_its_target_is_named() {
+        let t = "rustdds::network::udp_sender";
+        let line =
+            |target: &str, m: &str| format!("[WARN] [1.000000001] [plant] [{target}]: {m}\n");
+        assert_eq!(
+            once_of(t, &line(t, "send_to_locator: Message size = 8356")),
+            Some(0)
+        );
+        assert_eq!(
+            once_of(t, &line(t, "try_send_to_locator: Message size = 1716")),
+            Some(1)
+        );
+        assert_eq!(
+            once_of(t, &line(t, "raw_send: Unicast to 127.0.0.1:7411 : x")),
+            None
+        );
+        assert_eq!(
+            once_of(
+                "rustdds::rtps::reader",
+                &line("rustdds::rtps::reader", "send_to_locator: Message size = 1")
+            ),
+            None
+        );
+        assert_eq!(
+            once_of(
+                "plant",
+                "[WARN] [1.0] [plant]: send_to_locator: Message size = 1\n"
+            ),
+            None
+        );
+        let quiet = Filter::new(Mode::Node, &[], None, None).0;
+        assert!(!quiet.user_named(t));
+        let named = Filter::new(Mode::Node, &[], Some("rustdds=warn"), None).0;
+        assert!(named.user_named(t));
+        let named = Filter::new(Mode::Node, &[arg("rustdds::network:=warn")], None, None).0;
+        assert!(named.user_named(t));
+    }
     const FILE: Route = Route {
         terminal: false,
         file: true,
