@@ -594,6 +594,58 @@ fn a_silent_node_stalls_the_lock_step_and_is_named() {
     }
 }
 
+/// Two lock-step runs on one DDS domain (the second started while the first runs): each
+/// would take the other's messages, and its recorder record both. The second launcher finds
+/// the first run's nodes in the ROS graph before it starts any node of its own, and fails
+/// naming the domain; the first runs to its end undisturbed (its recorder's counts are a
+/// whole run's) and leaves no node running.
+#[test]
+fn a_second_run_on_the_same_domain_is_refused_before_it_starts_a_node() {
+    let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
+    let domain = BALL_HANDLING_MORE.claim_fixed(100);
+    let dirs = ["first", "second"].map(|n| {
+        let d = scratch_dir!("ball_handling_two_runs").join(n);
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    });
+    let start = |dir: &PathBuf| {
+        NodeProcess::command(bin_dir().join("pneumarm_launch"))
+            .args(["--domain", &domain.to_string(), "--no-report", "--run-dir"])
+            .arg(dir)
+            .spawn()
+    };
+    let mut first = start(&dirs[0]);
+    first.wait_for_log("]: started plant (pid ", STOP_WITHIN);
+    std::thread::sleep(std::time::Duration::from_secs(1));
+    let mut second = start(&dirs[1]);
+    let (code, log) = second.wait_exit(STOP_WITHIN);
+    println!("second: {code}\n{log}");
+    assert_eq!(code.code(), Some(1), "{log}");
+    assert!(
+        log.contains(&format!(
+            "is on DDS domain {domain} (another run of the suite?)"
+        )) && log.contains("give each its own --domain"),
+        "the second run did not say why"
+    );
+    assert!(
+        started_pids(&log).is_empty(),
+        "the second run started nodes"
+    );
+    let (code, log) = first.wait_exit(STOP_WITHIN);
+    println!("first: {code}\n{log}");
+    assert!(code.success(), "{log}");
+    let recorded = messages(&dirs[0].join("bag"));
+    let n = |topic: &str| recorded.get(topic).map_or(0, Vec::len);
+    let (states, phases) = (n("/joint_states"), n("/task_phase"));
+    assert!(
+        states > 9000 && phases + 1 == states,
+        "{states} joint states, {phases} phases: not one run's"
+    );
+    for (name, pid) in started_pids(&log) {
+        assert!(!alive(pid), "{name} (pid {pid}) is still running");
+    }
+}
+
 /// Prints what a run's summary says of the ball handling without judging it: the ball held
 /// or dropped, the tracking errors and the grip while carrying.
 fn print_ball_handling(s: &Value) {

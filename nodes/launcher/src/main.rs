@@ -49,6 +49,7 @@ use pneumarm_interfaces::geometry_msgs::PoseStamped;
 use pneumarm_interfaces::pneumarm_msgs::{BridgeState, TaskPhase};
 use pneumarm_interfaces::rosgraph_msgs::Clock;
 use pneumarm_interfaces::topics;
+use pneumarm_node::graph::GraphWatcher;
 use pneumarm_node::{qos, DdsConfig, Node, NodeError, RosArgs, Shutdown, Subscription};
 use pneumarm_plant::Side as Arm;
 
@@ -755,6 +756,8 @@ impl Drop for Launch {
 /// fewer), and the recorder's `/diagnostics`, which hold the newest stamp it received on
 /// each topic of the lock-step chain.
 struct Monitor<'n> {
+    /// The ROS graph, for another run's nodes on the domain.
+    graph: GraphWatcher<'n>,
     clock: Option<Subscription<'n, Clock>>,
     diagnostics: Subscription<'n, DiagnosticArray>,
     /// For the progress line: best effort, newest only (`/clock`'s QoS: no acknowledgements
@@ -837,6 +840,7 @@ fn parse_stamp(s: &str) -> Option<i128> {
 impl<'n> Monitor<'n> {
     fn new(node: &'n Node, real_time: bool) -> Result<Monitor<'n>, NodeError> {
         Ok(Monitor {
+            graph: GraphWatcher::new(node)?,
             clock: if real_time {
                 Some(node.subscription(topics::CLOCK.name(), qos::clock())?)
             } else {
@@ -1025,6 +1029,8 @@ fn await_recorder(monitor: &mut Monitor, launch: &mut Launch, shutdown: &Shutdow
         std::thread::sleep(Duration::from_millis(10));
     }
 }
+/// How long the launcher looks for another run's nodes on its domain before it starts its own.
+const GRAPH_LOOK: Duration = Duration::from_millis(300);
 
 /// The graph the plant needs before its first state: (topic, writers, readers) as DDS
 /// discovery must show them (other participants only: not the launcher's own monitor).
@@ -1486,6 +1492,45 @@ fn experiment(
     // delay to the loop (three nodes, up to 30 ms), which is more than SAC's delay margin
     // (docs/TOPICS.md, real time). The bridge in real time forwards each complete command at once
     // and keeps its own tick for the watchdog; only the plant is paced by the wall clock.
+    // The launcher's own participant watches the graph and the chain (with two hosts, from
+    // host B, where `run` has put this thread).
+    let dds = match launch.netns {
+        None => DdsConfig::localhost(launch.domain),
+        Some(_) => DdsConfig {
+            domain_id: launch.domain,
+            range: pneumarm_node::DiscoveryRange::Subnet,
+        },
+    };
+    let node = Node::builder("pneumarm_launch")
+        .args(RosArgs::parse(Vec::<String>::new()).map_err(|e| e.to_string())?)
+        .dds(dds)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let mut monitor = Monitor::new(&node, o.real_time).map_err(|e| e.to_string())?;
+    let second_run = |name: &str, domain: u16| {
+        format!(
+            "another node {name} is on DDS domain {domain} (another run of the suite?): two \
+             runs on one domain mix their messages; give each its own --domain"
+        )
+    };
+    // Before any node starts: another run's nodes on this domain (its participants answer
+    // ours within a few tens of milliseconds; each of its writers would feed our nodes).
+    let look = Instant::now();
+    while look.elapsed() < GRAPH_LOOK {
+        monitor.graph.update();
+        if let Some(name) = ["/plant", "/ball_task", "/recorder"]
+            .into_iter()
+            .find(|n| monitor.graph.participants_with_node(n) > 0)
+        {
+            log::info!(
+                "{name} seen {:.3} s after the launcher joined domain {}",
+                look.elapsed().as_secs_f64(),
+                launch.domain
+            );
+            return Err(second_run(name, launch.domain));
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
     let lock = Some("--lock-step".to_string());
     let bridge_mode = (!o.real_time).then(|| "--lock-step".to_string());
     let sim = ["-p".to_string(), "use_sim_time:=true".to_string()];
@@ -1575,22 +1620,12 @@ fn experiment(
         );
     }
 
-    // The launcher's own participant watches the graph and the chain (with two hosts, from
-    // host B, where `run` has put this thread).
-    let dds = match launch.netns {
-        None => DdsConfig::localhost(launch.domain),
-        Some(_) => DdsConfig {
-            domain_id: launch.domain,
-            range: pneumarm_node::DiscoveryRange::Subnet,
-        },
-    };
-    let node = Node::builder("pneumarm_launch")
-        .args(RosArgs::parse(Vec::<String>::new()).map_err(|e| e.to_string())?)
-        .dds(dds)
-        .build()
-        .map_err(|e| e.to_string())?;
-    let mut monitor = Monitor::new(&node, o.real_time).map_err(|e| e.to_string())?;
     await_graph(&node, shutdown, launch)?;
+    // Our plant starts only now: any /plant seen is another run's.
+    monitor.graph.update();
+    if monitor.graph.participants_with_node("/plant") > 0 {
+        return Err(second_run("/plant", launch.domain));
+    }
 
     let mut plant = Vec::new();
     if !o.real_time {

@@ -145,6 +145,16 @@ impl<'n> GraphWatcher<'n> {
         set.into_iter().cloned().collect()
     }
 
+    /// How many participants announce a node named `name` (fully qualified), this process's
+    /// included. More than one is two nodes of one name on the domain (`ros2 node list`
+    /// warns of it): e.g. two runs of the suite on one domain.
+    pub fn participants_with_node(&self, name: &str) -> usize {
+        self.nodes
+            .values()
+            .filter(|names| names.iter().any(|n| n == name))
+            .count()
+    }
+
     /// The ROS topics of the other participants, sorted by name.
     pub fn topics(&self) -> Vec<GraphTopic> {
         type Topics = BTreeMap<String, (BTreeSet<String>, GraphTopic)>;
