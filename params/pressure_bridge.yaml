@@ -15,6 +15,7 @@
     # Watchdog. No valid command for hold_timeout_s: hold the last set points. For
     # vent_timeout_s: ramp every chamber to P0 at vent_rate_pa_per_s - balanced twin
     # cylinders, no actuator torque, the arm comes to rest against friction and its stops.
+    # Before the first command (at start, after a release) it holds and never vents.
     hold_timeout_s: 0.05         # five control periods
     vent_timeout_s: 2.0          # a controller started again takes over within it (measured 0.1-0.3 s), a node frozen for a second too
     vent_rate_pa_per_s: 2.0e5    # P0 reached within about 2 s from any set point

@@ -14,6 +14,14 @@
 //! drives the arm any more; it settles against friction and its stops. A valid command
 //! resumes normal operation from where the set points are (rate-limited, no jump).
 //!
+//! **Before the first command** (since the bridge started, or was released from a stop) no
+//! controller has gone: none has come yet. The bridge holds its starting set points, the
+//! pressures measured then, which are those the arm stands still with, and does not vent:
+//! venting would let the arm sink from where it stands before anything has commanded it (a
+//! robot whose control computer is slow to connect would move by itself). Over a lossy link
+//! discovery took 6 s; venting after 2 s let both arms sink onto the ball on its stand, and
+//! the loop then started from there (a CI run of `tests/two_hosts.rs`).
+//!
 //! **The link**, supervised. Commands that arrive, but not every period (a lossy network
 //! between the control computer and the valves), are worse than none: each period without a
 //! fresh command applies one a period old or more, and the joint loops' margin for delay is
@@ -229,7 +237,8 @@ impl ValveBackend for RecordingBackend {
 pub enum Mode {
     /// Following commands.
     Active,
-    /// No command for `hold_timeout_s`: holding the last set points.
+    /// No command for `hold_timeout_s`: holding the last set points (before the first
+    /// command, the starting ones, for as long as none comes).
     Holding,
     /// No command for `vent_timeout_s`: ramping to P0.
     Venting,
@@ -305,6 +314,9 @@ pub struct PressureBridge {
     target: [f64; CHAMBERS],
     setpoint: [f64; CHAMBERS],
     last_command_s: Option<f64>,
+    /// A command was accepted since the start or the last release: only then may the
+    /// watchdog vent.
+    commanded: bool,
     mode: Mode,
     counters: BridgeCounters,
     /// A command was accepted since the last update.
@@ -330,6 +342,7 @@ impl PressureBridge {
             target: start,
             setpoint: start,
             last_command_s: None,
+            commanded: false,
             mode: Mode::Active,
             counters: BridgeCounters::default(),
             fresh: false,
@@ -382,6 +395,7 @@ impl PressureBridge {
             self.target[2 * c + 1] = p2.clamp(lo, hi);
         }
         self.last_command_s = Some(time_s);
+        self.commanded = true;
         self.mode = Mode::Active;
         self.fresh = true;
         self.counters.accepted += 1;
@@ -416,6 +430,7 @@ impl PressureBridge {
         self.setpoint = start;
         self.target = start;
         self.last_command_s = None;
+        self.commanded = false;
         self.mode = Mode::Active;
         self.fresh = false;
         self.link.clear();
@@ -440,14 +455,14 @@ impl PressureBridge {
         dt: f64,
         backend: &mut dyn ValveBackend,
     ) -> [f64; CHAMBERS] {
-        // The watchdog runs from the first update: a bridge that never had a command holds its
-        // initial set points, then vents, like one whose controller went silent.
+        // The watchdog runs from the first update: a bridge that has had no command yet holds
+        // its starting set points, and never vents before its first command.
         let dt = if dt.is_finite() { dt.max(0.0) } else { 0.0 };
         let since = time_s - *self.last_command_s.get_or_insert(time_s);
         let fresh = std::mem::take(&mut self.fresh);
         let mode = if matches!(self.mode, Mode::Stopped | Mode::LinkLost) {
             self.mode
-        } else if since > self.params.vent_timeout_s {
+        } else if since > self.params.vent_timeout_s && self.commanded {
             Mode::Venting
         } else if since > self.params.hold_timeout_s {
             Mode::Holding
@@ -499,6 +514,12 @@ impl PressureBridge {
             self.counters.backend_errors += 1;
         }
         self.setpoint
+    }
+
+    /// Whether a command was accepted since the start or the last release (the watchdog vents
+    /// only then).
+    pub fn commanded(&self) -> bool {
+        self.commanded
     }
 
     /// The mode.

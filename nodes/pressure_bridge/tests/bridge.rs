@@ -121,27 +121,51 @@ fn watchdog_holds_then_vents_to_p0() {
     assert!((b.setpoints()[1] - p.p0_pa).abs() <= p.rate_limit_pa_per_s * dt + 1e-9);
 }
 
-/// A bridge that never gets a command holds its initial set points (e.g. the pressures that
-/// hold the arm at start) for vent_timeout, then vents to P0.
+/// A bridge that never gets a command holds its initial set points (the pressures that hold
+/// the arm at start) and does not vent, however long none comes: no controller has gone.
+/// After its first command, silence vents as always; after a release, the rule starts again.
 #[test]
-fn a_bridge_without_commands_holds_then_vents() {
+fn a_bridge_without_commands_holds_until_the_first_and_vents_only_after_one() {
     let p = BridgeParams::shipped();
     let start = [p.p0_pa + 10_000.0; CHAMBERS];
     let mut b = PressureBridge::new(p.clone(), &start);
     let mut be = RecordingBackend::default();
     let dt = 0.01;
     let mut t = 0.0;
-    while t < p.vent_timeout_s - dt {
+    while t < 5.0 * p.vent_timeout_s {
         b.update(t, dt, &mut be);
-        assert_eq!(*b.setpoints(), start);
+        assert_eq!(*b.setpoints(), start, "at {t} s");
+        if t > p.hold_timeout_s + dt {
+            assert_eq!(b.mode(), Mode::Holding, "at {t} s");
+        }
         t += dt;
     }
-    for _ in 0..10 {
+    assert!(!b.commanded());
+    assert_eq!(b.counters().vents, 0);
+    // One command, then silence: hold, then vent.
+    b.command(&[0.0; CYLINDERS], t).unwrap();
+    assert!(b.commanded());
+    let commanded_at = t;
+    while t < commanded_at + p.vent_timeout_s + 10.0 * dt {
         t += dt;
         b.update(t, dt, &mut be);
     }
     assert_eq!(b.mode(), Mode::Venting);
-    assert!(b.setpoints()[0] < start[0]);
+    assert_eq!(b.counters().vents, 1);
+    // Stopped and released: no command since, so it holds the measured pressures again.
+    b.emergency_stop();
+    b.update(t, dt, &mut be);
+    let measured = *b.setpoints();
+    b.release(&measured);
+    assert!(!b.commanded());
+    let released_at = t;
+    while t < released_at + 3.0 * p.vent_timeout_s {
+        t += dt;
+        b.update(t, dt, &mut be);
+    }
+    assert_eq!(b.mode(), Mode::Holding);
+    assert_eq!(*b.setpoints(), measured);
+    assert_eq!(b.counters().vents, 1);
 }
 
 /// The emergency stop ramps every chamber to P0 exactly as venting does (same rate, same
@@ -248,8 +272,9 @@ fn emergency_stop_vents_ignores_commands_and_resumes_from_measured() {
     assert_eq!(*b.setpoints(), before);
 }
 
-/// Released, the watchdog starts afresh: no command for vent_timeout after the release
-/// vents as at start, not at once because the last command was before the stop.
+/// Released, the watchdog starts afresh, as at start: it does not vent at once because the
+/// last command was before the stop, and until a command comes it holds the measured
+/// pressures; after one, silence vents in vent_timeout.
 #[test]
 fn release_restarts_the_watchdog() {
     let (mut b, p) = bridge();
@@ -277,7 +302,27 @@ fn release_restarts_the_watchdog() {
         b.update(t, dt, &mut be);
         assert_eq!(b.mode(), Mode::Active);
     }
-    while t < released + p.vent_timeout_s + 2.0 * dt {
+    // No command since the release: it holds the measured pressures as at start, however
+    // long; a command, then silence, and the watchdog vents from the command on.
+    while t < released + 2.0 * p.vent_timeout_s {
+        t += dt;
+        b.update(t, dt, &mut be);
+    }
+    assert_eq!(b.mode(), Mode::Holding);
+    assert_eq!(*b.setpoints(), [p.p0_pa; CHAMBERS]);
+    b.command(&[1000.0; CYLINDERS], t).unwrap();
+    let commanded = t;
+    while t < commanded + p.vent_timeout_s - dt {
+        t += dt;
+        b.update(t, dt, &mut be);
+        assert_ne!(
+            b.mode(),
+            Mode::Venting,
+            "{} s after the command",
+            t - commanded
+        );
+    }
+    while t < commanded + p.vent_timeout_s + 2.0 * dt {
         t += dt;
         b.update(t, dt, &mut be);
     }

@@ -10,7 +10,8 @@ usage: pressure_bridge [--lock-step [--no-clock]] [--ros-args ...]
 
 The pressure-driver bridge: both arms' pressure commands dPc per twin cylinder to chamber
 set points P1 = P0 - dPc, P2 = P0 + dPc (eq. 13), within the valves' range and rate, with a
-watchdog that holds, then vents to P0, when commands stop.
+watchdog that holds, then vents to P0, when commands stop (before the first command it
+holds the starting set points and does not vent).
 
   --lock-step          one update per stamp t_k once commands for all 14 cylinders
                        stamped t_k have arrived (from one or several SAC processes),

@@ -482,6 +482,10 @@ impl<B: Backend> Loop<B> {
                     log::info!("{at}: ACTIVE again, following the commands")
                 }
                 Mode::Active => {}
+                Mode::Holding if !bridge.commanded() => log::warn!(
+                    "{at}: HOLDING the starting set points until the first command (no \
+                     command yet; no venting before it)"
+                ),
                 Mode::Holding => log::warn!("{at}: HOLDING the last set points (no command)"),
                 Mode::Venting => log::warn!("{at}: VENTING to P0 (no command)"),
                 Mode::Stopped => log::warn!("{at}: STOPPED (emergency stop)"),
