@@ -59,15 +59,25 @@ struct Fault {
     signal: &'static str,
 }
 
-/// Runs the launcher with `extra`, sending each of `faults` on time; asserts that it exits
-/// with one of `codes` and keeps the console quiet.
-fn launch_with_faults(
+/// A finished launch: its exit status, run directory, wall time from its start, and what it
+/// printed (stdout) and logged (stderr).
+struct Launched {
+    status: std::process::ExitStatus,
+    dir: PathBuf,
+    wall_s: f64,
+    stdout: String,
+    stderr: String,
+}
+
+/// Runs the launcher with `extra` on `domain`, its stdout and stderr in files of the scratch
+/// directory `tag`, until it exits. Every 10 ms while `watch` wants to, `watch` gets the path
+/// of the stdout file and the stderr so far, and says whether it goes on watching.
+fn watch_launcher(
     tag: &str,
     domain: &Domain,
     extra: &[&str],
-    faults: &[Fault],
-    codes: &[i32],
-) -> Run {
+    mut watch: impl FnMut(&Path, &str) -> bool,
+) -> Launched {
     let exe = bin_dir().join("pneumarm_launch");
     assert!(
         exe.is_file(),
@@ -89,22 +99,54 @@ fn launch_with_faults(
         .stdout_at(&out_path)
         .log_at(&err_path)
         .spawn();
-    let mut pending: Vec<&Fault> = faults.iter().collect();
-    let mut plant_started: Option<Instant> = None;
+    let mut watching = true;
     let status = loop {
         if let Some(status) = child.exited() {
             break status;
         }
         std::thread::sleep(std::time::Duration::from_millis(10));
-        if pending.is_empty() {
-            continue;
+        if watching {
+            let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
+            watching = watch(&out_path, &stderr);
         }
-        let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
-        let pids = started_pids(&stderr);
+    };
+    Launched {
+        status,
+        wall_s: start.elapsed().as_secs_f64(),
+        stdout: std::fs::read_to_string(&out_path).unwrap_or_default(),
+        stderr: std::fs::read_to_string(&err_path).unwrap_or_default(),
+        dir,
+    }
+}
+
+/// Runs the launcher with `extra`, sending each of `faults` on time; asserts that it exits
+/// with one of `codes` and keeps the console quiet.
+fn launch_with_faults(
+    tag: &str,
+    domain: &Domain,
+    extra: &[&str],
+    faults: &[Fault],
+    codes: &[i32],
+) -> Run {
+    let mut pending: Vec<&Fault> = faults.iter().collect();
+    let mut plant_started: Option<Instant> = None;
+    let Launched {
+        status,
+        dir,
+        wall_s,
+        stdout,
+        stderr,
+    } = watch_launcher(tag, domain, extra, |_, stderr| {
+        if pending.is_empty() {
+            return false;
+        }
+        let pids = started_pids(stderr);
         if plant_started.is_none() && pids.iter().any(|(n, _)| n == "plant") {
             plant_started = Some(Instant::now());
         }
-        let Some(t0) = plant_started else { continue };
+        let Some(t0) = plant_started else {
+            return true;
+        };
         while let Some(f) = pending.first() {
             if t0.elapsed().as_secs_f64() < f.at_s {
                 break;
@@ -129,10 +171,8 @@ fn launch_with_faults(
             assert!(ok, "kill -{} {pid} failed", f.signal);
             pending.remove(0);
         }
-    };
-    let wall_s = start.elapsed().as_secs_f64();
-    let stdout = std::fs::read_to_string(&out_path).unwrap_or_default();
-    let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
+        !pending.is_empty()
+    });
     assert!(
         pending.is_empty(),
         "the run ended before every fault was sent:\n{stdout}\n{stderr}"
@@ -1604,25 +1644,6 @@ fn a_recorder_short_of_cpu_at_the_end_still_records_the_whole_run() {
     use std::sync::Arc;
     let _one = RUNS.lock().unwrap_or_else(|p| p.into_inner());
     let domain = BALL_HANDLING_MORE.claim_fixed(101);
-    let exe = bin_dir().join("pneumarm_launch");
-    assert!(
-        exe.is_file(),
-        "{} is missing: build the nodes first",
-        exe.display()
-    );
-    let scratch = scratch_dir!("starved_recorder");
-    let dir = scratch.join("run");
-    let _ = std::fs::remove_dir_all(&dir);
-    let (out_path, err_path) = (scratch.join("stdout.txt"), scratch.join("stderr.txt"));
-    let mut child = NodeProcess::command(&exe)
-        .arg("--run-dir")
-        .arg(&dir)
-        .args(["--domain", &domain.to_string(), "--no-report"])
-        .args(["--progress-every", "0.05"])
-        .current_dir(repo::repo_root())
-        .stdout_at(&out_path)
-        .log_at(&err_path)
-        .spawn();
     let stop = Arc::new(AtomicBool::new(false));
     let mut hogs = Vec::new();
     let mut plant_started: Option<Instant> = None;
@@ -1630,22 +1651,24 @@ fn a_recorder_short_of_cpu_at_the_end_still_records_the_whole_run() {
     let mut starved_tids = 0;
     let mut starved_at: Option<Instant> = None;
     let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.exited() {
-            break status;
-        }
+    let extra = ["--no-report", "--progress-every", "0.05"];
+    let Launched {
+        status,
+        dir,
+        stdout,
+        stderr,
+        ..
+    } = watch_launcher("starved_recorder", &domain, &extra, |out_path, stderr| {
         assert!(start.elapsed() < STOP_WITHIN, "the run did not end");
-        std::thread::sleep(Duration::from_millis(10));
-        let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
-        let pids = started_pids(&stderr);
+        let pids = started_pids(stderr);
         if plant_started.is_none() && pids.iter().any(|(n, _)| n == "plant") {
             plant_started = Some(Instant::now());
         }
         if plant_started.is_none() {
-            continue;
+            return true;
         }
         // The progress lines: `t = 85.3 s  lower  9.6x real time  …`.
-        let sim_s = std::fs::read_to_string(&out_path)
+        let sim_s = std::fs::read_to_string(out_path)
             .unwrap_or_default()
             .lines()
             .filter_map(|l| {
@@ -1689,13 +1712,12 @@ fn a_recorder_short_of_cpu_at_the_end_still_records_the_whole_run() {
         if finished_seen.is_some_and(|f| f.elapsed() > Duration::from_millis(300)) {
             stop.store(true, Ordering::Relaxed);
         }
-    };
+        true
+    });
     stop.store(true, Ordering::Relaxed);
     for h in hogs {
         h.join().unwrap();
     }
-    let stdout = std::fs::read_to_string(&out_path).unwrap_or_default();
-    let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
     println!("{stdout}");
     assert!(
         starved_tids > 0,
@@ -1711,12 +1733,8 @@ fn a_recorder_short_of_cpu_at_the_end_still_records_the_whole_run() {
     let bag = Bag::open(dir.join("bag")).unwrap();
     let mut checked = 0;
     for info in pneumarm_interfaces::topics::all() {
-        use pneumarm_interfaces::topics::{QosDurability, QosReliability};
         // Reliable, volatile and stamped first (TFMessage is a list of stamped transforms).
-        if info.qos.reliability != QosReliability::Reliable
-            || info.qos.durability != QosDurability::Volatile
-            || info.name == "/tf"
-        {
+        if !info.qos.is_reliable_volatile() || info.name == "/tf" {
             continue;
         }
         let stamps = header_stamps(&bag, info.name);

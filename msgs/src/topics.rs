@@ -96,6 +96,12 @@ impl TopicQos {
         }
     }
 
+    /// Reliable and volatile: every sample published is repaired until received, and only
+    /// live ones go to a reader (not a latched topic's kept sample, nor a best-effort stream).
+    pub fn is_reliable_volatile(&self) -> bool {
+        self.reliability == QosReliability::Reliable && self.durability == QosDurability::Volatile
+    }
+
     /// As docs/TOPICS.md writes it: the profile's name (`default`, `sensor`, `latched`,
     /// `clock`), or `reliable, volatile, keep last 1000`.
     pub fn describe(&self) -> String {

@@ -221,6 +221,14 @@ struct Options {
     pin: bool,
 }
 
+/// The value `v` of `flag`: seconds, finite and > 0.
+fn seconds(flag: &str, v: &str) -> Result<f64, String> {
+    v.parse::<f64>()
+        .ok()
+        .filter(|d| d.is_finite() && *d > 0.0)
+        .ok_or(format!("{flag} {v:?}: expected seconds > 0"))
+}
+
 fn parse(args: &[String]) -> Result<Options, String> {
     let mut o = Options {
         real_time: false,
@@ -258,32 +266,12 @@ fn parse(args: &[String]) -> Result<Options, String> {
             "--paper-structure" => o.paper_structure = true,
             "--plant-params" => o.plant_params = Some(value("a file")?.into()),
             "--bin-dir" => o.bin_dir = Some(value("a directory")?.into()),
-            "--duration" => {
-                let v = value("seconds")?;
-                o.duration_s = Some(
-                    v.parse::<f64>()
-                        .ok()
-                        .filter(|d| d.is_finite() && *d > 0.0)
-                        .ok_or(format!("--duration {v:?}: expected seconds > 0"))?,
-                );
-            }
+            "--duration" => o.duration_s = Some(seconds(a, &value("seconds")?)?),
             "--stall-timeout" => {
-                let v = value("seconds")?;
-                let s = v
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|d| d.is_finite() && *d > 0.0)
-                    .ok_or(format!("--stall-timeout {v:?}: expected seconds > 0"))?;
-                o.stall_timeout = Duration::from_secs_f64(s);
+                o.stall_timeout = Duration::from_secs_f64(seconds(a, &value("seconds")?)?);
             }
             "--progress-every" => {
-                let v = value("seconds")?;
-                let s = v
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|d| d.is_finite() && *d > 0.0)
-                    .ok_or(format!("--progress-every {v:?}: expected seconds > 0"))?;
-                o.progress_every = Duration::from_secs_f64(s);
+                o.progress_every = Duration::from_secs_f64(seconds(a, &value("seconds")?)?);
             }
             "--respawn" => {
                 let v = value("a count")?;
@@ -772,9 +760,8 @@ struct Monitor<'n> {
     status: progress::Status,
     /// The newest `/clock` (lock-step: the newest phase stamp), ns.
     clock_ns: Option<i128>,
-    /// Per chain key, the newest stamp the recorder reported, ns.
-    latest: HashMap<&'static str, i128>,
-    /// Per recorded topic (as the recorder names it), the newest stamp it reported, ns.
+    /// Per recorded topic (as the recorder names it), the newest stamp it reported, ns: how
+    /// far each link of the chain has come, and at the end whether the recorder has it all.
     recorded: HashMap<String, i128>,
     /// The newest phase stamp received: the task's own time, ns.
     phase_ns: Option<i128>,
@@ -783,45 +770,17 @@ struct Monitor<'n> {
     finished: Option<(&'static str, i128)>,
 }
 
-/// The chain in order: the launcher's key, the topic as the recorder names it in `/diagnostics`,
-/// and the node that publishes it.
-const CHAIN_TOPICS: [(&str, &str, &str); 8] = [
-    ("joint_states", topics::JOINT_STATES.name(), "plant"),
-    (
-        "ref_left",
-        topics::IMPEDANCE_REFERENCE.name(Arm::Left),
-        "ball_task",
-    ),
-    (
-        "ref_right",
-        topics::IMPEDANCE_REFERENCE.name(Arm::Right),
-        "ball_task",
-    ),
-    (
-        "imp_left",
-        topics::IMPEDANCE_STATE.name(Arm::Left),
-        "left_impedance",
-    ),
-    (
-        "imp_right",
-        topics::IMPEDANCE_STATE.name(Arm::Right),
-        "right_impedance",
-    ),
-    (
-        "cmd_left",
-        topics::PRESSURE_COMMAND.name(Arm::Left),
-        "left_sac",
-    ),
-    (
-        "cmd_right",
-        topics::PRESSURE_COMMAND.name(Arm::Right),
-        "right_sac",
-    ),
-    (
-        "setpoints",
-        topics::PRESSURE_SETPOINTS.name(),
-        "pressure_bridge",
-    ),
+/// The chain in order: the topic as the recorder names it in `/diagnostics`, and the node
+/// that publishes it.
+const CHAIN_TOPICS: [(&str, &str); 8] = [
+    (topics::JOINT_STATES.name(), "plant"),
+    (topics::IMPEDANCE_REFERENCE.name(Arm::Left), "ball_task"),
+    (topics::IMPEDANCE_REFERENCE.name(Arm::Right), "ball_task"),
+    (topics::IMPEDANCE_STATE.name(Arm::Left), "left_impedance"),
+    (topics::IMPEDANCE_STATE.name(Arm::Right), "right_impedance"),
+    (topics::PRESSURE_COMMAND.name(Arm::Left), "left_sac"),
+    (topics::PRESSURE_COMMAND.name(Arm::Right), "right_sac"),
+    (topics::PRESSURE_SETPOINTS.name(), "pressure_bridge"),
 ];
 
 fn ns(t: &Time) -> i128 {
@@ -853,7 +812,6 @@ impl<'n> Monitor<'n> {
             link_lost_s: None,
             status: progress::Status::default(),
             clock_ns: None,
-            latest: HashMap::new(),
             recorded: HashMap::new(),
             phase_ns: None,
             finished: None,
@@ -919,13 +877,8 @@ impl<'n> Monitor<'n> {
                     };
                     let e = self.recorded.entry(topic.to_string()).or_insert(t);
                     *e = (*e).max(t);
-                    let Some((k, _, _)) = CHAIN_TOPICS.iter().find(|(_, t, _)| *t == topic) else {
-                        continue;
-                    };
-                    let e = self.latest.entry(k).or_insert(t);
-                    *e = (*e).max(t);
                     // Lock-step: the plant's time also when the task never answers.
-                    if self.clock.is_none() && *k == "joint_states" {
+                    if self.clock.is_none() && topic == topics::JOINT_STATES.name() {
                         self.reached(t);
                     }
                 }
@@ -933,38 +886,28 @@ impl<'n> Monitor<'n> {
         }
     }
 
-    /// The recorded topics that the recorder has not yet received up to `t`, ns, with the
-    /// newest stamp it has of each. Only the table's reliable, volatile topics count: every
-    /// one of them is published at least once per period up to the task's last stamp, while
-    /// a latched topic's only sample is older and a best-effort one (`/clock`) may lose its
-    /// last by design.
-    fn recorder_behind(&self, t: i128) -> Vec<(&str, i128)> {
-        behind(&self.recorded, t)
-    }
-
     /// The first link of the chain that has not answered the newest state: its topic and the
     /// node that publishes it.
     fn silent(&self) -> Option<(&'static str, &'static str, f64)> {
-        let t = *self.latest.get("joint_states")?;
+        let t = *self.recorded.get(CHAIN_TOPICS[0].0)?;
         // After the states, each link answers the one before it.
-        CHAIN_TOPICS[1..].iter().find_map(|&(k, topic, node)| {
-            let seen = self.latest.get(k).copied().unwrap_or(i128::MIN);
+        CHAIN_TOPICS[1..].iter().find_map(|&(topic, node)| {
+            let seen = self.recorded.get(topic).copied().unwrap_or(i128::MIN);
             (seen < t).then_some((topic, node, t as f64 * 1e-9))
         })
     }
 }
 
-/// Of the recorder's newest stamps per topic, the topics not yet received up to `t`, ns,
-/// sorted: [`Monitor::recorder_behind`].
+/// Of the recorder's newest stamps per topic, those it has not yet received up to `t`, ns,
+/// with the newest stamp it has of each, sorted. Only the table's reliable, volatile topics
+/// count: every one of them is published at least once per period up to the task's last
+/// stamp, while a latched topic's only sample is older and a best-effort one (`/clock`) may
+/// lose its last by design.
 fn behind(recorded: &HashMap<String, i128>, t: i128) -> Vec<(&str, i128)> {
     let mut behind: Vec<(&str, i128)> = recorded
         .iter()
         .filter(|(name, &newest)| {
-            newest < t
-                && topics::find(name).is_some_and(|info| {
-                    info.qos.reliability == topics::QosReliability::Reliable
-                        && info.qos.durability == topics::QosDurability::Volatile
-                })
+            newest < t && topics::find(name).is_some_and(|info| info.qos.is_reliable_volatile())
         })
         .map(|(name, &newest)| (name.as_str(), newest))
         .collect();
@@ -976,8 +919,8 @@ fn behind(recorded: &HashMap<String, i128>, t: i128) -> Vec<(&str, i128)> {
 const RECORDER_CATCH_UP: Duration = Duration::from_secs(10);
 
 /// At a normal end, before any node is stopped: waits until the recorder has received every
-/// recorded topic up to `target`, the finished node's last stamp, ns
-/// ([`Monitor::recorder_behind`]), at most [`RECORDER_CATCH_UP`]. The node that ended the
+/// recorded topic up to `target`, the finished node's last stamp, ns ([`behind`]), at most
+/// [`RECORDER_CATCH_UP`]. The node that ended the
 /// run is still there ([`pneumarm_node::runtime::LINGER`]).
 ///
 /// A node stopped while the recorder is behind takes with it what it sent and the recorder has
@@ -989,8 +932,8 @@ fn await_recorder(monitor: &mut Monitor, launch: &mut Launch, shutdown: &Shutdow
     let start = Instant::now();
     loop {
         monitor.drain();
-        let behind = monitor.recorder_behind(target);
-        if behind.is_empty() && !monitor.recorded.is_empty() {
+        let lagging = behind(&monitor.recorded, target);
+        if lagging.is_empty() && !monitor.recorded.is_empty() {
             log::info!(
                 "the recorder has every topic up to t = {:.2} s ({:.2} s after the end)",
                 target as f64 * 1e-9,
@@ -1007,7 +950,7 @@ fn await_recorder(monitor: &mut Monitor, launch: &mut Launch, shutdown: &Shutdow
             return;
         }
         if start.elapsed() > RECORDER_CATCH_UP {
-            let list: Vec<String> = behind
+            let list: Vec<String> = lagging
                 .iter()
                 .map(|(topic, t)| format!("{topic} up to {:.2} s", *t as f64 * 1e-9))
                 .collect();
@@ -1029,6 +972,7 @@ fn await_recorder(monitor: &mut Monitor, launch: &mut Launch, shutdown: &Shutdow
         std::thread::sleep(Duration::from_millis(10));
     }
 }
+
 /// How long the launcher looks for another run's nodes on its domain before it starts its own.
 const GRAPH_LOOK: Duration = Duration::from_millis(300);
 

@@ -55,30 +55,45 @@ impl<'n> Diagnostics<'n> {
         values: &[(String, u64)],
     ) {
         self.last = Some(Instant::now());
-        let status = DiagnosticStatus {
-            level: if rejected > 0 {
-                DiagnosticStatus::WARN
-            } else {
-                DiagnosticStatus::OK
-            },
-            name: self.name.clone(),
+        let level = if rejected > 0 {
+            DiagnosticStatus::WARN
+        } else {
+            DiagnosticStatus::OK
+        };
+        let values = values
+            .iter()
+            .map(|(k, v)| KeyValue {
+                key: k.clone(),
+                value: v.to_string(),
+            })
+            .collect();
+        let _ = self
+            .publisher
+            .publish(status(stamp, &self.name, level, message, values));
+    }
+}
+
+/// One node's status as `/diagnostics` carries it: named `name`, of `level`, with `message`
+/// and `values`.
+pub fn status(
+    stamp: Time,
+    name: &str,
+    level: u8,
+    message: String,
+    values: Vec<KeyValue>,
+) -> DiagnosticArray {
+    DiagnosticArray {
+        header: Header {
+            stamp,
+            frame_id: String::new(),
+        },
+        status: vec![DiagnosticStatus {
+            level,
+            name: name.to_string(),
             message,
             hardware_id: String::new(),
-            values: values
-                .iter()
-                .map(|(k, v)| KeyValue {
-                    key: k.clone(),
-                    value: v.to_string(),
-                })
-                .collect(),
-        };
-        let _ = self.publisher.publish(DiagnosticArray {
-            header: Header {
-                stamp,
-                frame_id: String::new(),
-            },
-            status: vec![status],
-        });
+            values,
+        }],
     }
 }
 

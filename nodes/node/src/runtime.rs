@@ -25,7 +25,6 @@ use std::time::Duration;
 use pneumarm_interfaces::builtin_interfaces::Time;
 
 use pneumarm_interfaces::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
-use pneumarm_interfaces::std_msgs::Header;
 
 use crate::node::{Node, NodeError, PendingNode, Publisher};
 use crate::param_service::{ParamRules, ParamServer};
@@ -242,9 +241,8 @@ impl<O> Context<'_, O> {
     /// The loop ended by itself (the task's DONE held, the plant's duration up) after the
     /// stamp `last`. With [`LINGER`] the node says so on `/diagnostics` (a status named
     /// after it, message `finished`, key [`FINISHED_AT`]: `last` as `SEC.NANOSEC`, s),
-    /// repeated every second,
-    /// and waits for SIGINT/SIGTERM with its endpoints alive; otherwise, or when a stop was
-    /// asked for already, it returns at once.
+    /// repeated every second, and waits for SIGINT/SIGTERM with its endpoints alive;
+    /// otherwise, or when a stop was asked for already, it returns at once.
     pub fn finished(&self, last: &Time) {
         let Some(publisher) = &self.ending else {
             return;
@@ -257,23 +255,16 @@ impl<O> Context<'_, O> {
              reader still gets everything",
             crate::time::secs_from_time(last)
         );
-        let name = self.node.fully_qualified_name();
-        let status = DiagnosticArray {
-            header: Header {
-                stamp: crate::time::wall_now(),
-                frame_id: String::new(),
-            },
-            status: vec![DiagnosticStatus {
-                level: DiagnosticStatus::OK,
-                name,
-                message: "finished".to_string(),
-                hardware_id: String::new(),
-                values: vec![KeyValue {
-                    key: FINISHED_AT.to_string(),
-                    value: format!("{}.{:09}", last.sec, last.nanosec),
-                }],
+        let status = crate::diagnostics::status(
+            crate::time::wall_now(),
+            &self.node.fully_qualified_name(),
+            DiagnosticStatus::OK,
+            "finished".to_string(),
+            vec![KeyValue {
+                key: FINISHED_AT.to_string(),
+                value: format!("{}.{:09}", last.sec, last.nanosec),
             }],
-        };
+        );
         let mut last = None::<std::time::Instant>;
         while !self.shutdown.requested() {
             if last.is_none_or(|l| l.elapsed() >= FINISHED_REPEAT) {
