@@ -27,6 +27,13 @@
     subsystems: [1, 2, 3, 4]
     input_timeout_s: 0.05              # real time: inputs stamped older are stale (joint states: no step; impedance states: held)
     input_wait_warn_s: 3.0             # warn once if an input is missing this long after start
+    # Step only while the pressure bridge follows the commands (/pressure_bridge/state
+    # ACTIVE, stamped at most bridge_state_timeout_s ago); otherwise command its set points
+    # and integrate and adapt nothing (a controller whose commands go nowhere winds up), and
+    # take over bumplessly when it follows. Not in a lock-step experiment (--no-clock), whose
+    # plant waits for every set point.
+    wait_for_bridge: true
+    bridge_state_timeout_s: 0.25
     control_period_s: 0.01             # the paper's sampling time
     # |dPc| per twin cylinder: P0 - atmosphere = 3.92e5 Pa (params/plant.yaml), so that
     # P1 = P0 - dPc never goes below the atmosphere (the supply leaves the same margin above).

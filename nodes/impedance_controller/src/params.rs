@@ -124,6 +124,15 @@ declare! {
         /// Real time: an input stamped longer ago than this (on the node's clock) is stale,
         /// and the controller does not step.
         input_timeout_s: f64 = 0.1, "s", Range::open_closed(0.0, 60.0), read_only;
+        /// While the pressure bridge's newest state (`/pressure_bridge/state`) does not say
+        /// ACTIVE, start again from the measured arm each step (θ_m = θ, the model at the
+        /// measured pose), so that θ_m does not run away from an arm whose valves do not
+        /// follow. Not with `--no-clock`, whose plant waits for every set point. false: step
+        /// whatever the bridge does.
+        wait_for_bridge: bool = true, "", Range::Any, read_only;
+        /// With `wait_for_bridge`: a bridge state stamped longer ago than this (on the node's
+        /// clock) is too old to say the bridge follows.
+        bridge_state_timeout_s: f64 = 0.25, "s", Range::open_closed(0.0, 10.0), read_only;
     }
 }
 
@@ -134,7 +143,11 @@ impl Default for NodeParams {
 }
 
 /// The top-level keys of the node's own parameters ([`NodeParams`]), not the core's.
-pub const SHELL_KEYS: &[&str] = &["input_timeout_s"];
+pub const SHELL_KEYS: &[&str] = &[
+    "input_timeout_s",
+    "wait_for_bridge",
+    "bridge_state_timeout_s",
+];
 
 #[derive(Deserialize)]
 struct Section {

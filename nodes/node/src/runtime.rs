@@ -224,6 +224,8 @@ pub struct Context<'n, O> {
     pub shutdown: &'n Shutdown,
     /// `--lock-step` or not.
     pub mode: Mode,
+    /// [`NO_CLOCK`] was given: a lock-step experiment, whose plant waits for the chain.
+    pub no_clock: bool,
     /// The node's own arguments.
     pub own: O,
     /// With [`LINGER`]: the publisher of the end's announcement, made at the start so that
@@ -395,6 +397,7 @@ impl<O: Clone> Start<O> {
             clock: &clock,
             shutdown: &self.shutdown,
             mode: self.mode,
+            no_clock: self.no_clock,
             own,
             ending,
         });

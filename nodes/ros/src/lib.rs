@@ -5,6 +5,7 @@
 //! inputs instead and compare what it returns with the bag's outputs.
 
 pub mod bridge;
+pub mod follow;
 pub mod impedance;
 pub mod plant;
 pub mod sac;

@@ -17,7 +17,7 @@ use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::geometry_msgs::{
     Point, Pose as PoseMsg, Quaternion, Twist, Vector3 as V3, Wrench, WrenchStamped,
 };
-use pneumarm_interfaces::pneumarm_msgs::{ImpedanceReference, ImpedanceState};
+use pneumarm_interfaces::pneumarm_msgs::{BridgeState, ImpedanceReference, ImpedanceState};
 use pneumarm_interfaces::rosgraph_msgs::Clock;
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::Header;
@@ -391,7 +391,8 @@ fn left_lock_step(domain: &Domain) -> NodeProcess {
         IMPEDANCE,
         domain,
         &["--lock-step"],
-        &["-r", "__ns:=/left_arm"],
+        // Alone, without a pressure bridge: stepping whatever it would say.
+        &["-r", "__ns:=/left_arm", "-p", "wait_for_bridge:=false"],
     )
 }
 
@@ -447,6 +448,93 @@ fn lock_step_answers_every_stamp_with_the_cores_state_and_follows_the_reference(
     eprintln!("impedance_controller's log:\n{log}");
     assert!(status.success(), "exited with {status}:\n{log}");
     assert!(log.contains("stopping: steps 151,"), "{log}");
+    assert_no_own_errors(&log);
+}
+
+/// Beside a real-time plant (a clock, no `--no-clock`) the node waits for the bridge: while
+/// the bridge's state says HOLDING each step starts from the measured arm (the core's
+/// `start` before its step), so θ_m stays at the held arm while the reference moves on; once
+/// the state says ACTIVE it steps on as the core does, from there.
+#[test]
+fn waiting_for_the_bridge_it_starts_from_the_measured_arm_until_the_bridge_follows() {
+    let domain = IMPEDANCE_NODE.claim();
+    let mut child = NodeProcess::start(
+        IMPEDANCE,
+        &domain,
+        &["--lock-step"],
+        &["-r", "__ns:=/left_arm"],
+    );
+    let node = peer_node(domain.id(), "/left_arm");
+    let peer = Peer::new(&node);
+    let bridge = node
+        .publisher::<BridgeState>("/pressure_bridge/state", qos::ros_default())
+        .unwrap();
+    let state = |t: &Time, mode: u8| BridgeState {
+        header: Header {
+            stamp: t.clone(),
+            frame_id: String::new(),
+        },
+        mode,
+        ..Default::default()
+    };
+    let mut s = setup(Side::Left);
+    let dt = s.core.params().control_period_s;
+    let t0 = time_from_secs(0.0);
+    bridge.publish(state(&t0, BridgeState::HOLDING)).unwrap();
+    first_exchange(&peer, &mut s, &mut child, &t0);
+    for _ in 0..10 {
+        bridge.publish(state(&t0, BridgeState::HOLDING)).unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    const HOLDING_UNTIL: u32 = 60;
+    let q = s.q[0];
+    let mut moved = 0.0f64;
+    for k in 1..=HOLDING_UNTIL + 60 {
+        let stamp = time_from_secs(k as f64 * dt);
+        let t = secs_from_time(&stamp);
+        let holding = k <= HOLDING_UNTIL;
+        let mode = if holding {
+            BridgeState::HOLDING
+        } else {
+            BridgeState::ACTIVE
+        };
+        bridge.publish(state(&stamp, mode)).unwrap();
+        if k == HOLDING_UNTIL + 1 {
+            std::thread::sleep(Duration::from_millis(300));
+        }
+        let r = moving(&s.start, t, s.f_star);
+        let rmsg = reference_msg(&stamp, &r);
+        peer.send(
+            joint_state(&stamp, &s.q),
+            wrench_msg(&stamp, s.side, &s.reading),
+            rmsg.clone(),
+        );
+        let got = peer
+            .state_at(&stamp, Duration::from_secs(5))
+            .unwrap_or_else(|| panic!("no state for t = {t}:\n{}", child.log_text()));
+        let received = as_received(&rmsg);
+        if holding {
+            s.core.start(&q, &received);
+        }
+        let out = s.core.step(&received, &s.reading, &q, dt);
+        same_as_core(&got, &out, s.side, &format!("t = {t}"));
+        let off = (JointVector::from_column_slice(&got.theta_m) - q).amax();
+        if holding {
+            assert!(off < 0.01, "t = {t}: theta_m {off} rad from the held arm");
+            moved = moved.max((r.pose.translation.vector - s.start.translation.vector).norm());
+        }
+    }
+    assert!(moved > 0.015, "the reference moved {moved} m while held");
+    let (status, log) = child.terminate();
+    eprintln!("impedance_controller's log:\n{log}");
+    assert!(status.success(), "exited with {status}:\n{log}");
+    // From t0 (no state yet, or HOLDING) to the last HOLDING one.
+    assert!(log.contains("starting from the measured arm"), "{log}");
+    assert!(
+        log.contains("the pressure bridge follows the commands"),
+        "{log}"
+    );
+    assert!(log.contains("started again for the bridge 61,"), "{log}");
     assert_no_own_errors(&log);
 }
 
@@ -591,7 +679,14 @@ fn real_time_steps_on_the_simulated_clock_and_holds_when_inputs_go_stale() {
         IMPEDANCE,
         &domain,
         &[],
-        &["-r", "__ns:=/right_arm", "-p", "use_sim_time:=true"],
+        &[
+            "-r",
+            "__ns:=/right_arm",
+            "-p",
+            "use_sim_time:=true",
+            "-p",
+            "wait_for_bridge:=false",
+        ],
     );
     let node = peer_node(domain.id(), "/right_arm");
     let peer = Peer::new(&node);

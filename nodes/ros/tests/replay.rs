@@ -129,7 +129,8 @@ fn the_sac_controllers_replay_their_bag_bit_for_bit() {
             lp.buffer(m, None);
             for (c, s) in lp.take_complete() {
                 commands.push(c);
-                states.push(s);
+                // Lock-step: the loop does not wait for the bridge, every step has its state.
+                states.push(s.expect("a step's state"));
             }
         }
         assert_eq!(lp.counts().reference_holds, 0, "{ns}: holds in the replay");

@@ -10,7 +10,7 @@ use nalgebra::SVector;
 use pneumarm_description::Side;
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::{
-    ChamberPressures, ImpedanceState, PressureCommand, SacState,
+    BridgeState, ChamberPressures, ImpedanceState, PressureCommand, SacState,
 };
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_interfaces::std_msgs::Header;
@@ -256,7 +256,15 @@ fn lock_step_publishes_one_command_per_stamp_equal_to_the_core_with_the_preset()
         SAC,
         &domain,
         &["--lock-step"],
-        &["-r", "__ns:=/left_arm", "-p", "arm:=left"],
+        // Alone, without a pressure bridge: stepping whatever it would say.
+        &[
+            "-r",
+            "__ns:=/left_arm",
+            "-p",
+            "arm:=left",
+            "-p",
+            "wait_for_bridge:=false",
+        ],
     );
     let node = fake_node(domain.id());
     let fake = Fake::new(&node);
@@ -347,6 +355,152 @@ fn lock_step_publishes_one_command_per_stamp_equal_to_the_core_with_the_preset()
     assert_no_own_errors(&log);
 }
 
+/// The bridge's state for stamp `t`: `mode`, the left arm's chambers at P0 ∓ ΔPc of
+/// [`bridge_delta_p`], the right's at P0.
+fn bridge_state(t: &Time, mode: u8) -> BridgeState {
+    let dp = bridge_delta_p();
+    let mut setpoints_pa = Vec::new();
+    for side in Side::BOTH {
+        for c in 0..14 {
+            let d = if side == Side::Left { dp[c / 2] } else { 0.0 };
+            setpoints_pa.push(if c % 2 == 0 { P0 - d } else { P0 + d });
+        }
+    }
+    BridgeState {
+        header: header(t),
+        mode,
+        setpoints_pa,
+        ..Default::default()
+    }
+}
+
+/// The ΔPc the bridge's set points apply to the left arm (not the measured ones).
+fn bridge_delta_p() -> [f64; 7] {
+    std::array::from_fn(|c| 8_000.0 * c as f64 - 20_000.0)
+}
+
+/// Beside a real-time plant (a clock, no `--no-clock`) the node waits for the bridge: while
+/// the bridge's state says HOLDING it commands the ΔPc the bridge's set points apply and
+/// publishes no `sac_state` (tracking: nothing integrated or adapted); once the state says
+/// ACTIVE it steps, its first command is the applied ΔPc (bumpless), and every command is
+/// the core's after the same tracking (`ArmSac::track`, then `step`).
+#[test]
+fn waiting_for_the_bridge_it_tracks_its_set_points_then_takes_over_bumplessly() {
+    let domain = SAC_NODE.claim();
+    let mut child = NodeProcess::start(
+        SAC,
+        &domain,
+        &["--lock-step"],
+        &["-r", "__ns:=/left_arm", "-p", "arm:=left"],
+    );
+    let node = fake_node(domain.id());
+    let fake = Fake::new(&node);
+    let bridge = node
+        .publisher::<BridgeState>("/pressure_bridge/state", qos::ros_default())
+        .unwrap();
+    let names = [
+        "left_c1", "left_c2", "left_c3", "left_c4", "left_c5", "left_c6", "left_c7",
+    ];
+    let stamp_of = |k: u32| time_from_secs(5.0 + 0.01 * k as f64);
+    let applied = bridge_delta_p();
+    // HOLDING from before the first input on.
+    for _ in 0..50 {
+        bridge
+            .publish(bridge_state(&stamp_of(0), BridgeState::HOLDING))
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let (mut all, mut states) = (Vec::new(), Vec::new());
+    let first = first_answer(&fake, &mut child, &stamp_of(0), &mut all);
+    let tracked_measured = |m: &PressureCommand| {
+        m.delta_p_pa
+            .iter()
+            .zip(measured_delta_p())
+            .all(|(g, e)| (g - e).abs() <= 1e-6)
+    };
+    // The bridge's state could have come after the first inputs: then the measured ΔPc.
+    if !tracked_measured(&first) {
+        check_command(&first, &names, &applied, "t0");
+    }
+    const HOLDING_UNTIL: u32 = 20;
+    for k in 1..=HOLDING_UNTIL {
+        let stamp = stamp_of(k);
+        bridge
+            .publish(bridge_state(&stamp, BridgeState::HOLDING))
+            .unwrap();
+        fake.send(k, &stamp);
+        let m = stamped(
+            &fake.commands,
+            &mut all,
+            &stamp,
+            |m| &m.header.stamp,
+            Instant::now() + Duration::from_secs(5),
+        )
+        .unwrap_or_else(|| panic!("no command for {k}:\n{}", child.log_text()));
+        if k > 5 || !tracked_measured(&m) {
+            check_command(&m, &names, &applied, &format!("tracking, {k}"));
+        }
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    states.extend(fake.states.take_all());
+    assert!(
+        states.is_empty(),
+        "no sac_state while tracking: {}",
+        states.len()
+    );
+
+    // ACTIVE: it steps, from the applied ΔPc on, as the core does after tracking.
+    let mut core = ArmSac::new(SacConfig::shipped().arm(Side::Left)).unwrap();
+    assert!(core.preset_output(&measured_delta_p()));
+    assert_eq!(core.track(&applied), Some(applied));
+    bridge
+        .publish(bridge_state(
+            &stamp_of(HOLDING_UNTIL + 1),
+            BridgeState::ACTIVE,
+        ))
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    for k in HOLDING_UNTIL + 1..=HOLDING_UNTIL + 20 {
+        let stamp = stamp_of(k);
+        bridge
+            .publish(bridge_state(&stamp, BridgeState::ACTIVE))
+            .unwrap();
+        fake.send(k, &stamp);
+        let deadline = Instant::now() + Duration::from_secs(5);
+        let m = stamped(
+            &fake.commands,
+            &mut all,
+            &stamp,
+            |m| &m.header.stamp,
+            deadline,
+        )
+        .unwrap_or_else(|| panic!("no command for {k}:\n{}", child.log_text()));
+        let o = core.step(&input_at(k), 0.01);
+        if k == HOLDING_UNTIL + 1 {
+            for (g, e) in o.delta_p_pa.iter().zip(applied) {
+                assert!((g - e).abs() < 1e-6, "bumpless: {:?}", o.delta_p_pa);
+            }
+        }
+        check_command(&m, &names, &o.delta_p_pa, &format!("step {k}"));
+        stamped(
+            &fake.states,
+            &mut states,
+            &stamp,
+            |m| &m.header.stamp,
+            deadline,
+        )
+        .unwrap_or_else(|| panic!("no sac_state for {k}"));
+    }
+    let (status, log) = child.terminate();
+    eprintln!("sac_controller's log:\n{log}");
+    assert!(status.success(), "exited with {status}:\n{log}");
+    assert!(log.contains("the pressure bridge is HOLDING"), "{log}");
+    assert!(log.contains("taking over bumplessly"), "{log}");
+    assert!(log.contains("stopping: steps 20,"), "{log}");
+    assert!(log.contains("take-overs 1,"), "{log}");
+    assert_no_own_errors(&log);
+}
+
 #[test]
 fn one_subsystem_commands_only_its_cylinders_and_survives_nan_joint_states() {
     let domain = SAC_NODE.claim();
@@ -361,6 +515,8 @@ fn one_subsystem_commands_only_its_cylinders_and_survives_nan_joint_states() {
             "arm:=left",
             "-p",
             "subsystems:=[2]",
+            "-p",
+            "wait_for_bridge:=false",
         ],
     );
     let node = fake_node(domain.id());

@@ -169,6 +169,12 @@ pub struct Counters {
     pub integrator_frozen_steps: u64,
     /// Steps at which the integral was scaled back to the pressure range.
     pub integrator_clamped_steps: u64,
+    /// Periods spent tracking the applied pressures ([`SacSubsystem::track`]): the valves
+    /// did not follow this controller, nothing was integrated or adapted.
+    pub tracking_periods: u64,
+    /// Take-overs after tracking: the reference model restarted from the measurement, the
+    /// output from the applied pressures.
+    pub take_overs: u64,
 }
 
 /// Per-step coefficients for one step length h.
@@ -207,6 +213,8 @@ pub struct SacSubsystem<const M: usize, const Z: usize> {
     /// A preset is waiting for the next start, which subtracts that step's feedforward from
     /// it so that the first output is still the preset value.
     preset_pending: bool,
+    /// Tracking since the last step ([`SacSubsystem::track`]); the next step is a take-over.
+    tracking: bool,
     x_r: SVector<f64, M>,
     u_r_prev: SVector<f64, M>,
     k_i: SMatrix<f64, M, Z>,
@@ -273,6 +281,7 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
             p: params,
             started: false,
             preset_pending: false,
+            tracking: false,
             x_r: SVector::zeros(),
             u_r_prev: SVector::zeros(),
             k_i: params.initial_gain,
@@ -294,6 +303,7 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
     pub fn reset(&mut self) {
         self.started = false;
         self.preset_pending = false;
+        self.tracking = false;
         self.x_r = SVector::zeros();
         self.u_r_prev = SVector::zeros();
         self.k_i = self.p.initial_gain;
@@ -309,7 +319,8 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
     /// Presets the integral so that the next start's first output is `delta_p_pa` (ΔPc per
     /// twin cylinder, Pa, our input order), e.g. the pressure differences measured when the
     /// controller takes over an arm that is holding itself: a bumpless transfer. At a start
-    /// e = 0 and K(0) has no x_r, u_r entries, so the output is the integral's alone. Limited
+    /// e = 0, and what u_SAC = K z gives (nothing with K(0), which has no x_r, u_r entries)
+    /// is taken out of the integral with the feedforward. Limited
     /// to ±`delta_p_max_pa` like the integral itself; false (nothing changes) if the value is
     /// not finite or H's K_H is singular. The first step's torque feedforward is taken out of
     /// the integral at that step, so the first output is still `delta_p_pa`.
@@ -332,6 +343,32 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
         self.w = w;
         self.preset_pending = true;
         true
+    }
+
+    /// A period in which the valves do not follow this controller (the pressure bridge holds
+    /// its set points before its first command, holds them for a lost link, vents or is
+    /// stopped), `applied_pa` being the ΔPc they apply (per twin cylinder, Pa, our input
+    /// order). Nothing is stepped: the adaptive gains K_I keep what they have learned; the
+    /// integral is preset so that the output equals `applied_pa`, and the next
+    /// [`step`](Self::step) restarts the reference model from the measurement (as at the
+    /// first start). So the controller neither winds up while its commands go nowhere (its
+    /// integral and K_I would otherwise grow on an error it cannot act on, and the arm
+    /// would take a violent step when the valves follow again) nor jumps when they do: its
+    /// first output after tracking is `applied_pa`. Returns that output (what to command
+    /// meanwhile, so that the bridge takes over from its own set points), or None (nothing
+    /// changes) if the value is not finite or K_H is singular.
+    pub fn track(&mut self, applied_pa: &SVector<f64, M>) -> Option<SVector<f64, M>> {
+        if !self.preset_output(applied_pa) {
+            return None;
+        }
+        let max = self.p.delta_p_max_pa;
+        let out = applied_pa.map(|v| v.clamp(-max, max));
+        self.counters.tracking_periods += 1;
+        self.tracking = true;
+        self.started = false;
+        self.gap_s = 0.0;
+        self.last.delta_p_pa = out;
+        Some(out)
     }
 
     /// The parameters in force.
@@ -509,8 +546,11 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
             );
         let mut w_prev = self.w;
         if restart && self.preset_pending {
+            // The preset is the whole first output: the feedforward and u_SAC (zero at the
+            // first start, e = 0 and K(0) without x_r, u_r entries; not after tracking, with
+            // K_I as learned) come out of the integral.
             if let Some(inv) = self.integral_to_pa.try_inverse() {
-                w_prev -= inv * feedforward_pa;
+                w_prev -= inv * feedforward_pa + u_sac;
             }
         }
         let w_try = w_prev + (-e).component_mul(&a.integrator_gain) * c.h;
@@ -557,6 +597,9 @@ impl<const M: usize, const Z: usize> SacSubsystem<M, Z> {
         }
         if restart && self.started {
             self.counters.restarts += 1;
+        }
+        if std::mem::take(&mut self.tracking) {
+            self.counters.take_overs += 1;
         }
         self.counters.saturated_steps += u64::from(saturated);
         self.counters.integrator_frozen_steps += u64::from(frozen);
@@ -697,6 +740,29 @@ impl ArmSac {
             ));
         }
         ok
+    }
+
+    /// A period of tracking for all four subsystems (see [`SacSubsystem::track`]): ΔPc
+    /// applied per twin cylinder, Pa, plant order. Returns what to command meanwhile (the
+    /// applied values, limited to each subsystem's range), or None (nothing changes) if any
+    /// subsystem refused.
+    pub fn track(&mut self, applied_pa: &[f64; 7]) -> Option<[f64; 7]> {
+        let s1 = SVector::<f64, 1>::new(applied_pa[0]);
+        let pairs: [SVector<f64, 2>; 3] = std::array::from_fn(|k| {
+            SVector::<f64, 2>::new(applied_pa[1 + 2 * k], applied_pa[2 + 2 * k])
+        });
+        // Checked first, so that all or none track.
+        if !applied_pa.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let mut out = [0.0; 7];
+        out[0] = self.s1.track(&s1)?[0];
+        for (k, a) in self.actuators.iter_mut().enumerate() {
+            let o = a.track(&pairs[k])?;
+            out[1 + 2 * k] = o[0];
+            out[2 + 2 * k] = o[1];
+        }
+        Some(out)
     }
 
     /// Replaces all four subsystems' parameters online, bumplessly (see

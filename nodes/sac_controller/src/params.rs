@@ -929,6 +929,15 @@ declare! {
         input_timeout_s: f64 = 0.05, "s", Range::open_closed(0.0, 10.0), online;
         /// Warn once when an input has not come this long (wall time) after the start.
         input_wait_warn_s: f64 = 3.0, "s", Range::positive(), online;
+        /// Step only while the pressure bridge's newest state (`/pressure_bridge/state`) says
+        /// ACTIVE; otherwise track its set points (command them; nothing integrated or
+        /// adapted) and take over bumplessly when it follows again. Not with `--no-clock`,
+        /// whose plant waits for every set point. false: step whatever the bridge does (a
+        /// valve driver without that state).
+        wait_for_bridge: bool = true, "", Range::Any, read_only;
+        /// With `wait_for_bridge`: a bridge state stamped longer ago than this (on the node's
+        /// clock) is too old to say the bridge follows.
+        bridge_state_timeout_s: f64 = 0.25, "s", Range::open_closed(0.0, 10.0), online;
     }
 }
 

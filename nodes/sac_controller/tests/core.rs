@@ -662,3 +662,70 @@ fn coulomb_compensation_follows_the_sprockets_target_rates() {
         assert_eq!(o.feedforward_pa[0].signum(), e.signum());
     }
 }
+
+/// While the valves do not follow, tracking integrates and adapts nothing: an arm held still
+/// 0.1 rad short of θ_m for 3 s, stepped, winds the integral and K_I up; tracked instead,
+/// K_I stays where it was learned and the command is the applied ΔPc. The step after
+/// tracking takes over bumplessly: it restarts the reference model at the measurement
+/// (e = 0), its command is the applied ΔPc exactly (with a torque feedforward, too), and it
+/// is counted as a take-over, not as a restart after a gap.
+#[test]
+fn tracking_neither_winds_up_nor_jumps_at_the_take_over() {
+    let mut p = elbow();
+    p.torque_feedforward_gain = 1.0;
+    let held = SacInput {
+        torque_feedforward: Vector2::new(1.5, -2.0),
+        ..input([0.1, 0.0], [0.2, 0.05], [0.0, 0.0])
+    };
+    let mut learned = SacMimo::new(p).unwrap();
+    for _ in 0..50 {
+        learned.step(&input([0.1, 0.0], [0.12, 0.01], [0.0, 0.0]), 0.01);
+    }
+    let k_learned = learned.last_output().gain_i;
+
+    let mut stepped = learned.clone();
+    for _ in 0..300 {
+        stepped.step(&held, 0.01);
+    }
+    let wound = stepped.last_output();
+    assert!(
+        (wound.gain_i - k_learned).amax() > 1.0 && wound.u_integral.amax() > 0.5,
+        "stepping on the held arm winds up: ΔK_I {:.3}, integral {:?}",
+        (wound.gain_i - k_learned).amax(),
+        wound.u_integral
+    );
+
+    let mut tracked = learned.clone();
+    let applied = Vector2::new(30e3, -45e3);
+    for _ in 0..300 {
+        assert_eq!(tracked.track(&applied), Some(applied));
+    }
+    assert_eq!(tracked.counters().tracking_periods, 300);
+    let o = tracked.step(&held, 0.01);
+    assert_eq!(o.e, Vector2::zeros());
+    // The model restarted at the measurement, in the channels [−θ_r, θ_b].
+    assert_eq!(o.x_r, Vector2::new(0.0, 0.1));
+    for (got, want) in o.delta_p_pa.iter().zip(applied.iter()) {
+        assert!((got - want).abs() < 1e-6, "{got} vs {want}");
+    }
+    assert!(o.feedforward_pa.amax() > 100.0, "{:?}", o.feedforward_pa);
+    // K_I as learned, but for the one step's leak towards zero (e = 0: no adaptation).
+    assert_eq!(p.adaptation.leak_target, pneumarm_sac::LeakTarget::Zero);
+    let lambda = (-p.adaptation.sigma_per_s * 0.01).exp();
+    assert!(
+        (o.gain_i - k_learned * lambda).amax() < 1e-9,
+        "K_I kept through tracking: {} vs {}",
+        o.gain_i,
+        k_learned
+    );
+    let c = tracked.counters();
+    assert_eq!((c.take_overs, c.restarts), (1, 0));
+    // Out of range is limited as the output is; non-finite changes nothing.
+    assert_eq!(
+        tracked.track(&Vector2::new(1e6, 0.0)),
+        Some(Vector2::new(p.delta_p_max_pa, 0.0))
+    );
+    let before = tracked.clone();
+    assert_eq!(tracked.track(&Vector2::new(f64::NAN, 0.0)), None);
+    assert_eq!(tracked, before);
+}

@@ -332,7 +332,7 @@ fn the_shipped_file_holds_the_declared_defaults() {
             "{key} is not declared"
         );
     }
-    assert_eq!(flat.len(), 85, "{:?}", flat.keys());
+    assert_eq!(flat.len(), 87, "{:?}", flat.keys());
     let read_only: Vec<&str> = params
         .iter()
         .filter(|p| p.read_only)
@@ -346,7 +346,8 @@ fn the_shipped_file_holds_the_declared_defaults() {
             "reference_model.b_r",
             "reference_model.hold",
             "arm",
-            "subsystems"
+            "subsystems",
+            "wait_for_bridge"
         ]
     );
     assert!(params.iter().all(|p| !p.doc.trim().is_empty()));

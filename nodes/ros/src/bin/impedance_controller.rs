@@ -52,10 +52,14 @@ fn main() -> ExitCode {
     })
 }
 
-fn run(ctx: Context<'_, ()>, lp: Loop) -> Result<(), Failure> {
+fn run(ctx: Context<'_, ()>, mut lp: Loop) -> Result<(), Failure> {
     let (node, clock) = (ctx.node, ctx.clock);
+    // The plant waits for the set points in a lock-step experiment (--no-clock): the valves
+    // follow every command there.
+    let wait_for_bridge = lp.config().shell.wait_for_bridge && !ctx.no_clock;
+    lp.set_wait_for_bridge(wait_for_bridge);
     let cfg = lp.config();
-    let io = Io::new(node, ctx.mode.lock_step())?;
+    let io = Io::new(node, ctx.mode.lock_step(), wait_for_bridge)?;
     let params = ctx.serve_parameters(config::param_rules(), config::load)?;
     log::info!(
         "{} on {}; {:?} arm; {}",
@@ -147,6 +151,7 @@ impl Shell<'_> {
         let mut values = vec![
             ("steps".to_string(), c.steps),
             ("holds".to_string(), c.holds),
+            ("restarts for the bridge".to_string(), c.restarts),
             ("missed periods".to_string(), self.ticker.missed()),
             ("undecodable".to_string(), self.io.decode_errors()),
         ];
@@ -164,8 +169,8 @@ impl Shell<'_> {
         log::info!(
             "stopping: steps {}, published {}, repeated {}, holds {}, rejected joint_states {} \
              wrench {} reference {}, out of order {}, future {}, dropped {}, pinv damped steps {} (max \
-             lambda^2 {:.3e}), limit holds {}, undecodable {}, unpublished {}, parameter \
-             changes {}, incomplete stamps {}, missed periods {}",
+             lambda^2 {:.3e}), limit holds {}, started again for the bridge {}, undecodable {}, \
+             unpublished {}, parameter changes {}, incomplete stamps {}, missed periods {}",
             c.steps,
             c.published,
             c.repeats,
@@ -179,12 +184,22 @@ impl Shell<'_> {
             c.damped_steps,
             c.max_damping,
             c.limit_held_steps,
+            c.restarts,
             self.io.decode_errors(),
             self.io.publish_failures(),
             c.parameter_changes,
             sync.incomplete,
             self.ticker.missed(),
         );
+    }
+
+    /// The bridge's states received (when waiting for it).
+    fn take_bridge_states(&mut self) {
+        if let Some(b) = &mut self.io.bridge {
+            while let Some(m) = b.take() {
+                self.lp.keep_bridge_state(&m);
+            }
+        }
     }
 
     fn run_lock_step(&mut self, shutdown: &Shutdown, clock: &Clock<'_>) -> Result<(), String> {
@@ -201,6 +216,7 @@ impl Shell<'_> {
             self.apply_parameter_changes();
             let now = clock_stamp(clock);
             self.take(|lp, m| lp.buffer(m, now));
+            self.take_bridge_states();
             for msg in self.lp.take_complete() {
                 self.io.publish(msg);
             }
@@ -229,6 +245,7 @@ impl Shell<'_> {
         while !shutdown.requested() {
             self.apply_parameter_changes();
             self.take(|lp, m| lp.keep_newest(m));
+            self.take_bridge_states();
             if let Tick::Due(now) = self.ticker.poll(clock) {
                 if let Some(msg) = self.lp.tick(&now) {
                     self.io.publish(msg);

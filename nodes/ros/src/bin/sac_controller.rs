@@ -50,8 +50,12 @@ fn main() -> ExitCode {
 
 fn run(ctx: Context<'_, ()>, mut lp: Loop) -> Result<(), Failure> {
     let node = ctx.node;
-    let io = Io::new(node, ctx.mode.lock_step())?;
     let cfg = lp.config().clone();
+    // The plant waits for the set points in a lock-step experiment (--no-clock): the valves
+    // follow every command there.
+    let wait_for_bridge = cfg.shell.wait_for_bridge && !ctx.no_clock;
+    lp.set_wait_for_bridge(wait_for_bridge);
+    let io = Io::new(node, ctx.mode.lock_step(), wait_for_bridge)?;
     let params = ctx.serve_parameters(config::param_rules(cfg.arm), config::load)?;
     let (published, subscribed) = io.topics();
     lp.set_topics([subscribed[0], subscribed[1], subscribed[2]]);
@@ -125,6 +129,15 @@ impl Shell<'_> {
         }
     }
 
+    /// The bridge's states received (when waiting for it).
+    fn take_bridge_states(&mut self) {
+        if let Some(b) = &mut self.io.bridge {
+            while let Some(m) = b.take() {
+                self.lp.keep_bridge_state(&m);
+            }
+        }
+    }
+
     /// Every received input: the chamber pressures first (the preset), then the joint and
     /// the impedance states.
     fn take(&mut self, mut f: impl FnMut(&mut Loop, &Input)) {
@@ -155,6 +168,7 @@ impl Shell<'_> {
             self.apply_parameter_changes();
             let now = clock_stamp(clock);
             self.take(|lp, m| lp.buffer(m, now));
+            self.take_bridge_states();
             let out = self.lp.take_complete();
             if !out.is_empty() {
                 last_progress = Instant::now();
@@ -189,6 +203,7 @@ impl Shell<'_> {
         while !shutdown.requested() {
             self.apply_parameter_changes();
             self.take(|lp, m| lp.keep_newest(m));
+            self.take_bridge_states();
             match self.ticker.poll(clock) {
                 Tick::Due(stamp) => {
                     if let Some((command, state)) = self.lp.tick(&stamp) {
@@ -214,6 +229,8 @@ impl Shell<'_> {
             ("steps".to_string(), c.steps),
             ("skipped periods".to_string(), c.skipped_periods),
             ("reference holds".to_string(), c.reference_holds),
+            ("tracking periods".to_string(), c.tracking_periods),
+            ("take-overs".to_string(), c.take_overs),
             ("missed periods".to_string(), self.ticker.missed()),
             ("undecodable".to_string(), self.io.decode_errors()),
         ];
@@ -231,8 +248,8 @@ impl Shell<'_> {
         log::info!(
             "stopping: steps {}, rejected joint states {}, impedance states {}, chamber \
              pressures {}; stale stamps {}, future stamps {}, skipped periods {}, reference \
-             holds {} periods in {}, core holds {}, undecodable {}, unpublished {}, parameter \
-             changes {}, missed periods {}",
+             holds {} periods in {}, tracking the bridge {} periods, take-overs {}, core holds \
+             {}, undecodable {}, unpublished {}, parameter changes {}, missed periods {}",
             c.steps,
             r.of(INPUTS[0]),
             r.of(INPUTS[1]),
@@ -242,6 +259,8 @@ impl Shell<'_> {
             c.skipped_periods,
             c.reference_holds,
             c.reference_hold_count,
+            c.tracking_periods,
+            c.take_overs,
             self.lp.core_holds(),
             self.io.decode_errors(),
             self.io.publish_failures(),

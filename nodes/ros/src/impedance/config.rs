@@ -12,8 +12,8 @@ Position-based impedance control of one hand (eq. 2 of the paper): one instance 
 chosen by the namespace, e.g. `--ros-args -r __ns:=/left_arm` loads the
 /left_arm/impedance_controller section of the built-in params/impedance.yaml.
 
-Subscribes /joint_states, wrench, impedance_reference; publishes impedance_state
-(relative names follow the namespace).
+Subscribes /joint_states, wrench, impedance_reference, /pressure_bridge/state (with
+wait_for_bridge); publishes impedance_state (relative names follow the namespace).
 
   --lock-step          one step per stamp t_k, once joint states, wrench and reference
                        stamped t_k have all arrived; the state is stamped t_k
@@ -29,6 +29,13 @@ Subscribes /joint_states, wrench, impedance_reference; publishes impedance_state
 Parameters: the controller's, see params/impedance.yaml; of the node itself:
   input_timeout_s      real time: an input stamped longer ago than this (on the node's
                        clock) is stale, and the controller does not step (default 0.1)
+  wait_for_bridge      while the pressure bridge does not follow the commands (its state
+                       not ACTIVE), start from the measured arm each period, so that
+                       theta_m does not run ahead of an arm whose valves hold (default
+                       true; not with --no-clock, where the plant waits for every set point)
+  bridge_state_timeout_s
+                       a bridge state stamped longer ago than this does not say it
+                       follows (default 0.25)
   use_sim_time         standard
 ";
 

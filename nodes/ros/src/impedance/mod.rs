@@ -17,18 +17,25 @@
 //! more than `input_timeout_s` from now), no step and **no state** for that period (a hold,
 //! counted): `impedance_state` has no validity flag, and the consumers (sac_controller) see
 //! its stamps go stale and hold themselves, as they must when this node dies.
+//!
+//! Waiting for the bridge (`wait_for_bridge`, in both modes unless the plant waits for the
+//! chain): while the pressure bridge does not follow the commands (its newest state not
+//! ACTIVE, or too old: [`crate::follow`]) each step first starts the model again from the
+//! measured arm (θ_m = θ, y_m at the measured pose), so θ_m does not run ahead of an arm
+//! whose valves hold: the joint loop takes over from where the arm is.
 
 pub mod config;
 pub mod convert;
 
 use std::time::Duration;
 
+use crate::follow::{BridgeFollow, Follow};
 use config::Config;
 use convert::{JointPicker, Rejected};
 use pneumarm_impedance::{ImpedanceController, Reference, SensorWrench};
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::geometry_msgs::WrenchStamped;
-use pneumarm_interfaces::pneumarm_msgs::{ImpedanceReference, ImpedanceState};
+use pneumarm_interfaces::pneumarm_msgs::{BridgeState, ImpedanceReference, ImpedanceState};
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_model::plausible::Plausibility;
 use pneumarm_model::{ArmModel, JointVector};
@@ -95,6 +102,8 @@ pub struct Counts {
     pub limit_held_steps: u64,
     /// Parameter changes applied online.
     pub parameter_changes: u64,
+    /// Steps started again from the measured arm, the bridge not following.
+    pub restarts: u64,
 }
 
 /// A checked input. Unboxed: a slot holds one of each, and a box would be an allocation per
@@ -148,6 +157,12 @@ pub struct Loop {
     newest: [Option<Latest>; 3],
     /// Real time: not stepping for stale or missing inputs.
     holding: bool,
+    /// What the bridge's state says.
+    bridge: BridgeFollow,
+    /// Starting again each period since (s), the bridge not following.
+    restarting: Option<f64>,
+    /// Whether to start again while the bridge does not follow.
+    wait_for_bridge: bool,
 }
 
 impl Loop {
@@ -168,6 +183,9 @@ impl Loop {
             sync: ExactTime::answering_repeats(MAX_BUFFERED_STAMPS, MAX_AHEAD_S),
             newest: [None, None, None],
             holding: false,
+            bridge: BridgeFollow::new(),
+            restarting: None,
+            wait_for_bridge: false,
             cfg,
         })
     }
@@ -301,6 +319,51 @@ impl Loop {
         }
     }
 
+    /// Keeps the pressure bridge's state if it is the newest (with
+    /// [`Loop::set_wait_for_bridge`]).
+    pub fn keep_bridge_state(&mut self, msg: &BridgeState) {
+        self.bridge.keep(msg);
+    }
+
+    /// Whether each step waits for the bridge to follow ([`crate::follow`]): the node's
+    /// `wait_for_bridge` unless the plant waits for the set points (a lock-step experiment,
+    /// `--no-clock`). Set by the node binary; off until then (as in a replay).
+    pub fn set_wait_for_bridge(&mut self, on: bool) {
+        self.wait_for_bridge = on;
+    }
+
+    /// Whether to start again from the measured arm at `now` (the bridge not
+    /// following), logging each change.
+    fn restart_now(&mut self, now: f64) -> bool {
+        if !self.wait_for_bridge {
+            return false;
+        }
+        match self.bridge.ask(now, self.cfg.shell.bridge_state_timeout_s) {
+            Follow::No(why) => {
+                if self.restarting.is_none() {
+                    self.restarting = Some(now);
+                    let what = "starting from the measured arm each period until it follows";
+                    if self.counts.steps == 0 {
+                        log::info!("t = {now:.3} s: {why}: {what}");
+                    } else {
+                        log::warn!("t = {now:.3} s: {why}: {what}");
+                    }
+                }
+                true
+            }
+            Follow::Yes => {
+                if let Some(since) = self.restarting.take() {
+                    log::info!(
+                        "t = {now:.3} s: the pressure bridge follows the commands: stepping \
+                         on from the arm's pose ({:.3} s started again each period)",
+                        now - since
+                    );
+                }
+                false
+            }
+        }
+    }
+
     /// Real time: the period at `now`: one step with the newest inputs if none is missing
     /// or older than `input_timeout_s`, else none (a hold once stepping has begun).
     pub fn tick(&mut self, now_t: &Time) -> Option<ImpedanceState> {
@@ -351,6 +414,10 @@ impl Loop {
         stamp: &Time,
     ) -> ImpedanceState {
         let dt = self.cfg.core.control_period_s;
+        if self.restart_now(secs_from_time(stamp)) {
+            self.controller.start(theta, reference);
+            self.counts.restarts += 1;
+        }
         let out = self.controller.step(reference, wrench, theta, dt);
         self.counts.steps += 1;
         if out.pinv_damping > 0.0 {

@@ -33,10 +33,18 @@ Parameters of the node itself (besides the SAC's, see params/sac.yaml):
                        joints kept at its theta_m, at rest) (default 0.05)
   input_wait_warn_s    warn once when an input has not come this long (wall time) after
                        the start (default 3.0)
+  wait_for_bridge      step only while the pressure bridge follows the commands (its state
+                       ACTIVE); otherwise command its set points, integrating and adapting
+                       nothing, and take over bumplessly when it follows (default true;
+                       not with --no-clock, where the plant waits for every set point)
+  bridge_state_timeout_s
+                       a bridge state stamped longer ago than this does not say it
+                       follows (default 0.25)
   use_sim_time         standard
 
 Topics: subscribes /joint_states, impedance_state, /chamber_pressures (the first one presets
-the output bumplessly); publishes pressure_command, sac_state.
+the output bumplessly), /pressure_bridge/state (with wait_for_bridge); publishes
+pressure_command, sac_state (not while tracking the bridge).
 
 Parameter services (ros2 param list/get/set/describe): gains change while running, checked as
 at start and applied bumplessly at the next period; arm, subsystems, control_period_s,

@@ -21,16 +21,25 @@
 //! arm: the joints are held at its last θ_m, θ̇_m = 0, with its last τ_ff, in closed loop,
 //! until impedance states come again; the periods are counted as reference holds and each
 //! hold is logged.
+//!
+//! Waiting for the bridge (`wait_for_bridge`, in both modes unless the plant waits for the
+//! chain, `--no-clock`): a step is made only while the pressure bridge follows the commands
+//! (its newest state ACTIVE and fresh, [`crate::follow`]); otherwise the subsystems track the
+//! bridge's set points (before its first state, the newest measured chamber pressures): the
+//! command is those set points, nothing is integrated or adapted, no `sac_state` goes out,
+//! and the step after it takes over bumplessly (the reference model from the measurement,
+//! the output from the applied pressures).
 
 pub mod config;
 pub mod convert;
 
 use std::time::Instant;
 
+use crate::follow::{BridgeFollow, Follow};
 use config::Config;
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::{
-    ChamberPressures, ImpedanceState, PressureCommand, SacState,
+    BridgeState, ChamberPressures, ImpedanceState, PressureCommand, SacState,
 };
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_model::plausible::Plausibility;
@@ -81,6 +90,10 @@ pub struct Counts {
     pub reference_hold_count: u64,
     /// Parameter changes applied online.
     pub parameter_changes: u64,
+    /// Real time: periods tracking the bridge's set points (it did not follow).
+    pub tracking_periods: u64,
+    /// Real time: take-overs after tracking.
+    pub take_overs: u64,
 }
 
 /// A joint state and an impedance state of one stamp.
@@ -93,8 +106,9 @@ impl Pair {
     }
 }
 
-/// One step's messages.
-pub type Output = (PressureCommand, SacState);
+/// One step's messages: the command and the SAC's state; a tracking period's command alone
+/// (see the module's text).
+pub type Output = (PressureCommand, Option<SacState>);
 
 /// The loop: the arm's SAC, the checks of its inputs, the synchroniser and the counts.
 pub struct Loop {
@@ -126,6 +140,14 @@ pub struct Loop {
     last_target: Option<Sample>,
     /// Whether the joints are held at the last impedance state's θ_m now.
     holding: bool,
+    /// What the bridge's state says.
+    bridge: BridgeFollow,
+    /// ΔPc of the newest good chamber pressures (tracked before a bridge state).
+    measured_delta_p: Option<[f64; 7]>,
+    /// Tracking since, s.
+    tracking: Option<f64>,
+    /// Whether to step only while the bridge follows ([`Loop::set_wait_for_bridge`]).
+    wait_for_bridge: bool,
 }
 
 impl Loop {
@@ -155,6 +177,10 @@ impl Loop {
             skip_warned: false,
             last_target: None,
             holding: false,
+            bridge: BridgeFollow::new(),
+            measured_delta_p: None,
+            tracking: None,
+            wait_for_bridge: false,
         })
     }
 
@@ -213,12 +239,17 @@ impl Loop {
     }
 
     /// Checks one message: the first good chamber pressures preset the output (later ones
-    /// are not looked at); a good joint or impedance state is returned with its input's index.
+    /// are only kept for tracking, when waiting for the bridge); a good joint or impedance state is returned with its input's index.
     fn check(&mut self, msg: &Input) -> Option<(usize, Sample)> {
         let picked = match msg {
             Input::Pressures(m) => {
                 if !self.preset {
                     self.take_preset(m);
+                } else if self.wait_for_bridge {
+                    // What to track before the bridge's first state.
+                    if let Ok(dp) = convert::delta_p_from_pressures(&self.chambers, m) {
+                        self.measured_delta_p = Some(dp);
+                    }
                 }
                 return None;
             }
@@ -261,6 +292,7 @@ impl Loop {
                 );
                 self.preset = true;
                 self.seen[2] = true;
+                self.measured_delta_p = Some(dp);
             }
             Err(e) => self.rejections.reject(INPUTS[2], "bad", &e),
         }
@@ -296,10 +328,14 @@ impl Loop {
             else {
                 break;
             };
+            let now = secs_from_time(&j.stamp);
             if self.holding {
-                self.hold(false, secs_from_time(&j.stamp), secs_from_time(&t.stamp));
+                self.hold(false, now, secs_from_time(&t.stamp));
             }
-            out.push(self.step(&j.stamp, &j.value, &t.value, dt));
+            match self.not_followed(now) {
+                Some(why) => out.extend(self.track(&j.stamp, now, &why)),
+                None => out.push(self.step(&j.stamp, &j.value, &t.value, dt)),
+            }
             self.last_target = Some(t);
         }
         // Joint states coming on without impedance states (the newest waiting ten periods
@@ -332,7 +368,11 @@ impl Loop {
             };
             self.hold(true, newest_s, held_s);
             let (theta_m, _, tau_ff) = held.value;
-            out.push(self.step(&j.stamp, &j.value, &(theta_m, [0.0; 7], tau_ff), dt));
+            let now = secs_from_time(&j.stamp);
+            match self.not_followed(now) {
+                Some(why) => out.extend(self.track(&j.stamp, now, &why)),
+                None => out.push(self.step(&j.stamp, &j.value, &(theta_m, [0.0; 7], tau_ff), dt)),
+            }
         }
         self.warn_missing();
         out
@@ -357,6 +397,12 @@ impl Loop {
         }
     }
 
+    /// Keeps the pressure bridge's state if it is the newest (with
+    /// [`Loop::set_wait_for_bridge`]).
+    pub fn keep_bridge_state(&mut self, msg: &BridgeState) {
+        self.bridge.keep(msg);
+    }
+
     /// Real time: the clock went back (the plant restarted): the next step has the nominal
     /// period.
     pub fn clock_went_back(&mut self) {
@@ -364,7 +410,8 @@ impl Loop {
     }
 
     /// Real time: the period at `stamp`: a step with the newest inputs unless they cannot be
-    /// used (then the period is skipped and counted).
+    /// used (then the period is skipped and counted), or, while the bridge does not follow,
+    /// a tracking period (see the module's text).
     pub fn tick(&mut self, stamp: &Time) -> Option<Output> {
         self.warn_missing();
         let now = secs_from_time(stamp);
@@ -376,6 +423,9 @@ impl Loop {
             }
             return None;
         }
+        if let Some(why) = self.not_followed(now) {
+            return self.track(stamp, now, &why);
+        }
         let dt = match self.last_step {
             Some(l) if now > l => now - l,
             _ => self.cfg.period_s,
@@ -384,6 +434,82 @@ impl Loop {
         let t = self.targets_at(now);
         self.last_step = Some(now);
         Some(self.step(stamp, &j.value, &t, dt))
+    }
+
+    /// Whether the loop waits for the bridge to follow ([`crate::follow`]): the node's
+    /// `wait_for_bridge` unless the plant waits for the set points (a lock-step experiment,
+    /// `--no-clock`), where the valves follow every command by construction. Set by the node
+    /// binary; off until then (as in a replay).
+    pub fn set_wait_for_bridge(&mut self, on: bool) {
+        self.wait_for_bridge = on;
+    }
+
+    /// Why the bridge does not follow at `now` (s), if it does not and the loop waits for
+    /// it; logs a take-over when it follows again after tracking.
+    fn not_followed(&mut self, now: f64) -> Option<String> {
+        if !self.wait_for_bridge {
+            return None;
+        }
+        let timeout = self.cfg.shell.bridge_state_timeout_s;
+        if let Follow::No(why) = self.bridge.ask(now, timeout) {
+            return Some(why);
+        }
+        if let Some(since) = self.tracking.take() {
+            self.counts.take_overs += 1;
+            log::info!(
+                "t = {now:.3} s: the pressure bridge follows the commands: taking over \
+                 bumplessly after {:.3} s of tracking",
+                now - since
+            );
+        }
+        None
+    }
+
+    /// A period in which the bridge does not follow (`why`): the hosted
+    /// subsystems track the ΔPc it applies, which is the command; None (a skipped period)
+    /// before anything says what it applies.
+    fn track(&mut self, stamp: &Time, now: f64, why: &str) -> Option<Output> {
+        let side = self.cfg.arm;
+        let Some(applied) = self.bridge.applied_delta_p(side).or(self.measured_delta_p) else {
+            self.counts.skipped_periods += 1;
+            return None;
+        };
+        let mut command = PressureCommand {
+            header: convert::header(stamp),
+            cylinder: Vec::new(),
+            delta_p_pa: Vec::new(),
+        };
+        for &j in &self.cfg.subsystems {
+            let idx: Vec<usize> = pneumarm_description::subsystem_indices(j).collect();
+            let out: Vec<f64> = if j == 1 {
+                let v = nalgebra::SVector::<f64, 1>::new(applied[idx[0]]);
+                self.sac.s1.track(&v)?.iter().copied().collect()
+            } else {
+                let v = nalgebra::SVector::<f64, 2>::new(applied[idx[0]], applied[idx[1]]);
+                self.sac.actuators[j - 2]
+                    .track(&v)?
+                    .iter()
+                    .copied()
+                    .collect()
+            };
+            for (c, v) in idx.iter().zip(out) {
+                command.cylinder.push(self.cylinders[*c].clone());
+                command.delta_p_pa.push(v);
+            }
+        }
+        self.counts.tracking_periods += 1;
+        self.last_step = Some(now);
+        if self.tracking.is_none() {
+            self.tracking = Some(now);
+            let what = "commanding the set points it applies (tracking: nothing integrated \
+                        or adapted) until it follows";
+            if self.counts.steps == 0 {
+                log::info!("t = {now:.3} s: {why}: {what}");
+            } else {
+                log::warn!("t = {now:.3} s: {why}: {what}");
+            }
+        }
+        Some((command, None))
     }
 
     /// Warns once per input that has not come within `input_wait_warn_s` of the start.
@@ -507,6 +633,6 @@ impl Loop {
             state.subsystems.push(entry);
         }
         self.counts.steps += 1;
-        (command, state)
+        (command, Some(state))
     }
 }

@@ -1,7 +1,7 @@
 //! The impedance_controller node's topics and endpoints.
 
 use pneumarm_interfaces::geometry_msgs::WrenchStamped;
-use pneumarm_interfaces::pneumarm_msgs::{ImpedanceReference, ImpedanceState};
+use pneumarm_interfaces::pneumarm_msgs::{BridgeState, ImpedanceReference, ImpedanceState};
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_node::{qos, Node, NodeError, Publisher, Subscription};
 
@@ -18,6 +18,8 @@ pub mod topics {
     pub const REFERENCE: &str = table::IMPEDANCE_REFERENCE.leaf();
     /// pneumarm_msgs/ImpedanceState (published).
     pub const STATE: &str = table::IMPEDANCE_STATE.leaf();
+    /// pneumarm_msgs/BridgeState (subscribed when waiting for the bridge to follow).
+    pub const BRIDGE_STATE: &str = table::BRIDGE_STATE.name();
 
     #[cfg(test)]
     mod tests {
@@ -41,14 +43,21 @@ pub struct Io<'n> {
     pub wrench: Subscription<'n, WrenchStamped>,
     /// `impedance_reference`.
     pub reference: Subscription<'n, ImpedanceReference>,
+    /// `/pressure_bridge/state`, when waiting for the bridge (best effort, keep last 10).
+    pub bridge: Option<Subscription<'n, BridgeState>>,
     state: Publisher<'n, ImpedanceState>,
 }
 
 impl<'n> Io<'n> {
     /// Creates every endpoint; the subscriptions' QoS follow the mode
-    /// ([`qos::control_input`]).
-    pub fn new(node: &'n Node, lock_step: bool) -> Result<Io<'n>, NodeError> {
+    /// ([`qos::control_input`]); the bridge's state only if `bridge`.
+    pub fn new(node: &'n Node, lock_step: bool, bridge: bool) -> Result<Io<'n>, NodeError> {
         Ok(Io {
+            bridge: if bridge {
+                Some(node.subscription(topics::BRIDGE_STATE, qos::control_input(false))?)
+            } else {
+                None
+            },
             joint_states: node.subscription(topics::JOINT_STATES, qos::control_input(lock_step))?,
             wrench: node.subscription(topics::WRENCH, qos::control_input(lock_step))?,
             reference: node.subscription(topics::REFERENCE, qos::control_input(lock_step))?,
@@ -58,11 +67,14 @@ impl<'n> Io<'n> {
 
     /// The resolved names of the subscribed topics, for the start-up log.
     pub fn subscribed_topics(&self) -> Vec<&str> {
-        vec![
+        [
             self.joint_states.topic(),
             self.wrench.topic(),
             self.reference.topic(),
         ]
+        .into_iter()
+        .chain(self.bridge.as_ref().map(|b| b.topic()))
+        .collect()
     }
 
     /// The resolved name of the published topic.
@@ -85,5 +97,6 @@ impl<'n> Io<'n> {
         self.joint_states.decode_errors()
             + self.wrench.decode_errors()
             + self.reference.decode_errors()
+            + self.bridge.as_ref().map_or(0, |b| b.decode_errors())
     }
 }

@@ -1,7 +1,7 @@
 //! The sac_controller node's topics and endpoints.
 
 use pneumarm_interfaces::pneumarm_msgs::{
-    ChamberPressures, ImpedanceState, PressureCommand, SacState,
+    BridgeState, ChamberPressures, ImpedanceState, PressureCommand, SacState,
 };
 use pneumarm_interfaces::sensor_msgs::JointState;
 use pneumarm_node::{qos, Node, NodeError, Publisher, Subscription};
@@ -21,6 +21,8 @@ pub mod topics {
     pub const PRESSURE_COMMAND: &str = table::PRESSURE_COMMAND.leaf();
     /// pneumarm_msgs/SacState (published).
     pub const SAC_STATE: &str = table::SAC_STATE.leaf();
+    /// pneumarm_msgs/BridgeState (subscribed when waiting for the bridge to follow).
+    pub const BRIDGE_STATE: &str = table::BRIDGE_STATE.name();
 
     #[cfg(test)]
     mod tests {
@@ -44,15 +46,22 @@ pub struct Io<'n> {
     pub impedance: Subscription<'n, ImpedanceState>,
     /// `/chamber_pressures`.
     pub pressures: Subscription<'n, ChamberPressures>,
+    /// `/pressure_bridge/state`, when waiting for the bridge (best effort, keep last 10).
+    pub bridge: Option<Subscription<'n, BridgeState>>,
     command: Publisher<'n, PressureCommand>,
     state: Publisher<'n, SacState>,
 }
 
 impl<'n> Io<'n> {
     /// Creates every endpoint; the subscriptions' QoS follow the mode
-    /// ([`qos::control_input`]).
-    pub fn new(node: &'n Node, lock_step: bool) -> Result<Io<'n>, NodeError> {
+    /// ([`qos::control_input`]); the bridge's state only if `bridge`.
+    pub fn new(node: &'n Node, lock_step: bool, bridge: bool) -> Result<Io<'n>, NodeError> {
         Ok(Io {
+            bridge: if bridge {
+                Some(node.subscription(topics::BRIDGE_STATE, qos::control_input(false))?)
+            } else {
+                None
+            },
             joint_states: node.subscription(topics::JOINT_STATES, qos::control_input(lock_step))?,
             impedance: node.subscription(topics::IMPEDANCE_STATE, qos::control_input(lock_step))?,
             pressures: node
@@ -66,18 +75,23 @@ impl<'n> Io<'n> {
     pub fn topics(&self) -> (Vec<&str>, Vec<&str>) {
         (
             vec![self.command.topic(), self.state.topic()],
-            vec![
+            [
                 self.joint_states.topic(),
                 self.impedance.topic(),
                 self.pressures.topic(),
-            ],
+            ]
+            .into_iter()
+            .chain(self.bridge.as_ref().map(|b| b.topic()))
+            .collect(),
         )
     }
 
-    /// Publishes one step's command and state.
-    pub fn publish(&self, command: PressureCommand, state: SacState) {
+    /// Publishes one step's command and state (a tracking period has no state).
+    pub fn publish(&self, command: PressureCommand, state: Option<SacState>) {
         let _ = self.command.publish(command);
-        let _ = self.state.publish(state);
+        if let Some(state) = state {
+            let _ = self.state.publish(state);
+        }
     }
 
     /// Messages not published so far.
@@ -90,5 +104,6 @@ impl<'n> Io<'n> {
         self.joint_states.decode_errors()
             + self.impedance.decode_errors()
             + self.pressures.decode_errors()
+            + self.bridge.as_ref().map_or(0, |b| b.decode_errors())
     }
 }
