@@ -1,9 +1,12 @@
 //! One in-process ball task with the shipped parameters (or a plant file): its summary line.
 //!
-//! `cargo run --release -p pneumarm_stack --example ball_run [-- --plant-params FILE] [--seed N] [--paper-structure] [--delay-ms MIN,MAX] [--task-params FILE]`
+//! `cargo run --release -p pneumarm_stack --example ball_run [-- --plant-params FILE] [--seed N] [--seeds N] [--paper-structure] [--delay-ms MIN,MAX] [--loss P] [--outage S] [--no-wait-for-bridge] [--task-params FILE]`
 //!
 //! `--delay-ms` adds a loop delay from the measurement to the valves, drawn per period (the
-//! real-time case; see `ball_run::LoopDelay`).
+//! real-time case; see `ball_run::LoopDelay`). `--loss P` (0..1) and `--outage S` put a
+//! lossy link between the plant's side and the controllers' (two hosts; see
+//! `ball_run::Link`), over which the controllers wait for the bridge as the nodes do, unless
+//! `--no-wait-for-bridge`.
 use pneumarm_plant::PlantParams;
 use pneumarm_stack::{ball_run, StackParams};
 use pneumarm_task::TaskParams;
@@ -109,17 +112,27 @@ fn main() {
             seed: 0,
         }
     });
+    let loss: f64 = value("--loss").map_or(0.0, |v| v.parse().unwrap());
+    let outage_s: f64 = value("--outage").map_or(0.0, |v| v.parse().unwrap());
+    let wait_for_bridge =
+        (loss > 0.0 || outage_s > 0.0) && !args.iter().any(|a| a == "--no-wait-for-bridge");
     let mut ok = 0;
     for k in 0..seeds {
         pp.sensor.noise_seed = first + k;
         let t = std::time::Instant::now();
-        let r = ball_run::run_with_delay(
+        let r = ball_run::run_with_link(
             &pp,
             &sp,
             &tp,
             &ball_run::LoopDelay {
                 seed: pp.sensor.noise_seed,
                 ..delay
+            },
+            &ball_run::Link {
+                loss,
+                outage_s,
+                seed: pp.sensor.noise_seed,
+                wait_for_bridge,
             },
         )
         .unwrap();

@@ -3,10 +3,12 @@
 //! computation as the nodes over DDS (launch_scripts/ball_handling.sh), for tests, sweeps
 //! over seeds and parameters, and plots.
 
-use crate::{ControlStack, Measurement, StackParams, SIDES};
+use crate::{ControlStack, Measurement, StackParams, ARM_CYLINDERS, ARM_JOINTS, SIDES};
 use pneumarm_bridge::ValveBackend;
 use pneumarm_impedance::{Reference, SensorWrench};
+use pneumarm_model::JointVector;
 use pneumarm_plant::{Plant, PlantParams};
+use pneumarm_sac::ArmInput;
 use pneumarm_task::{BallTask, Phase, TaskParams};
 
 /// The paper's criteria while the ball is carried (lift to release), and ours for the end.
@@ -211,10 +213,64 @@ pub fn run_with_delay(
     task_params: &TaskParams,
     delay: &LoopDelay,
 ) -> Result<BallRunResult, String> {
+    run_with_link(plant_params, stack_params, task_params, delay, &Link::NONE)
+}
+
+/// The link between the robot's side (plant, bridge) and the control computer's (task,
+/// controllers) in a real-time run over two hosts: every message that crosses it lost with
+/// probability `loss`, independently (the joint states and wrench to each impedance
+/// controller and to each SAC, each arm's command to the bridge), and, for the first
+/// `outage_s` of the run, every command lost (discovery over a lossy link can take seconds
+/// before the first command reaches the bridge, while the controllers already get the
+/// plant's states). A controller that misses its input steps on the last one it has, as the
+/// nodes do; a lost command leaves the bridge with the arm's previous one.
+///
+/// With `wait_for_bridge` the controllers and the task wait for the bridge as the nodes do
+/// beside a real-time plant (`pneumarm_ros::follow`): while it does not follow (no command
+/// yet, holding, venting) SAC tracks its set points (`ArmSac::track`, which is what it then
+/// commands), the impedance controller starts from the measured arm each period and the
+/// task's time stands still (ball_task waits while the bridge is not ACTIVE).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Link {
+    /// Probability of each message's loss, 0..1.
+    pub loss: f64,
+    /// No command reaches the bridge before this, s.
+    pub outage_s: f64,
+    /// Seed of the draws.
+    pub seed: u64,
+    /// Whether the controllers and the task wait for the bridge.
+    pub wait_for_bridge: bool,
+}
+
+impl Link {
+    /// No link: everything arrives, as in lock-step (where the plant waits for the set points
+    /// and nothing waits for the bridge).
+    pub const NONE: Link = Link {
+        loss: 0.0,
+        outage_s: 0.0,
+        seed: 0,
+        wait_for_bridge: false,
+    };
+}
+
+/// [`run_with_delay`] over a [`Link`].
+pub fn run_with_link(
+    plant_params: &PlantParams,
+    stack_params: &StackParams,
+    task_params: &TaskParams,
+    delay: &LoopDelay,
+    link: &Link,
+) -> Result<BallRunResult, String> {
     if !(delay.min_s >= 0.0 && delay.max_s >= delay.min_s && delay.max_s < 1.0) {
         return Err(format!(
             "loop delay {}..{} s: needs 0 <= min <= max < 1 s",
             delay.min_s, delay.max_s
+        ));
+    }
+    if !((0.0..1.0).contains(&link.loss) && link.outage_s >= 0.0 && link.outage_s.is_finite()) {
+        return Err(format!(
+            "link: loss {} needs 0 <= loss < 1, outage {} s >= 0",
+            link.loss, link.outage_s
         ));
     }
     let mut plant = Plant::new(plant_params.clone()).map_err(|e| e.to_string())?;
@@ -245,16 +301,39 @@ pub fn run_with_delay(
     let mut max_command = 0.0f64;
     let mut backend = NullBackend;
     let dt = plant.dt_s();
+    let h = stack.period_s();
     let (d_lo, d_hi) = (
         (delay.min_s / dt).round() as usize,
         (delay.max_s / dt).round() as usize,
     );
     let mut rng = crate::sweep::Rng::for_run(delay.seed, 0);
+    let mut link_rng = crate::sweep::Rng::for_run(link.seed, 1);
+    let arrives = |rng: &mut crate::sweep::Rng| link.loss == 0.0 || rng.unit() >= link.loss;
+    // What each arm's impedance controller and SAC last received; each arm's last command
+    // that reached the bridge (the measured ΔPc at the start, as the bridge's start).
+    let (mut at_impedance, mut at_sac) = ([m0; 2], [m0; 2]);
+    let initial = plant.chamber_pressures_pa();
+    let mut command = [0.0; 2 * ARM_CYLINDERS];
+    for a in 0..2 {
+        command[a * ARM_CYLINDERS..(a + 1) * ARM_CYLINDERS]
+            .copy_from_slice(&crate::delta_p_of(&initial, a));
+    }
     // Set points waiting for their plant step (absolute step index), oldest first.
     let mut pending: std::collections::VecDeque<(usize, [f64; 28])> = Default::default();
     let mut step_index = 0usize;
-    for _ in 0..(task.duration_s() / stack.period_s()) as usize {
-        let t = plant.time_s();
+    // The task's time: the plant's, less the periods it waited for the bridge.
+    let mut waited = 0.0f64;
+    let mut periods = (task.duration_s() / h) as usize;
+    let mut k = 0usize;
+    while k < periods {
+        k += 1;
+        let now = plant.time_s();
+        let follows = !link.wait_for_bridge || stack.bridge.mode() == pneumarm_bridge::Mode::Active;
+        if !follows {
+            waited += h;
+            periods += 1;
+        }
+        let t = now - waited;
         let s = task.sample(t);
         let refs = [&s.left, &s.right].map(|h| Reference {
             pose: h.pose,
@@ -264,15 +343,59 @@ pub fn run_with_delay(
             load_wrench: h.load_wrench,
         });
         let m = measure(&plant);
-        let r = stack.step(t, &m, &refs, &mut backend);
-        for arm in &r.sac {
-            for v in arm.delta_p_pa.iter() {
+        let mut sac_out = Vec::with_capacity(2);
+        let mut imp_out = Vec::with_capacity(2);
+        for a in 0..2 {
+            if arrives(&mut link_rng) {
+                at_impedance[a] = m;
+            }
+            if arrives(&mut link_rng) {
+                at_sac[a] = m;
+            }
+            let arm = &mut stack.arms[a];
+            let (mi, ms) = (&at_impedance[a], &at_sac[a]);
+            if !follows {
+                arm.impedance.start(&mi.theta[a], &refs[a]);
+            }
+            let o = arm.impedance.step(&refs[a], &mi.wrench[a], &mi.theta[a], h);
+            let arr = |v: &JointVector| -> [f64; ARM_JOINTS] { std::array::from_fn(|i| v[i]) };
+            let out = if follows {
+                arm.sac
+                    .step(
+                        &ArmInput {
+                            theta: arr(&ms.theta[a]),
+                            theta_dot: arr(&ms.theta_dot[a]),
+                            theta_m: arr(&o.theta_m),
+                            theta_m_dot: arr(&o.theta_m_dot),
+                            torque_feedforward: arr(&o.joint_torque_feedforward),
+                        },
+                        h,
+                    )
+                    .delta_p_pa
+            } else {
+                let applied = crate::delta_p_of(stack.bridge.setpoints(), a);
+                arm.sac.track(&applied).ok_or("SAC refused to track")?
+            };
+            if now >= link.outage_s && arrives(&mut link_rng) {
+                command[a * ARM_CYLINDERS..(a + 1) * ARM_CYLINDERS].copy_from_slice(&out);
+            }
+            sac_out.push(out);
+            imp_out.push(o);
+        }
+        for out in &sac_out {
+            for v in out.iter() {
                 max_command = max_command.max(v.abs());
             }
         }
+        // SAC clamps to its own range, inside the bridge's; before the first command has
+        // crossed the link, the bridge has none and holds.
+        if now >= link.outage_s {
+            let _ = stack.bridge.command(&command, now);
+        }
+        let setpoints = stack.bridge.update(now, h, &mut backend);
         let d = d_lo + ((rng.unit() * (d_hi - d_lo + 1) as f64) as usize).min(d_hi - d_lo);
         let due = (step_index + d).max(pending.back().map_or(0, |p| p.0));
-        pending.push_back((due, r.setpoints));
+        pending.push_back((due, setpoints));
         for _ in 0..steps {
             while pending.front().is_some_and(|p| p.0 <= step_index) {
                 let (_, sp) = pending.pop_front().expect("checked");
@@ -285,7 +408,7 @@ pub fn run_with_delay(
         }
         let ball = plant.ball_pose().translation.vector;
         if t >= lift.t0 && t < release.t0 {
-            let o = r.impedance.map(|o| o.expect("impedance ran"));
+            let o = [&imp_out[0], &imp_out[1]];
             grip.0 = grip.0.min(-o[0].force[1]).min(o[1].force[1]);
             grip.1 = grip.1.max(-o[0].force[1]).max(o[1].force[1]);
             let c = plant.ball_contacts();

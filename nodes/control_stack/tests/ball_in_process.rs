@@ -46,6 +46,17 @@ fn runs_with_delay(
     plant: &PlantParams,
     max_delay_s: f64,
 ) -> Vec<(u64, BallRunResult)> {
+    runs_over_link(seeds, plant, max_delay_s, None)
+}
+
+/// [`runs_with_delay`] over a lossy link (`ball_run::Link`, seeded by the noise seed too):
+/// `link` = (loss, outage s, whether the controllers wait for the bridge).
+fn runs_over_link(
+    seeds: std::ops::Range<u64>,
+    plant: &PlantParams,
+    max_delay_s: f64,
+    link: Option<(f64, f64, bool)>,
+) -> Vec<(u64, BallRunResult)> {
     let seeds: Vec<u64> = seeds.collect();
     let mut out: Vec<(u64, BallRunResult)> = std::thread::scope(|s| {
         let handles: Vec<_> = seeds
@@ -58,9 +69,18 @@ fn runs_with_delay(
                             let mut pp = plant.clone();
                             pp.sensor.noise_seed = seed;
                             let (sp, tp) = (StackParams::shipped(), TaskParams::shipped());
+                            let link = link.map_or(
+                                ball_run::Link::NONE,
+                                |(loss, outage_s, wait_for_bridge)| ball_run::Link {
+                                    loss,
+                                    outage_s,
+                                    seed,
+                                    wait_for_bridge,
+                                },
+                            );
                             (
                                 seed,
-                                ball_run::run_with_delay(
+                                ball_run::run_with_link(
                                     &pp,
                                     &sp,
                                     &tp,
@@ -69,6 +89,7 @@ fn runs_with_delay(
                                         max_s: max_delay_s,
                                         seed,
                                     },
+                                    &link,
                                 )
                                 .expect("shipped parameters"),
                             )
@@ -155,4 +176,42 @@ fn a_loop_delay_of_20_ms_is_beyond_the_margin() {
     .expect("shipped parameters");
     println!("{}", r.summary_line());
     assert!(!r.held(), "{}", r.summary_line());
+}
+
+/// A slow start over a lossy link (two hosts, 10 % of the messages lost each way, the first
+/// 3 s no command reaching the bridge while the controllers already get the plant's states;
+/// the loop delay up to 10 ms), 8 noise seeds. Waiting for the bridge as the nodes do (SAC
+/// tracks its set points, the impedance controller starts from the measured arm, the task
+/// waits), the ball is carried and put back in every run: held throughout, back within 2 cm,
+/// the error within the paper's 30 mm. Stepping on as if the valves followed, the
+/// controllers wind up on the error of an arm the bridge holds, and the ball falls in every
+/// run (12 of 12 seeds measured).
+#[test]
+fn a_slow_start_over_a_lossy_link_winds_nothing_up_when_the_controllers_wait_for_the_bridge() {
+    let pp = PlantParams::shipped();
+    for (seed, r) in runs_over_link(1..9, &pp, 0.010, Some((0.10, 3.0, true))) {
+        println!("waiting, seed {seed}: {}", r.summary_line());
+        assert!(r.held(), "seed {seed}: {:?}", r.failures());
+        assert!(
+            r.back_at_release_m <= criteria::BALL_BACK_M
+                && r.back_at_end_m <= criteria::BALL_BACK_M,
+            "seed {seed}: {:?}",
+            r.failures()
+        );
+        assert!(
+            r.max_error() <= criteria::MAX_ERROR_M,
+            "seed {seed}: {:?}",
+            r.failures()
+        );
+    }
+    let unaware = runs_over_link(1..9, &pp, 0.010, Some((0.10, 3.0, false)));
+    for (seed, r) in &unaware {
+        println!("not waiting, seed {seed}: {}", r.summary_line());
+    }
+    let dropped = unaware.iter().filter(|(_, r)| r.dropped).count();
+    assert_eq!(
+        dropped,
+        unaware.len(),
+        "the check can fail: not waiting, the ball falls"
+    );
 }
