@@ -74,17 +74,19 @@ pub const fn profile(q: TopicQos) -> QosProfile {
 /// A control loop's periodic input (joint states, wrenches, references, controller states,
 /// pressure commands), as its subscriber asks for it.
 ///
-/// In lock-step every stamp is a step the chain waits for: reliable, the [`ros_default`]
-/// profile. In real time best effort, keep last 10 (`rmw_qos_profile_sensor_data`'s
-/// reliability): only the newest sample is of use, and a reliable reader hands on no sample
+/// When the plant waits for the chain (a lock-step experiment, `--lock-step --no-clock`:
+/// [`crate::runtime::Context::plant_waits`]) every stamp is a step the chain waits for:
+/// reliable, the [`ros_default`] profile. Beside a real-time plant (a node's timer mode, or
+/// `--lock-step` with the plant's clock, as the launcher's `--real-time` runs the chain)
+/// best effort, keep last 10 (`rmw_qos_profile_sensor_data`'s reliability): the plant does
+/// not wait, only the newest sample is of use, and a reliable reader hands on no sample
 /// after a lost one until the writer has repaired it (in order, one heartbeat and ACKNACK
 /// round or more: 100 ms when the repair is lost too), so one lost packet would stall a
 /// loop for ten periods or more and then deliver a burst of stale samples. Best effort
-/// loses the one sample and the next period brings a fresh one. The writers stay reliable:
-/// a best-effort reader matches a reliable writer, and the recorder still gets every
-/// sample.
-pub const fn control_input(lock_step: bool) -> QosProfile {
-    if lock_step {
+/// loses the one sample. The writers stay reliable: a best-effort reader matches a reliable
+/// writer, and the recorder still gets every sample.
+pub const fn control_input(plant_waits: bool) -> QosProfile {
+    if plant_waits {
         ros_default()
     } else {
         BASE.reliability(Reliability::BestEffort)

@@ -240,6 +240,14 @@ const FINISHED_REPEAT: Duration = Duration::from_secs(1);
 pub const FINISHED_AT: &str = "finished_at";
 
 impl<O> Context<'_, O> {
+    /// Whether the plant waits for this node's outputs: a lock-step experiment
+    /// (`--lock-step` with [`NO_CLOCK`]). Then every stamp is a step the chain waits for, the
+    /// inputs are read reliably and the valves follow every command; beside a real-time plant
+    /// (a clock) they are not ([`crate::qos::control_input`]).
+    pub fn plant_waits(&self) -> bool {
+        self.mode.lock_step() && self.no_clock
+    }
+
     /// The loop ended by itself (the task's DONE held, the plant's duration up) after the
     /// stamp `last`. With [`LINGER`] the node says so on `/diagnostics` (a status named
     /// after it, message `finished`, key [`FINISHED_AT`]: `last` as `SEC.NANOSEC`, s),

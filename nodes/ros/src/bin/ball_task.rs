@@ -45,7 +45,7 @@ fn main() -> ExitCode {
 fn run(ctx: Context<'_, ()>, lp: Loop) -> Result<(), Failure> {
     let node = ctx.node;
     let cfg = lp.config();
-    let io = Io::new(node, ctx.mode.lock_step())?;
+    let io = Io::new(node, ctx.plant_waits())?;
     let _params = ctx.serve_read_only_parameters(config::param_rules())?;
     log::info!(
         "{} on {}; {}; ball at [{:.3}, {:.3}, {:.3}] m, radius {} m",

@@ -59,7 +59,7 @@ fn run(ctx: Context<'_, ()>, mut lp: Loop) -> Result<(), Failure> {
     let wait_for_bridge = lp.config().shell.wait_for_bridge && !ctx.no_clock;
     lp.set_wait_for_bridge(wait_for_bridge);
     let cfg = lp.config();
-    let io = Io::new(node, ctx.mode.lock_step(), wait_for_bridge)?;
+    let io = Io::new(node, ctx.plant_waits(), wait_for_bridge)?;
     let params = ctx.serve_parameters(config::param_rules(), config::load)?;
     log::info!(
         "{} on {}; {:?} arm; {}",

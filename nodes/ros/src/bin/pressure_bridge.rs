@@ -45,7 +45,7 @@ fn main() -> ExitCode {
 
 fn run(ctx: Context<'_, ()>, cfg: Config) -> Result<(), Failure> {
     let node = ctx.node;
-    let io = Io::new(node, ctx.mode.lock_step())?;
+    let io = Io::new(node, ctx.plant_waits())?;
     let _params = ctx.serve_read_only_parameters(config::param_rules())?;
     let backend = match cfg.backend {
         Backend::Dds => DdsBackend::new(node)?,

@@ -55,7 +55,7 @@ fn run(ctx: Context<'_, ()>, mut lp: Loop) -> Result<(), Failure> {
     // follow every command there.
     let wait_for_bridge = cfg.shell.wait_for_bridge && !ctx.no_clock;
     lp.set_wait_for_bridge(wait_for_bridge);
-    let io = Io::new(node, ctx.mode.lock_step(), wait_for_bridge)?;
+    let io = Io::new(node, ctx.plant_waits(), wait_for_bridge)?;
     let params = ctx.serve_parameters(config::param_rules(cfg.arm), config::load)?;
     let (published, subscribed) = io.topics();
     lp.set_topics([subscribed[0], subscribed[1], subscribed[2]]);

@@ -69,12 +69,12 @@ pub struct Io<'n> {
 }
 
 impl<'n> Io<'n> {
-    /// Creates every endpoint; the subscriptions' QoS follow the mode
-    /// ([`qos::control_input`]).
-    pub fn new(node: &'n Node, lock_step: bool) -> Result<Io<'n>, NodeError> {
+    /// Creates every endpoint; the subscriptions' QoS follow whether the plant waits
+    /// for the chain ([`qos::control_input`]).
+    pub fn new(node: &'n Node, plant_waits: bool) -> Result<Io<'n>, NodeError> {
         let impedance_states = [
-            node.subscription(topics::IMPEDANCE_STATE[0], qos::control_input(lock_step))?,
-            node.subscription(topics::IMPEDANCE_STATE[1], qos::control_input(lock_step))?,
+            node.subscription(topics::IMPEDANCE_STATE[0], qos::control_input(plant_waits))?,
+            node.subscription(topics::IMPEDANCE_STATE[1], qos::control_input(plant_waits))?,
         ];
         Ok(Io {
             reference: [
@@ -82,7 +82,8 @@ impl<'n> Io<'n> {
                 node.publisher(topics::REFERENCE[1], qos::ros_default())?,
             ],
             phase: node.publisher(topics::TASK_PHASE, qos::ros_default())?,
-            joint_states: node.subscription(topics::JOINT_STATES, qos::control_input(lock_step))?,
+            joint_states: node
+                .subscription(topics::JOINT_STATES, qos::control_input(plant_waits))?,
             bridge_state: node.subscription(topics::BRIDGE_STATE, qos::ros_default())?,
             impedance_states,
         })

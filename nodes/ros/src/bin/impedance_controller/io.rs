@@ -49,18 +49,19 @@ pub struct Io<'n> {
 }
 
 impl<'n> Io<'n> {
-    /// Creates every endpoint; the subscriptions' QoS follow the mode
-    /// ([`qos::control_input`]); the bridge's state only if `bridge`.
-    pub fn new(node: &'n Node, lock_step: bool, bridge: bool) -> Result<Io<'n>, NodeError> {
+    /// Creates every endpoint; the subscriptions' QoS follow whether the plant waits
+    /// for the chain ([`qos::control_input`]); the bridge's state only if `bridge`.
+    pub fn new(node: &'n Node, plant_waits: bool, bridge: bool) -> Result<Io<'n>, NodeError> {
         Ok(Io {
             bridge: if bridge {
                 Some(node.subscription(topics::BRIDGE_STATE, qos::control_input(false))?)
             } else {
                 None
             },
-            joint_states: node.subscription(topics::JOINT_STATES, qos::control_input(lock_step))?,
-            wrench: node.subscription(topics::WRENCH, qos::control_input(lock_step))?,
-            reference: node.subscription(topics::REFERENCE, qos::control_input(lock_step))?,
+            joint_states: node
+                .subscription(topics::JOINT_STATES, qos::control_input(plant_waits))?,
+            wrench: node.subscription(topics::WRENCH, qos::control_input(plant_waits))?,
+            reference: node.subscription(topics::REFERENCE, qos::control_input(plant_waits))?,
             state: node.publisher(topics::STATE, qos::ros_default())?,
         })
     }

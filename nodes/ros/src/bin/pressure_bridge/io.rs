@@ -96,15 +96,15 @@ pub struct Io<'n> {
 
 impl<'n> Io<'n> {
     /// Creates every endpoint but the backend's; the commands' and pressures' QoS follow
-    /// the mode ([`qos::control_input`]).
-    pub fn new(node: &'n Node, lock_step: bool) -> Result<Io<'n>, NodeError> {
+    /// whether the plant waits for the chain ([`qos::control_input`]).
+    pub fn new(node: &'n Node, plant_waits: bool) -> Result<Io<'n>, NodeError> {
         Ok(Io {
             commands: [
-                node.subscription(topics::COMMAND[0], qos::control_input(lock_step))?,
-                node.subscription(topics::COMMAND[1], qos::control_input(lock_step))?,
+                node.subscription(topics::COMMAND[0], qos::control_input(plant_waits))?,
+                node.subscription(topics::COMMAND[1], qos::control_input(plant_waits))?,
             ],
             pressures: node
-                .subscription(topics::CHAMBER_PRESSURES, qos::control_input(lock_step))?,
+                .subscription(topics::CHAMBER_PRESSURES, qos::control_input(plant_waits))?,
             // Reliable, volatile, keep last 10: what `ros2 topic pub` offers by default. A
             // reliable reader does not match a best-effort writer; a stop must not be lost.
             emergency_stop: node.subscription(topics::EMERGENCY_STOP, qos::ros_default())?,
