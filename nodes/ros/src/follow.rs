@@ -21,16 +21,32 @@
 use pneumarm_description::{arm_delta_p, Side, ARM_CHAMBERS, CHAMBERS};
 use pneumarm_interfaces::pneumarm_msgs::BridgeState;
 use pneumarm_node::time::secs_from_time;
+use pneumarm_node::{qos, Node, NodeError, Subscription};
 
-/// The newest state of the bridge and what it says.
+/// A controller's subscription to `/pressure_bridge/state` (best effort, keep last 10: only
+/// the newest is of use), if it waits for the bridge (`on`).
+pub fn subscription(
+    node: &Node,
+    on: bool,
+) -> Result<Option<Subscription<'_, BridgeState>>, NodeError> {
+    if !on {
+        return Ok(None);
+    }
+    let topic = pneumarm_interfaces::topics::BRIDGE_STATE.name();
+    Ok(Some(node.subscription(topic, qos::control_input(false))?))
+}
+
+/// The newest state of the bridge, what it says, and the spells in which it did not follow.
 #[derive(Debug, Default)]
 pub struct BridgeFollow {
     newest: Option<Newest>,
-    /// Whether the controller stepped (followed) at the last period asked about.
-    following: Option<bool>,
-    /// Periods not stepped for the bridge; times that began.
-    not_following_periods: u64,
-    not_following_count: u64,
+    /// Whether the controller waits for the bridge at all ([`BridgeFollow::set_waiting`]).
+    waiting: bool,
+    /// Since when (s) the bridge has not followed, during a spell.
+    since: Option<f64>,
+    /// Periods not followed; spells that ended with the bridge following again.
+    not_followed: u64,
+    resumed: u64,
 }
 
 #[derive(Debug, Clone)]
@@ -40,13 +56,14 @@ struct Newest {
     setpoints: Option<[f64; CHAMBERS]>,
 }
 
-/// The answer for one period.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Follow {
-    /// The bridge follows the commands: step.
-    Yes,
-    /// It does not (or is not known to): why, for the log.
-    No(String),
+/// What a controller does while the bridge does not follow, and when it follows again, for
+/// the log.
+#[derive(Debug, Clone, Copy)]
+pub struct Words {
+    /// Meanwhile, e.g. "commanding the set points it applies".
+    pub meanwhile: &'static str,
+    /// Once it follows again, e.g. "taking over bumplessly".
+    pub resumed: &'static str,
 }
 
 /// A bridge mode's name as the bridge logs it.
@@ -62,9 +79,22 @@ pub fn mode_name(mode: u8) -> &'static str {
 }
 
 impl BridgeFollow {
-    /// Nothing heard from the bridge yet.
+    /// Nothing heard from the bridge yet; not waiting for it (as in a replay) until
+    /// [`BridgeFollow::set_waiting`].
     pub fn new() -> BridgeFollow {
         BridgeFollow::default()
+    }
+
+    /// Whether to wait for the bridge: the node's `wait_for_bridge` unless the plant waits
+    /// for the set points (a lock-step experiment, `--no-clock`), where the valves follow
+    /// every command by construction. Set by the node binary.
+    pub fn set_waiting(&mut self, on: bool) {
+        self.waiting = on;
+    }
+
+    /// Whether the controller waits for the bridge.
+    pub fn waiting(&self) -> bool {
+        self.waiting
     }
 
     /// Keeps `msg` if it is not older than the newest kept. Its set points are kept only if
@@ -84,31 +114,60 @@ impl BridgeFollow {
         });
     }
 
-    /// Whether the bridge follows at `now_s` (the node's clock): its newest state ACTIVE
-    /// and stamped at most `timeout_s` before `now_s`. Counts and remembers the answer (see
-    /// [`BridgeFollow::changed`]).
-    pub fn ask(&mut self, now_s: f64, timeout_s: f64) -> Follow {
-        let answer = match &self.newest {
-            None => Follow::No("no state from the pressure bridge yet".into()),
-            Some(n) if now_s - n.stamp_s > timeout_s => Follow::No(format!(
+    /// Why the bridge does not follow at `now_s` (the node's clock), if it does not: its
+    /// newest state missing, not ACTIVE, or stamped more than `timeout_s` before `now_s`.
+    fn why_not(&self, now_s: f64, timeout_s: f64) -> Option<String> {
+        match &self.newest {
+            None => Some("no state from the pressure bridge yet".into()),
+            Some(n) if now_s - n.stamp_s > timeout_s => Some(format!(
                 "the pressure bridge's newest state is {:.3} s old (more than {timeout_s} s)",
                 now_s - n.stamp_s
             )),
-            Some(n) if n.mode != BridgeState::ACTIVE => Follow::No(format!(
+            Some(n) if n.mode != BridgeState::ACTIVE => Some(format!(
                 "the pressure bridge is {}, not following the commands",
                 mode_name(n.mode)
             )),
-            Some(_) => Follow::Yes,
-        };
-        let yes = answer == Follow::Yes;
-        if !yes {
-            self.not_following_periods += 1;
-            if self.following != Some(false) {
-                self.not_following_count += 1;
+            Some(_) => None,
+        }
+    }
+
+    /// Whether the controller steps at `now_s`: not waiting, or the bridge follows (its
+    /// newest state ACTIVE and at most `timeout_s` old). Counts the periods not followed; logs the start of each
+    /// spell (info before the controller's first step, `first`, warn after it) and its end.
+    pub fn follows(&mut self, now_s: f64, timeout_s: f64, first: bool, words: &Words) -> bool {
+        if !self.waiting {
+            return true;
+        }
+        match self.why_not(now_s, timeout_s) {
+            Some(why) => {
+                self.not_followed += 1;
+                if self.since.is_none() {
+                    self.since = Some(now_s);
+                    let line = format!(
+                        "t = {now_s:.3} s: {why}: {} until it follows",
+                        words.meanwhile
+                    );
+                    if first {
+                        log::info!("{line}");
+                    } else {
+                        log::warn!("{line}");
+                    }
+                }
+                false
+            }
+            None => {
+                if let Some(since) = self.since.take() {
+                    self.resumed += 1;
+                    log::info!(
+                        "t = {now_s:.3} s: the pressure bridge follows the commands: {} after \
+                         {:.3} s",
+                        words.resumed,
+                        now_s - since
+                    );
+                }
+                true
             }
         }
-        self.following = Some(yes);
-        answer
     }
 
     /// The ΔPc per twin cylinder of `side` that the bridge's newest set points apply (eq. 13
@@ -122,9 +181,14 @@ impl BridgeFollow {
         Some(arm_delta_p(&arm))
     }
 
-    /// Periods in which the bridge did not follow, and the times that began.
-    pub fn not_following(&self) -> (u64, u64) {
-        (self.not_following_periods, self.not_following_count)
+    /// Periods in which the bridge did not follow.
+    pub fn not_followed(&self) -> u64 {
+        self.not_followed
+    }
+
+    /// Spells not followed that ended with the bridge following again.
+    pub fn resumed(&self) -> u64 {
+        self.resumed
     }
 }
 
@@ -150,23 +214,39 @@ mod tests {
         }
     }
 
+    const WORDS: Words = Words {
+        meanwhile: "waiting",
+        resumed: "on",
+    };
+
     #[test]
     fn follows_only_while_the_newest_state_is_active_and_fresh() {
         let mut f = BridgeFollow::new();
-        assert!(matches!(f.ask(1.0, 0.25), Follow::No(w) if w.contains("no state")));
+        // Not waiting: every period steps, nothing is counted.
+        assert!(f.follows(1.0, 0.25, true, &WORDS));
+        assert_eq!(f.not_followed(), 0);
+        f.set_waiting(true);
+        assert_eq!(
+            f.why_not(1.0, 0.25).as_deref(),
+            Some("no state from the pressure bridge yet")
+        );
+        assert!(!f.follows(1.0, 0.25, true, &WORDS));
         f.keep(&state(1.0, BridgeState::HOLDING, vec![]));
-        assert!(matches!(f.ask(1.01, 0.25), Follow::No(w) if w.contains("HOLDING")));
+        assert!(f.why_not(1.01, 0.25).unwrap().contains("HOLDING"));
+        assert!(!f.follows(1.01, 0.25, true, &WORDS));
         f.keep(&state(1.02, BridgeState::ACTIVE, vec![]));
-        assert_eq!(f.ask(1.03, 0.25), Follow::Yes);
+        assert!(f.follows(1.03, 0.25, true, &WORDS));
         // An older state does not replace a newer one.
         f.keep(&state(1.01, BridgeState::LINK_LOST, vec![]));
-        assert_eq!(f.ask(1.04, 0.25), Follow::Yes);
+        assert!(f.follows(1.04, 0.25, false, &WORDS));
         // Too old.
-        assert!(matches!(f.ask(1.30, 0.25), Follow::No(w) if w.contains("old")));
+        assert!(f.why_not(1.30, 0.25).unwrap().contains("old"));
+        assert!(!f.follows(1.30, 0.25, false, &WORDS));
         f.keep(&state(1.31, BridgeState::STOPPED, vec![]));
-        assert!(matches!(f.ask(1.32, 0.25), Follow::No(w) if w.contains("STOPPED")));
-        // Four periods not followed, in two spells (1.0-1.01 and 1.30-1.32).
-        assert_eq!(f.not_following(), (4, 2));
+        assert!(f.why_not(1.32, 0.25).unwrap().contains("STOPPED"));
+        assert!(!f.follows(1.32, 0.25, false, &WORDS));
+        // Four periods not followed, in two spells (1.0-1.01 and 1.30-1.32), one ended.
+        assert_eq!((f.not_followed(), f.resumed()), (4, 1));
     }
 
     #[test]

@@ -151,7 +151,7 @@ impl Shell<'_> {
         let mut values = vec![
             ("steps".to_string(), c.steps),
             ("holds".to_string(), c.holds),
-            ("restarts for the bridge".to_string(), c.restarts),
+            ("restarts for the bridge".to_string(), self.lp.restarts()),
             ("missed periods".to_string(), self.ticker.missed()),
             ("undecodable".to_string(), self.io.decode_errors()),
         ];
@@ -184,7 +184,7 @@ impl Shell<'_> {
             c.damped_steps,
             c.max_damping,
             c.limit_held_steps,
-            c.restarts,
+            self.lp.restarts(),
             self.io.decode_errors(),
             self.io.publish_failures(),
             c.parameter_changes,

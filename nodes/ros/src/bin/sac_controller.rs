@@ -230,7 +230,7 @@ impl Shell<'_> {
             ("skipped periods".to_string(), c.skipped_periods),
             ("reference holds".to_string(), c.reference_holds),
             ("tracking periods".to_string(), c.tracking_periods),
-            ("take-overs".to_string(), c.take_overs),
+            ("take-overs".to_string(), self.lp.take_overs()),
             ("missed periods".to_string(), self.ticker.missed()),
             ("undecodable".to_string(), self.io.decode_errors()),
         ];
@@ -260,7 +260,7 @@ impl Shell<'_> {
             c.reference_holds,
             c.reference_hold_count,
             c.tracking_periods,
-            c.take_overs,
+            self.lp.take_overs(),
             self.lp.core_holds(),
             self.io.decode_errors(),
             self.io.publish_failures(),

@@ -29,7 +29,7 @@ pub mod convert;
 
 use std::time::Duration;
 
-use crate::follow::{BridgeFollow, Follow};
+use crate::follow::{BridgeFollow, Words};
 use config::Config;
 use convert::{JointPicker, Rejected};
 use pneumarm_impedance::{ImpedanceController, Reference, SensorWrench};
@@ -102,9 +102,13 @@ pub struct Counts {
     pub limit_held_steps: u64,
     /// Parameter changes applied online.
     pub parameter_changes: u64,
-    /// Steps started again from the measured arm, the bridge not following.
-    pub restarts: u64,
 }
+
+/// The log's words for a spell in which the bridge does not follow.
+const WAITING: Words = Words {
+    meanwhile: "starting from the measured arm each period",
+    resumed: "stepping on from the arm's pose",
+};
 
 /// A checked input. Unboxed: a slot holds one of each, and a box would be an allocation per
 /// message.
@@ -159,10 +163,6 @@ pub struct Loop {
     holding: bool,
     /// What the bridge's state says.
     bridge: BridgeFollow,
-    /// Starting again each period since (s), the bridge not following.
-    restarting: Option<f64>,
-    /// Whether to start again while the bridge does not follow.
-    wait_for_bridge: bool,
 }
 
 impl Loop {
@@ -184,8 +184,6 @@ impl Loop {
             newest: [None, None, None],
             holding: false,
             bridge: BridgeFollow::new(),
-            restarting: None,
-            wait_for_bridge: false,
             cfg,
         })
     }
@@ -325,43 +323,14 @@ impl Loop {
         self.bridge.keep(msg);
     }
 
-    /// Whether each step waits for the bridge to follow ([`crate::follow`]): the node's
-    /// `wait_for_bridge` unless the plant waits for the set points (a lock-step experiment,
-    /// `--no-clock`). Set by the node binary; off until then (as in a replay).
+    /// Whether each step waits for the bridge to follow ([`BridgeFollow::set_waiting`]).
     pub fn set_wait_for_bridge(&mut self, on: bool) {
-        self.wait_for_bridge = on;
+        self.bridge.set_waiting(on);
     }
 
-    /// Whether to start again from the measured arm at `now` (the bridge not
-    /// following), logging each change.
-    fn restart_now(&mut self, now: f64) -> bool {
-        if !self.wait_for_bridge {
-            return false;
-        }
-        match self.bridge.ask(now, self.cfg.shell.bridge_state_timeout_s) {
-            Follow::No(why) => {
-                if self.restarting.is_none() {
-                    self.restarting = Some(now);
-                    let what = "starting from the measured arm each period until it follows";
-                    if self.counts.steps == 0 {
-                        log::info!("t = {now:.3} s: {why}: {what}");
-                    } else {
-                        log::warn!("t = {now:.3} s: {why}: {what}");
-                    }
-                }
-                true
-            }
-            Follow::Yes => {
-                if let Some(since) = self.restarting.take() {
-                    log::info!(
-                        "t = {now:.3} s: the pressure bridge follows the commands: stepping \
-                         on from the arm's pose ({:.3} s started again each period)",
-                        now - since
-                    );
-                }
-                false
-            }
-        }
+    /// Steps started again from the measured arm, the bridge not following.
+    pub fn restarts(&self) -> u64 {
+        self.bridge.not_followed()
     }
 
     /// Real time: the period at `now`: one step with the newest inputs if none is missing
@@ -414,9 +383,13 @@ impl Loop {
         stamp: &Time,
     ) -> ImpedanceState {
         let dt = self.cfg.core.control_period_s;
-        if self.restart_now(secs_from_time(stamp)) {
+        let timeout = self.cfg.shell.bridge_state_timeout_s;
+        let first = self.counts.steps == 0;
+        if !self
+            .bridge
+            .follows(secs_from_time(stamp), timeout, first, &WAITING)
+        {
             self.controller.start(theta, reference);
-            self.counts.restarts += 1;
         }
         let out = self.controller.step(reference, wrench, theta, dt);
         self.counts.steps += 1;

@@ -35,7 +35,7 @@ pub mod convert;
 
 use std::time::Instant;
 
-use crate::follow::{BridgeFollow, Follow};
+use crate::follow::{BridgeFollow, Words};
 use config::Config;
 use pneumarm_interfaces::builtin_interfaces::Time;
 use pneumarm_interfaces::pneumarm_msgs::{
@@ -90,11 +90,15 @@ pub struct Counts {
     pub reference_hold_count: u64,
     /// Parameter changes applied online.
     pub parameter_changes: u64,
-    /// Real time: periods tracking the bridge's set points (it did not follow).
+    /// Periods tracking the bridge's set points (it did not follow).
     pub tracking_periods: u64,
-    /// Real time: take-overs after tracking.
-    pub take_overs: u64,
 }
+
+/// The log's words for a spell in which the bridge does not follow.
+const TRACKING: Words = Words {
+    meanwhile: "commanding the set points it applies (tracking: nothing integrated or adapted)",
+    resumed: "taking over bumplessly",
+};
 
 /// A joint state and an impedance state of one stamp.
 #[derive(Debug, Default)]
@@ -144,10 +148,6 @@ pub struct Loop {
     bridge: BridgeFollow,
     /// ΔPc of the newest good chamber pressures (tracked before a bridge state).
     measured_delta_p: Option<[f64; 7]>,
-    /// Tracking since, s.
-    tracking: Option<f64>,
-    /// Whether to step only while the bridge follows ([`Loop::set_wait_for_bridge`]).
-    wait_for_bridge: bool,
 }
 
 impl Loop {
@@ -179,8 +179,6 @@ impl Loop {
             holding: false,
             bridge: BridgeFollow::new(),
             measured_delta_p: None,
-            tracking: None,
-            wait_for_bridge: false,
         })
     }
 
@@ -245,7 +243,7 @@ impl Loop {
             Input::Pressures(m) => {
                 if !self.preset {
                     self.take_preset(m);
-                } else if self.wait_for_bridge {
+                } else if self.bridge.waiting() {
                     // What to track before the bridge's first state.
                     if let Ok(dp) = convert::delta_p_from_pressures(&self.chambers, m) {
                         self.measured_delta_p = Some(dp);
@@ -332,9 +330,10 @@ impl Loop {
             if self.holding {
                 self.hold(false, now, secs_from_time(&t.stamp));
             }
-            match self.not_followed(now) {
-                Some(why) => out.extend(self.track(&j.stamp, now, &why)),
-                None => out.push(self.step(&j.stamp, &j.value, &t.value, dt)),
+            if self.follows(now) {
+                out.push(self.step(&j.stamp, &j.value, &t.value, dt));
+            } else {
+                out.extend(self.track(&j.stamp, now));
             }
             self.last_target = Some(t);
         }
@@ -369,9 +368,10 @@ impl Loop {
             self.hold(true, newest_s, held_s);
             let (theta_m, _, tau_ff) = held.value;
             let now = secs_from_time(&j.stamp);
-            match self.not_followed(now) {
-                Some(why) => out.extend(self.track(&j.stamp, now, &why)),
-                None => out.push(self.step(&j.stamp, &j.value, &(theta_m, [0.0; 7], tau_ff), dt)),
+            if self.follows(now) {
+                out.push(self.step(&j.stamp, &j.value, &(theta_m, [0.0; 7], tau_ff), dt));
+            } else {
+                out.extend(self.track(&j.stamp, now));
             }
         }
         self.warn_missing();
@@ -423,8 +423,8 @@ impl Loop {
             }
             return None;
         }
-        if let Some(why) = self.not_followed(now) {
-            return self.track(stamp, now, &why);
+        if !self.follows(now) {
+            return self.track(stamp, now);
         }
         let dt = match self.last_step {
             Some(l) if now > l => now - l,
@@ -441,34 +441,25 @@ impl Loop {
     /// `--no-clock`), where the valves follow every command by construction. Set by the node
     /// binary; off until then (as in a replay).
     pub fn set_wait_for_bridge(&mut self, on: bool) {
-        self.wait_for_bridge = on;
+        self.bridge.set_waiting(on);
     }
 
-    /// Why the bridge does not follow at `now` (s), if it does not and the loop waits for
-    /// it; logs a take-over when it follows again after tracking.
-    fn not_followed(&mut self, now: f64) -> Option<String> {
-        if !self.wait_for_bridge {
-            return None;
-        }
+    /// Take-overs after tracking.
+    pub fn take_overs(&self) -> u64 {
+        self.bridge.resumed()
+    }
+
+    /// Whether the bridge follows at `now` (s), or the loop does not wait for it.
+    fn follows(&mut self, now: f64) -> bool {
         let timeout = self.cfg.shell.bridge_state_timeout_s;
-        if let Follow::No(why) = self.bridge.ask(now, timeout) {
-            return Some(why);
-        }
-        if let Some(since) = self.tracking.take() {
-            self.counts.take_overs += 1;
-            log::info!(
-                "t = {now:.3} s: the pressure bridge follows the commands: taking over \
-                 bumplessly after {:.3} s of tracking",
-                now - since
-            );
-        }
-        None
+        let first = self.counts.steps == 0;
+        self.bridge.follows(now, timeout, first, &TRACKING)
     }
 
-    /// A period in which the bridge does not follow (`why`): the hosted
+    /// A period in which the bridge does not follow: the hosted
     /// subsystems track the ΔPc it applies, which is the command; None (a skipped period)
     /// before anything says what it applies.
-    fn track(&mut self, stamp: &Time, now: f64, why: &str) -> Option<Output> {
+    fn track(&mut self, stamp: &Time, now: f64) -> Option<Output> {
         let side = self.cfg.arm;
         let Some(applied) = self.bridge.applied_delta_p(side).or(self.measured_delta_p) else {
             self.counts.skipped_periods += 1;
@@ -499,16 +490,6 @@ impl Loop {
         }
         self.counts.tracking_periods += 1;
         self.last_step = Some(now);
-        if self.tracking.is_none() {
-            self.tracking = Some(now);
-            let what = "commanding the set points it applies (tracking: nothing integrated \
-                        or adapted) until it follows";
-            if self.counts.steps == 0 {
-                log::info!("t = {now:.3} s: {why}: {what}");
-            } else {
-                log::warn!("t = {now:.3} s: {why}: {what}");
-            }
-        }
         Some((command, None))
     }
 

@@ -21,8 +21,6 @@ pub mod topics {
     pub const PRESSURE_COMMAND: &str = table::PRESSURE_COMMAND.leaf();
     /// pneumarm_msgs/SacState (published).
     pub const SAC_STATE: &str = table::SAC_STATE.leaf();
-    /// pneumarm_msgs/BridgeState (subscribed when waiting for the bridge to follow).
-    pub const BRIDGE_STATE: &str = table::BRIDGE_STATE.name();
 
     #[cfg(test)]
     mod tests {
@@ -57,11 +55,7 @@ impl<'n> Io<'n> {
     /// for the chain ([`qos::control_input`]); the bridge's state only if `bridge`.
     pub fn new(node: &'n Node, plant_waits: bool, bridge: bool) -> Result<Io<'n>, NodeError> {
         Ok(Io {
-            bridge: if bridge {
-                Some(node.subscription(topics::BRIDGE_STATE, qos::control_input(false))?)
-            } else {
-                None
-            },
+            bridge: pneumarm_ros::follow::subscription(node, bridge)?,
             joint_states: node
                 .subscription(topics::JOINT_STATES, qos::control_input(plant_waits))?,
             impedance: node
